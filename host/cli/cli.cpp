@@ -1,0 +1,106 @@
+#include "host/cli/cli.h"
+
+#include <cerrno>
+#include <cstdlib>
+#include <iostream>
+
+namespace facexfer::cli {
+
+namespace {
+std::map<std::string, Command>& registry() {
+  static std::map<std::string, Command> r;
+  return r;
+}
+}  // namespace
+
+Register::Register(Command c) { registry().emplace(c.name, std::move(c)); }
+const std::map<std::string, Command>& commands() { return registry(); }
+
+Result<Args> Args::parse(const std::vector<std::string>& argv, const std::set<std::string>& flags,
+                         const std::set<std::string>& options) {
+  Args a;
+  bool only_positional = false;
+  for (size_t i = 0; i < argv.size(); ++i) {
+    std::string s = argv[i];
+    if (only_positional || s.size() < 2 || s[0] != '-' || s == "-") {
+      a.positional_.push_back(s);
+      continue;
+    }
+    if (s == "--") {
+      only_positional = true;
+      continue;
+    }
+    if (s == "-o") s = "--output";
+    if (s.rfind("--", 0) != 0) return error("unknown option '" + s + "'");
+    std::string name = s.substr(2), value;
+    bool has_value = false;
+    if (auto eq = name.find('='); eq != std::string::npos) {
+      value = name.substr(eq + 1);
+      name = name.substr(0, eq);
+      has_value = true;
+    }
+    if (flags.count(name)) {
+      if (has_value) return error("option '--" + name + "' takes no value");
+      a.flags_.insert(name);
+    } else if (options.count(name)) {
+      if (!has_value) {
+        if (i + 1 >= argv.size()) return error("option '--" + name + "' needs a value");
+        value = argv[++i];
+      }
+      a.options_.emplace(name, value);
+    } else {
+      return error("unknown option '--" + name + "'");
+    }
+  }
+  return a;
+}
+
+std::optional<std::string> Args::get(const std::string& name) const {
+  auto range = options_.equal_range(name);
+  if (range.first == range.second) return std::nullopt;
+  return std::prev(range.second)->second;  // the last one given wins
+}
+
+std::string Args::get_or(const std::string& name, const std::string& fallback) const {
+  auto v = get(name);
+  return v ? *v : fallback;
+}
+
+std::vector<std::string> Args::get_all(const std::string& name) const {
+  std::vector<std::string> out;
+  auto range = options_.equal_range(name);
+  for (auto it = range.first; it != range.second; ++it) out.push_back(it->second);
+  return out;
+}
+
+Result<double> Args::get_double(const std::string& name, double fallback) const {
+  auto v = get(name);
+  if (!v) return fallback;
+  char* end = nullptr;
+  errno = 0;
+  double d = std::strtod(v->c_str(), &end);
+  if (errno || end == v->c_str() || *end) return error("option '--" + name + "' expects a number, got '" + *v + "'");
+  return d;
+}
+
+Result<long> Args::get_int(const std::string& name, long fallback) const {
+  auto v = get(name);
+  if (!v) return fallback;
+  char* end = nullptr;
+  errno = 0;
+  long d = std::strtol(v->c_str(), &end, 10);
+  if (errno || end == v->c_str() || *end) return error("option '--" + name + "' expects an integer, got '" + *v + "'");
+  return d;
+}
+
+int fail(const std::string& command, const Status& status) {
+  std::cerr << "facexfer " << command << ": error: " << status.message() << "\n";
+  return kExitFailure;
+}
+
+int usage_error(const Command& command, const std::string& message) {
+  std::cerr << "facexfer " << command.name << ": " << message << "\n\n" << command.usage << "\n";
+  return kExitUsage;
+}
+
+}  // namespace facexfer::cli

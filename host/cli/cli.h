@@ -1,0 +1,66 @@
+// The CLI's small shared pieces: a command registry (each subcommand lives in its own
+// cmd_<name>.cpp and registers itself) and an argument parser with per-command --help.
+// Only the CLI turns library Status values into messages and exit codes.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "host/core/status.h"
+
+namespace facexfer::cli {
+
+// Exit codes: 0 ok, 1 the work failed (bad input file, no device...), 2 bad usage.
+constexpr int kExitOk = 0;
+constexpr int kExitFailure = 1;
+constexpr int kExitUsage = 2;
+
+// Parsed command line of one subcommand. Options are `--name value` or `--name=value`; flags are
+// `--name`; `-o` is an alias of `--output`. Everything else is positional.
+class Args {
+ public:
+  // `flags`: option names that take no value. Unknown options are an error (listed in `error`).
+  static Result<Args> parse(const std::vector<std::string>& argv, const std::set<std::string>& flags,
+                            const std::set<std::string>& options);
+
+  bool flag(const std::string& name) const { return flags_.count(name) > 0; }
+  std::optional<std::string> get(const std::string& name) const;
+  std::string get_or(const std::string& name, const std::string& fallback) const;
+  // All values of an option given several times, in order.
+  std::vector<std::string> get_all(const std::string& name) const;
+  Result<double> get_double(const std::string& name, double fallback) const;
+  Result<long> get_int(const std::string& name, long fallback) const;
+  const std::vector<std::string>& positional() const { return positional_; }
+
+ private:
+  std::set<std::string> flags_;
+  std::multimap<std::string, std::string> options_;
+  std::vector<std::string> positional_;
+};
+
+struct Command {
+  std::string name;
+  std::string summary;  // one line for `facexfer --help`
+  std::string usage;    // full text for `facexfer NAME --help`
+  std::set<std::string> flags;
+  std::set<std::string> options;
+  std::function<int(const Args&)> run;
+};
+
+// Registers a command at static-initialisation time (the CLI sources are linked into the
+// executable directly, so registration objects are never dropped).
+struct Register {
+  explicit Register(Command c);
+};
+const std::map<std::string, Command>& commands();
+
+// Prints "facexfer NAME: message" on stderr and returns kExitFailure.
+int fail(const std::string& command, const Status& status);
+// Prints a usage error and the command's usage; returns kExitUsage.
+int usage_error(const Command& command, const std::string& message);
+
+}  // namespace facexfer::cli

@@ -1,0 +1,100 @@
+// The mesh and rig types every stage speaks (DESIGN §1). Plain data, Eigen row-major matrices so
+// that a matrix maps straight onto a GPU buffer (#V x 3 floats, tightly packed).
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "host/core/status.h"
+
+namespace facexfer {
+
+using MatrixX3f = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;
+using MatrixX2f = Eigen::Matrix<float, Eigen::Dynamic, 2, Eigen::RowMajor>;
+using MatrixX3i = Eigen::Matrix<int32_t, Eigen::Dynamic, 3, Eigen::RowMajor>;
+
+// A named set of vertices: an OBJ group/object, a connected component, or a user group.
+struct VertexGroup {
+  std::string name;
+  std::vector<int32_t> vertices;  // sorted, unique, each in [0, #V)
+};
+
+struct Mesh {
+  MatrixX3f V;  // #V x 3 positions (file units; ICT FaceKit is in cm)
+  MatrixX3i F;  // #F x 3 triangles, counter-clockwise seen from outside, indices into V
+
+  // Polygons as the user gave them: triangle t came from polygon face_polygon[t]; polygon p has
+  // polygon_sizes[p] corners. A triangle mesh has face_polygon[t] == t and all sizes 3. Quads and
+  // n-gons are fan-split from their first corner, in order, so the split can be undone.
+  std::vector<int32_t> face_polygon;  // #F
+  std::vector<int32_t> polygon_sizes;  // #P
+
+  // Optional per-corner texture coordinates (libigl's TC/FTC): corner c of triangle t uses
+  // UV.row(FUV(t, c)). Empty when the file has none.
+  MatrixX2f UV;   // #UV x 2
+  MatrixX3i FUV;  // #F x 3, or empty
+
+  MatrixX3f C;  // optional #V x 3 vertex colours in [0,1], or empty
+
+  std::vector<VertexGroup> groups;  // OBJ groups/objects, in file order
+
+  int64_t num_vertices() const { return V.rows(); }
+  int64_t num_faces() const { return F.rows(); }
+  bool has_uv() const { return FUV.rows() == F.rows() && F.rows() > 0 && UV.rows() > 0; }
+  bool has_colors() const { return C.rows() == V.rows() && V.rows() > 0; }
+};
+
+// The 68 points of the iBUG / Multi-PIE convention (jaw 0-16, brows 17-26, nose 27-35,
+// eyes 36-47, outer lips 48-59, inner lips 60-67). Each is a surface point: a triangle with
+// barycentric coordinates, or (triangle = -1) a vertex.
+constexpr int kNumLandmarks = 68;
+
+struct SurfacePoint {
+  int32_t vertex = -1;    // >= 0: exactly this vertex
+  int32_t triangle = -1;  // >= 0: on this triangle at `bary`
+  Eigen::Vector3f bary = Eigen::Vector3f::Zero();
+};
+
+struct Landmarks {
+  std::vector<SurfacePoint> points;  // empty (none known) or kNumLandmarks
+  bool empty() const { return points.empty(); }
+};
+
+// Position of a landmark on `mesh` (precondition: valid for that mesh, see validate_landmarks).
+Eigen::Vector3f landmark_position(const Mesh& mesh, const SurfacePoint& p);
+// #L x 3 positions of all landmarks.
+MatrixX3f landmark_positions(const Mesh& mesh, const Landmarks& landmarks);
+
+// A rig: a neutral mesh plus named blendshapes, each a per-vertex displacement (#V x 3) from
+// the neutral, plus the 68 landmarks on the neutral when known.
+struct Rig {
+  Mesh neutral;
+  std::vector<std::string> names;  // one per blendshape, unique
+  std::vector<MatrixX3f> deltas;   // one per blendshape, each #V x 3 (same rows as neutral.V)
+  Landmarks landmarks;
+
+  size_t num_shapes() const { return deltas.size(); }
+  // Neutral plus weight * blendshape k.
+  MatrixX3f shape(size_t k, float weight = 1.0f) const { return neutral.V + weight * deltas[k]; }
+};
+
+// Checks the invariants above (finite coordinates, indices in range, sizes consistent). `what`
+// names the source in the message ("face.obj").
+Status validate_mesh(const Mesh& mesh, const std::string& what);
+Status validate_landmarks(const Mesh& mesh, const Landmarks& landmarks, const std::string& what);
+Status validate_rig(const Rig& rig, const std::string& what);
+
+// Connected components over shared vertices: component id per vertex (0-based, numbered by the
+// lowest vertex in each), and the count. Isolated vertices form their own component.
+std::vector<int32_t> connected_components(const Mesh& mesh, int32_t* count);
+
+// Axis-aligned bounds of V (precondition: #V > 0).
+struct Bounds {
+  Eigen::Vector3f min, max;
+};
+Bounds bounds(const MatrixX3f& V);
+
+}  // namespace facexfer

@@ -1,0 +1,1 @@
+#include "tests/common/vk_fixture.h"

@@ -1,0 +1,2 @@
+// (being written) Vulkan test fixture with the Khronos validation layer on.
+#pragma once
