@@ -1,0 +1,46 @@
+#include <gtest/gtest.h>
+
+#include "host/mesh/adjacency.h"
+
+namespace facexfer {
+namespace {
+
+// Two triangles sharing the edge 1-2, plus an isolated vertex 4:
+//
+//   0 ---- 1
+//    \  0 / \          triangle 0 = (0, 2, 1)
+//     \  / 1 \         triangle 1 = (1, 2, 3)
+//      2 ---- 3     4
+MatrixX3i two_triangles() {
+  MatrixX3i F(2, 3);
+  F << 0, 2, 1, 1, 2, 3;
+  return F;
+}
+
+TEST(Adjacency, VertexFacesListsIncidentTrianglesInOrder) {
+  Csr c = vertex_faces(two_triangles(), 5);
+  EXPECT_EQ(c.offsets, (std::vector<int32_t>{0, 1, 3, 5, 6, 6}));
+  EXPECT_EQ(c.items, (std::vector<int32_t>{0, 0, 1, 0, 1, 1}));
+  EXPECT_EQ(c.size(4), 0);
+}
+
+TEST(Adjacency, VertexNeighborsAreSortedAndUnique) {
+  Csr c = vertex_neighbors(two_triangles(), 5);
+  auto of = [&](int v) { return std::vector<int32_t>(c.items.begin() + c.offsets[v], c.items.begin() + c.offsets[v + 1]); };
+  EXPECT_EQ(of(0), (std::vector<int32_t>{1, 2}));
+  EXPECT_EQ(of(1), (std::vector<int32_t>{0, 2, 3}));
+  EXPECT_EQ(of(2), (std::vector<int32_t>{0, 1, 3}));
+  EXPECT_EQ(of(3), (std::vector<int32_t>{1, 2}));
+  EXPECT_TRUE(of(4).empty());
+}
+
+// A degenerate triangle repeating a vertex must not list that triangle twice for it.
+TEST(Adjacency, DegenerateTriangleCountsOnce) {
+  MatrixX3i F(1, 3);
+  F << 0, 0, 1;
+  Csr c = vertex_faces(F, 2);
+  EXPECT_EQ(c.offsets, (std::vector<int32_t>{0, 1, 2}));
+}
+
+}  // namespace
+}  // namespace facexfer
