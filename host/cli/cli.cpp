@@ -93,6 +93,17 @@ Result<long> Args::get_int(const std::string& name, long fallback) const {
   return d;
 }
 
+Result<std::unique_ptr<vk::Context>> open_device(const Args& args) {
+  if (args.flag("cpu")) {
+    std::cerr << "[device] CPU reference\n";
+    return std::unique_ptr<vk::Context>();
+  }
+  FX_ASSIGN_OR_RETURN(vk::Context ctx, vk::Context::create(args.get_or("device", "")));
+  std::cerr << "[device] " << ctx.device->info().name << " (" << vk::device_type_name(ctx.device->info().type)
+            << ")\n";
+  return std::make_unique<vk::Context>(std::move(ctx));
+}
+
 int fail(const std::string& command, const Status& status) {
   std::cerr << "facexfer " << command << ": error: " << status.message() << "\n";
   return kExitFailure;

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "host/core/context.h"
 #include "host/core/status.h"
 
 namespace facexfer::cli {
@@ -57,6 +58,16 @@ struct Register {
   explicit Register(Command c);
 };
 const std::map<std::string, Command>& commands();
+
+// The standard device choice of every GPU command: `--device X` (index or part of the name, see
+// vk::choose_device) and `--cpu` (run the CPU reference instead). Add "cpu" to a command's flags
+// and "device" to its options, append kDeviceHelp to its usage, then call open_device: a null
+// context means "use the CPU reference".
+// Prints the device used on stderr.
+inline const char* kDeviceHelp =
+    "  --device X   Vulkan device: index or part of its name (default: a GPU, else lavapipe)\n"
+    "  --cpu        run the CPU reference instead of the GPU kernels\n";
+Result<std::unique_ptr<vk::Context>> open_device(const Args& args);
 
 // Prints "facexfer NAME: message" on stderr and returns kExitFailure.
 int fail(const std::string& command, const Status& status);
