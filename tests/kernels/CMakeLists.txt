@@ -1,0 +1,1 @@
+facexfer_add_test(kernels_test SOURCES vertex_normals_test.cpp LIBS facexfer_io)
