@@ -14,11 +14,12 @@ option(FACEXFER_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(FACEXFER_BUILD_BENCH "Build the benchmarks" ON)
 
 # Warnings for our own targets only; third-party headers are included as SYSTEM.
+# No -Wnull-dereference: GCC 12 reports false positives inside libstdc++ at -O2.
 # -Wno-missing-field-initializers: `VkFooCreateInfo ci{VK_STRUCTURE_TYPE_...}` value-initialises
 # the other members on purpose; it is the Vulkan idiom, not a mistake.
 add_library(facexfer_warnings INTERFACE)
 target_compile_options(facexfer_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
-  -Wnon-virtual-dtor -Wcast-align -Wunused -Woverloaded-virtual -Wnull-dereference -Wno-missing-field-initializers
+  -Wnon-virtual-dtor -Wcast-align -Wunused -Woverloaded-virtual -Wno-missing-field-initializers
   $<$<BOOL:${FACEXFER_WERROR}>:-Werror>)
 
 find_package(Vulkan REQUIRED)
