@@ -1,0 +1,103 @@
+// CPU reference (the specification) of shaders/tv_smooth.comp: Gaussian-weighted Total
+// Variation smoothing of displacement fields (DESIGN §4, the paper's Eq. 8 paired with a data term).
+//
+// For one field d (#V x 3) with data d0 and fixed vertices F (the landmarks) it minimises
+//   E(d) = 1/2 sum_i |d_i - d0_i|^2 + lambda sum_i sum_{j in N(i)} w_ij phi(|d_i - d_j|),   d_f = d0_f on F
+// where N(i) holds the vertices 1..L rings from i, each once at its smallest ring distance l,
+// w_ij = exp(-l^2 / (2 sigma^2)), and phi is |x| made smooth below eps (Huber:
+// phi(x) = x for x >= eps, x^2/(2 eps) + eps/2 below), so that E is differentiable and
+// phi(x) - |x| <= eps/2. N is symmetric (j in N(i) iff i in N(j)), so each pair counts twice.
+//
+// The iteration (IRLS, Jacobi style, every vertex at once from the previous iterate, double
+// buffered):
+//   c_ij  = 2 lambda w_ij / max(|d_i - d_j|, eps)
+//   d_i' = (d0_i + sum_j c_ij d_j) / (1 + sum_j c_ij)        for i not fixed;  d_f' = d0_f.
+// (The factor 2 is the pair counted from both ends.) Why the energy cannot rise: with the
+// weights frozen at d, the quadratic Q(x) = 1/2|x - d0|^2 + lambda sum w |x_i - x_j|^2 /
+// (2 max(|d_i - d_j|, eps)) + const lies above E and touches it at d (the Huber majoriser);
+// the Jacobi step on Q's system M = I + L_c (D = its diagonal) lowers Q because
+// 2D - M = I + (signless Laplacian of c) is positive definite; so E(d') <= Q(d') <= Q(d) = E(d).
+// In float arithmetic the fall holds up to rounding.
+//
+// lambda and eps are given relative to each field's size: field s uses
+// lambda_s = lambda * m_s and eps_s = eps * m_s with m_s = max_i |d0_i| (its largest
+// displacement), so one setting suits a wink and a jaw opening, and target units do not matter.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "host/mesh/mesh.h"
+
+namespace facexfer::ref {
+
+struct TvSmoothOptions {
+  int levels = 2;            // L: neighbour rings 1..L
+  float sigma = 1.0f;        // Gaussian width over ring levels: w_1 = 0.61, w_2 = 0.14 at sigma 1
+  float lambda = 0.01f;      // strength, relative to each field's largest displacement (see above)
+  float eps = 1e-3f;         // Huber threshold, relative likewise (> 0)
+  int iterations = 20;       // used by callers that run a fixed count (host/transfer)
+  int max_neighbours = 64;   // cap on a vertex's list (see tv_neighbours)
+};
+
+// Checks the ranges above (levels >= 1, sigma > 0, lambda >= 0, eps > 0, iterations >= 0,
+// max_neighbours >= 1); messages name the option.
+Status validate_tv_options(const TvSmoothOptions& options);
+
+// Weighted neighbour lists in CSR form: vertex i's neighbours are items[offsets[i]..offsets[i+1])
+// with weights[...] = w_ij, in increasing (ring, vertex id).
+struct TvNeighbours {
+  std::vector<int32_t> offsets;  // #V + 1
+  std::vector<int32_t> items;
+  std::vector<float> weights;
+};
+
+// BFS from each vertex over mesh edges of F, to `levels` rings. The cap: a vertex keeps at most
+// max_neighbours entries, the nearest rings first (a ring that does not fit whole is cut in
+// increasing vertex id); then a pair is kept only when both ends kept it, which makes N
+// symmetric and keeps every list within the cap. Rings of a few dozen vertices (L <= 3 on a
+// regular mesh) are never cut at the default of 64; poles and huge fans are.
+TvNeighbours tv_neighbours(const MatrixX3i& F, int64_t num_vertices, const TvSmoothOptions& options);
+
+struct TvFieldParams {
+  float lambda;  // lambda_s (absolute, mesh units)
+  float eps;     // eps_s (absolute, > 0)
+};
+// lambda_s, eps_s per field (see above). A zero field gets lambda 0 and eps 1 (it stays zero).
+std::vector<TvFieldParams> tv_field_params(const std::vector<MatrixX3f>& d0, const TvSmoothOptions& options);
+
+// One iteration for every field: out = step(in). `fixed` has #V entries (non-zero: fixed).
+// Float arithmetic in the order of shaders/tv_smooth.comp. Preconditions: sizes agree.
+void tv_iterate(const TvNeighbours& nbrs, const std::vector<uint8_t>& fixed, const std::vector<TvFieldParams>& params,
+                const std::vector<MatrixX3f>& d0, const std::vector<MatrixX3f>& in, std::vector<MatrixX3f>& out);
+
+// Per-vertex energy terms 1/2|d_i - d0_i|^2 + lambda_s sum_j w_ij phi(|d_i - d_j|) in float
+// (as the shader computes them), summed per field in double: E(d) for each field.
+std::vector<double> tv_energy(const TvNeighbours& nbrs, const std::vector<TvFieldParams>& params,
+                              const std::vector<MatrixX3f>& d0, const std::vector<MatrixX3f>& d);
+
+// The CPU solver with the interface of kernels::TvSmoother: set up once, run many times.
+class TvSmoother {
+ public:
+  // `fixed`: vertex ids held at their data (the landmarks), each in [0, #V).
+  static Result<TvSmoother> create(const Mesh& mesh, const std::vector<int32_t>& fixed,
+                                   const TvSmoothOptions& options = {});
+  // The data d0 (each #V x 3); the iterate restarts from it.
+  Status set_fields(std::vector<MatrixX3f> d0);
+  void run(int iterations);
+  std::vector<double> energy() const { return tv_energy(nbrs_, params_, d0_, d_); }
+  const std::vector<MatrixX3f>& fields() const { return d_; }
+  const TvNeighbours& neighbours() const { return nbrs_; }
+  const std::vector<TvFieldParams>& params() const { return params_; }
+
+ private:
+  TvSmoother() = default;
+  TvSmoothOptions options_;
+  int64_t num_vertices_ = 0;
+  TvNeighbours nbrs_;
+  std::vector<uint8_t> fixed_;
+  std::vector<TvFieldParams> params_;
+  std::vector<MatrixX3f> d0_, d_, scratch_;
+};
+
+}  // namespace facexfer::ref

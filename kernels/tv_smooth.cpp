@@ -1,0 +1,121 @@
+#include "kernels/tv_smooth.h"
+
+#include "shaders/tv_smooth.spv.h"
+
+namespace facexfer::kernels {
+
+namespace {
+struct Push {
+  uint32_t num_vertices;
+  uint32_t num_fields;
+};
+constexpr uint32_t kBuffers = 8;
+}  // namespace
+
+Result<TvSmoother> TvSmoother::create(const vk::Device& device, const Mesh& mesh, const std::vector<int32_t>& fixed,
+                                      const ref::TvSmoothOptions& options) {
+  FX_RETURN_IF_ERROR(ref::validate_tv_options(options));
+  TvSmoother t;
+  t.device_ = &device;
+  t.options_ = options;
+  t.num_vertices_ = static_cast<uint32_t>(mesh.num_vertices());
+  std::vector<int32_t> flags(mesh.num_vertices(), 0);
+  for (int32_t v : fixed) {
+    if (v < 0 || v >= mesh.num_vertices())
+      return error("smoothing: fixed vertex " + std::to_string(v) + " outside the mesh's " +
+                   std::to_string(mesh.num_vertices()) + " vertices");
+    flags[v] = 1;
+  }
+  t.nbrs_ = ref::tv_neighbours(mesh.F, mesh.num_vertices(), options);
+  FX_ASSIGN_OR_RETURN(t.iterate_, vk::ComputePipeline::create(device, {"tv_smooth_iterate", spirv::tv_smooth, kBuffers,
+                                                                       sizeof(Push), {kLocalSize, 0}}));
+  FX_ASSIGN_OR_RETURN(t.energy_, vk::ComputePipeline::create(device, {"tv_smooth_energy", spirv::tv_smooth, kBuffers,
+                                                                      sizeof(Push), {kLocalSize, 1}}));
+  FX_ASSIGN_OR_RETURN(t.commands_, vk::Commands::create(device));
+  FX_ASSIGN_OR_RETURN(t.offsets_, device.create_buffer_from(std::span<const int32_t>(t.nbrs_.offsets)));
+  FX_ASSIGN_OR_RETURN(t.items_, device.create_buffer_from(std::span<const int32_t>(t.nbrs_.items)));
+  FX_ASSIGN_OR_RETURN(t.weights_, device.create_buffer_from(std::span<const float>(t.nbrs_.weights)));
+  FX_ASSIGN_OR_RETURN(t.fixed_, device.create_buffer_from(std::span<const int32_t>(flags)));
+  return t;
+}
+
+Status TvSmoother::set_fields(const std::vector<MatrixX3f>& d0) {
+  const uint64_t nv = num_vertices_;
+  for (size_t s = 0; s < d0.size(); ++s)
+    if (static_cast<uint64_t>(d0[s].rows()) != nv)
+      return error("smoothing: field " + std::to_string(s) + " has " + std::to_string(d0[s].rows()) +
+                   " rows, the mesh " + std::to_string(nv) + " vertices");
+  const uint64_t bytes = d0.size() * nv * 3 * sizeof(float);
+  const uint64_t range = device_->info().max_storage_buffer_range;
+  if (range != 0 && bytes > range)
+    return error("smoothing: " + std::to_string(d0.size()) + " fields of " + std::to_string(nv) + " vertices need " +
+                 std::to_string(bytes) + " bytes in one buffer, more than the device allows (" + std::to_string(range) +
+                 "); smooth them in smaller batches");
+  if (d0.size() > 65535) return error("smoothing: more than 65535 fields in one dispatch");
+  num_fields_ = static_cast<uint32_t>(d0.size());
+  params_ = ref::tv_field_params(d0, options_);
+  std::vector<float> packed(d0.size() * nv * 3), params(2 * d0.size());
+  for (size_t s = 0; s < d0.size(); ++s) {
+    std::copy_n(d0[s].data(), nv * 3, packed.begin() + s * nv * 3);
+    params[2 * s] = params_[s].lambda;
+    params[2 * s + 1] = params_[s].eps;
+  }
+  FX_ASSIGN_OR_RETURN(params_buf_, device_->create_buffer_from(std::span<const float>(params)));
+  FX_ASSIGN_OR_RETURN(d0_, device_->create_buffer_from(std::span<const float>(packed)));
+  FX_ASSIGN_OR_RETURN(da_, device_->create_buffer_from(std::span<const float>(packed)));
+  FX_ASSIGN_OR_RETURN(db_, device_->create_buffer(bytes));
+  FX_ASSIGN_OR_RETURN(terms_, device_->create_buffer(d0.size() * nv * sizeof(float)));
+  current_is_a_ = true;
+  return ok_status();
+}
+
+Status TvSmoother::run(int iterations) {
+  if (iterations <= 0 || num_fields_ == 0 || num_vertices_ == 0) return ok_status();
+  FX_RETURN_IF_ERROR(commands_->begin());
+  const uint32_t gx = vk::group_count(num_vertices_, kLocalSize);
+  for (int k = 0; k < iterations; ++k) {
+    const vk::Buffer* in = current_is_a_ ? &da_ : &db_;
+    vk::Buffer* out = current_is_a_ ? &db_ : &da_;
+    FX_RETURN_IF_ERROR(commands_->dispatch(*iterate_, {&offsets_, &items_, &weights_, &fixed_, &params_buf_, &d0_, in, out},
+                                           Push{num_vertices_, num_fields_}, gx, num_fields_));
+    current_is_a_ = !current_is_a_;
+  }
+  return commands_->submit_and_wait();
+}
+
+Result<std::vector<double>> TvSmoother::energy() {
+  std::vector<double> e(num_fields_, 0.0);
+  if (num_fields_ == 0 || num_vertices_ == 0) return e;
+  FX_RETURN_IF_ERROR(commands_->begin());
+  FX_RETURN_IF_ERROR(commands_->dispatch(*energy_,
+                                         {&offsets_, &items_, &weights_, &fixed_, &params_buf_, &d0_, &current(), &terms_},
+                                         Push{num_vertices_, num_fields_}, vk::group_count(num_vertices_, kLocalSize),
+                                         num_fields_));
+  FX_RETURN_IF_ERROR(commands_->submit_and_wait());
+  std::vector<float> terms(static_cast<size_t>(num_fields_) * num_vertices_);
+  FX_RETURN_IF_ERROR(device_->read_into(terms_, std::span<float>(terms)));
+  for (uint32_t s = 0; s < num_fields_; ++s)
+    for (uint32_t i = 0; i < num_vertices_; ++i) e[s] += terms[static_cast<size_t>(s) * num_vertices_ + i];
+  return e;
+}
+
+Result<std::vector<MatrixX3f>> TvSmoother::fields() const {
+  std::vector<float> packed(static_cast<size_t>(num_fields_) * num_vertices_ * 3);
+  if (!packed.empty()) FX_RETURN_IF_ERROR(device_->read_into(current(), std::span<float>(packed)));
+  std::vector<MatrixX3f> out(num_fields_);
+  for (uint32_t s = 0; s < num_fields_; ++s) {
+    out[s].resize(num_vertices_, 3);
+    std::copy_n(packed.begin() + static_cast<size_t>(s) * num_vertices_ * 3, num_vertices_ * 3, out[s].data());
+  }
+  return out;
+}
+
+Result<std::vector<MatrixX3f>> tv_smooth(const vk::Device& device, const Mesh& mesh, const std::vector<int32_t>& fixed,
+                                         const std::vector<MatrixX3f>& d0, const ref::TvSmoothOptions& options) {
+  FX_ASSIGN_OR_RETURN(TvSmoother s, TvSmoother::create(device, mesh, fixed, options));
+  FX_RETURN_IF_ERROR(s.set_fields(d0));
+  FX_RETURN_IF_ERROR(s.run(options.iterations));
+  return s.fields();
+}
+
+}  // namespace facexfer::kernels
