@@ -3,6 +3,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>  // cross products: used by nearly every stage
 #include <array>
 #include <cstdint>
 #include <string>
