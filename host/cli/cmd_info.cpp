@@ -1,0 +1,159 @@
+// facexfer info: what a mesh or rig file holds (sizes, bounds, morph targets, landmarks), as text
+// or JSON.
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "host/cli/cli.h"
+#include "host/io/rig.h"
+
+namespace facexfer::cli {
+namespace {
+
+constexpr const char* kName = "info";
+
+// 26719 -> "26,719": the counts are read by people next to the data README's.
+std::string grouped(int64_t n) {
+  std::string s = std::to_string(n < 0 ? -n : n), out;
+  for (size_t i = 0; i < s.size(); ++i) {
+    if (i > 0 && (s.size() - i) % 3 == 0) out += ',';
+    out += s[i];
+  }
+  return n < 0 ? "-" + out : out;
+}
+
+std::string fixed(double x, int digits = 4) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*g", digits + 2, x);
+  return buf;
+}
+
+struct ShapeStats {
+  int64_t moving = 0;      // vertices with a non-zero delta
+  double max_norm = 0.0;   // largest displacement, file units
+};
+
+ShapeStats shape_stats(const MatrixX3f& D) {
+  ShapeStats s;
+  for (Eigen::Index i = 0; i < D.rows(); ++i) {
+    const double n = D.row(i).cast<double>().norm();
+    if (n > 0) ++s.moving;
+    s.max_norm = std::max(s.max_norm, n);
+  }
+  return s;
+}
+
+int run_info(const Args& args) {
+  const Command& self = commands().at(kName);
+  if (args.positional().size() != 1)
+    return usage_error(self, "expected one FILE or FOLDER, got " + std::to_string(args.positional().size()));
+  const std::filesystem::path path = args.positional()[0];
+  io::LoadRigOptions options;
+  if (auto lm = args.get("landmarks")) options.landmarks = *lm;
+  io::RigSource source;
+  auto rig = io::load_rig(path, options, &source);
+  if (!rig.ok()) return fail(kName, rig.status());
+  const Mesh& m = rig->neutral;
+
+  int32_t ncomp = 0;
+  (void)connected_components(m, &ncomp);
+  std::map<int32_t, int64_t> by_size;  // polygon corner count -> polygons
+  for (int32_t s : m.polygon_sizes) ++by_size[s];
+  const Bounds b = bounds(m.V);
+  int64_t lm_vertices = 0;
+  for (const auto& p : rig->landmarks.points) lm_vertices += p.triangle < 0;
+
+  if (args.flag("json")) {
+    nlohmann::json j;
+    j["path"] = path.string();
+    j["source"] = io::rig_source_name(source);
+    j["vertices"] = m.num_vertices();
+    j["triangles"] = m.num_faces();
+    nlohmann::json sizes = nlohmann::json::object();
+    for (auto [s, n] : by_size) sizes[std::to_string(s)] = n;
+    j["polygons"] = {{"count", m.polygon_sizes.size()}, {"by_corners", sizes}};
+    j["components"] = ncomp;
+    j["bounds"] = {{"min", {b.min.x(), b.min.y(), b.min.z()}}, {"max", {b.max.x(), b.max.y(), b.max.z()}}};
+    j["uv"] = m.has_uv();
+    j["uv_count"] = m.has_uv() ? m.UV.rows() : 0;
+    j["colors"] = m.has_colors();
+    nlohmann::json groups = nlohmann::json::array();
+    for (const auto& g : m.groups) groups.push_back({{"name", g.name}, {"vertices", g.vertices.size()}});
+    j["groups"] = groups;
+    j["landmarks"] = {{"present", !rig->landmarks.empty()},
+                      {"count", rig->landmarks.points.size()},
+                      {"vertices", lm_vertices},
+                      {"surface_points", static_cast<int64_t>(rig->landmarks.points.size()) - lm_vertices}};
+    nlohmann::json targets = nlohmann::json::array();
+    for (size_t k = 0; k < rig->num_shapes(); ++k) {
+      const ShapeStats s = shape_stats(rig->deltas[k]);
+      targets.push_back({{"name", rig->names[k]}, {"moving_vertices", s.moving}, {"max_displacement", s.max_norm}});
+    }
+    j["morph_targets"] = targets;
+    std::cout << j.dump(2) << "\n";
+    return kExitOk;
+  }
+
+  auto row = [](const char* key) -> std::ostream& {
+    std::cout << "  " << key;
+    for (size_t i = std::string(key).size(); i < 16; ++i) std::cout << ' ';
+    return std::cout;
+  };
+  std::cout << path.string() << " (" << io::rig_source_name(source) << ")\n";
+  row("vertices") << grouped(m.num_vertices()) << "\n";
+  row("triangles") << grouped(m.num_faces()) << "\n";
+  row("polygons") << grouped(static_cast<int64_t>(m.polygon_sizes.size()));
+  if (!by_size.empty()) {
+    std::cout << " (";
+    bool first = true;
+    for (auto [s, n] : by_size) {
+      std::cout << (first ? "" : ", ") << grouped(n) << " "
+                << (s == 3 ? "triangles" : s == 4 ? "quads" : std::to_string(s) + "-gons");
+      first = false;
+    }
+    std::cout << ")";
+  }
+  std::cout << "\n";
+  row("components") << ncomp << "\n";
+  row("bounds") << "min (" << fixed(b.min.x()) << ", " << fixed(b.min.y()) << ", " << fixed(b.min.z()) << ")  max ("
+                << fixed(b.max.x()) << ", " << fixed(b.max.y()) << ", " << fixed(b.max.z()) << ")  size ("
+                << fixed(b.max.x() - b.min.x()) << " x " << fixed(b.max.y() - b.min.y()) << " x "
+                << fixed(b.max.z() - b.min.z()) << ")\n";
+  row("UVs") << (m.has_uv() ? "yes (" + grouped(m.UV.rows()) + " texture coordinates)" : std::string("no")) << "\n";
+  row("vertex colours") << (m.has_colors() ? "yes" : "no") << "\n";
+  row("groups") << (m.groups.empty() ? std::string("none") : std::to_string(m.groups.size())) << "\n";
+  for (const auto& g : m.groups) std::cout << "      " << g.name << " (" << grouped(static_cast<int64_t>(g.vertices.size())) << " vertices)\n";
+  if (rig->landmarks.empty())
+    row("landmarks") << "no\n";
+  else
+    row("landmarks") << "yes, " << rig->landmarks.points.size() << " (" << lm_vertices << " vertices, "
+                     << rig->landmarks.points.size() - static_cast<size_t>(lm_vertices) << " surface points)\n";
+  row("morph targets") << rig->num_shapes() << (rig->num_shapes() ? "  (name: vertices moved, largest displacement)" : "") << "\n";
+  for (size_t k = 0; k < rig->num_shapes(); ++k) {
+    const ShapeStats s = shape_stats(rig->deltas[k]);
+    std::cout << "    " << (k < 10 ? " " : "") << k << "  " << rig->names[k] << ": " << grouped(s.moving) << ", "
+              << fixed(s.max_norm) << "\n";
+  }
+  return kExitOk;
+}
+
+const Register reg({kName, "show what a mesh or rig holds (sizes, bounds, morph targets, landmarks)",
+                    "usage: facexfer info FILE|FOLDER [--json] [--landmarks FILE]\n\n"
+                    "Loads a mesh or rig the way every other command does and describes it: vertices,\n"
+                    "triangles, the polygons they came from, connected components, bounds (file units),\n"
+                    "UVs, vertex colours, OBJ groups, landmarks, and each morph target with the number of\n"
+                    "vertices it moves and its largest displacement.\n\n"
+                    "FILE|FOLDER is one of:\n"
+                    "  face.glb / face.gltf   the first mesh's first primitive and its morph targets\n"
+                    "  face.obj               a mesh without morph targets\n"
+                    "  FOLDER                 OBJs of one topology: an ICT FaceKit folder, a Jeeliz folder\n"
+                    "                         (base.obj + morph_N.obj), or neutral.obj + expressions\n"
+                    "Landmarks come from --landmarks, else a sidecar (face.landmarks.json next to a file,\n"
+                    "landmarks.json in a folder), else the file itself.\n\n"
+                    "  --json             machine-readable output on stdout\n"
+                    "  --landmarks FILE   read the 68 landmarks from FILE (JSON, see io/landmarks_json.h)\n\n"
+                    "example: facexfer info ../shared/data/ict-facekit\n",
+                    {"json"}, {"landmarks"}, run_info});
+
+}  // namespace
+}  // namespace facexfer::cli

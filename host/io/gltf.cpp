@@ -1,0 +1,707 @@
+#include "host/io/gltf.h"
+
+#include <tiny_gltf.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <numeric>
+#include <set>
+#include <sstream>
+
+#include "cpu_reference/vertex_normals.h"
+#include "host/io/file_util.h"
+#include "host/io/internal/json_landmarks.h"
+
+namespace facexfer::io {
+
+namespace {
+
+constexpr const char* kVertexAttribute = "_FACEXFER_VERTEX";
+
+// ---------------------------------------------------------------------------------------------
+// Writing
+
+// Unit normals for glTF: the CPU reference's area-weighted normals, with +Z where a vertex has
+// no area around it (isolated, or only degenerate triangles), because glTF requires unit length.
+MatrixX3f unit_vertex_normals(const MatrixX3f& V, const MatrixX3i& F) {
+  MatrixX3f N = ref::vertex_normals(V, F);
+  for (Eigen::Index i = 0; i < N.rows(); ++i) {
+    const float len = N.row(i).norm();
+    if (!(len > 0.5f && len < 1.5f)) N.row(i) = Eigen::RowVector3f(0, 0, 1);
+  }
+  return N;
+}
+
+// glTF has one UV per vertex, OBJ one per corner: a vertex whose corners use different UVs (a
+// seam) becomes one glTF vertex per distinct UV. The first UV seen keeps the vertex's own index,
+// the others are appended after #V, so indices below #V mean the same in both worlds.
+struct GltfVertices {
+  std::vector<int32_t> source;  // glTF vertex -> mesh vertex (#V + seam copies)
+  MatrixX3i F;                  // triangles over glTF vertices
+  std::vector<float> uv;        // 2 per glTF vertex in glTF convention (v down), if the mesh has UVs
+};
+
+GltfVertices split_uv_seams(const Mesh& m) {
+  GltfVertices g;
+  const auto nv = static_cast<int32_t>(m.V.rows());
+  g.source.resize(static_cast<size_t>(nv));
+  std::iota(g.source.begin(), g.source.end(), 0);
+  g.F = m.F;
+  if (!m.has_uv()) return g;
+  g.uv.assign(static_cast<size_t>(nv) * 2, 0.0f);
+  struct Entry {
+    float u, v;
+    int32_t gltf_vertex, next;
+  };
+  std::vector<int32_t> head(static_cast<size_t>(nv), -1);  // per vertex, a list of its distinct UVs
+  std::vector<Entry> entries;
+  entries.reserve(static_cast<size_t>(nv) + static_cast<size_t>(nv) / 8);
+  for (Eigen::Index t = 0; t < m.F.rows(); ++t)
+    for (int c = 0; c < 3; ++c) {
+      const int32_t v = m.F(t, c);
+      const float u = m.UV(m.FUV(t, c), 0), w = 1.0f - m.UV(m.FUV(t, c), 1);
+      int32_t found = -1;
+      for (int32_t k = head[static_cast<size_t>(v)]; k >= 0; k = entries[static_cast<size_t>(k)].next)
+        if (entries[static_cast<size_t>(k)].u == u && entries[static_cast<size_t>(k)].v == w) {
+          found = entries[static_cast<size_t>(k)].gltf_vertex;
+          break;
+        }
+      if (found < 0) {
+        if (head[static_cast<size_t>(v)] < 0) {
+          found = v;
+          g.uv[2 * static_cast<size_t>(v)] = u;
+          g.uv[2 * static_cast<size_t>(v) + 1] = w;
+        } else {
+          found = static_cast<int32_t>(g.source.size());
+          g.source.push_back(v);
+          g.uv.push_back(u);
+          g.uv.push_back(w);
+        }
+        entries.push_back({u, w, found, head[static_cast<size_t>(v)]});
+        head[static_cast<size_t>(v)] = static_cast<int32_t>(entries.size() - 1);
+      }
+      g.F(t, c) = found;
+    }
+  return g;
+}
+
+class ModelBuilder {
+ public:
+  explicit ModelBuilder(tinygltf::Model& m) : m_(m) { m_.buffers.resize(1); }
+
+  // Appends bytes as a new bufferView (4-byte aligned, as accessors of floats and uint32 need).
+  int view(const void* data, size_t bytes, int target) {
+    auto& buf = m_.buffers[0].data;
+    while (buf.size() % 4) buf.push_back(0);
+    tinygltf::BufferView v;
+    v.buffer = 0;
+    v.byteOffset = buf.size();
+    v.byteLength = bytes;
+    v.target = target;
+    const auto* p = static_cast<const unsigned char*>(data);
+    buf.insert(buf.end(), p, p + bytes);
+    m_.bufferViews.push_back(v);
+    return static_cast<int>(m_.bufferViews.size() - 1);
+  }
+
+  int accessor(int view, int component_type, int type, size_t count, std::vector<double> min = {},
+               std::vector<double> max = {}) {
+    tinygltf::Accessor a;
+    a.bufferView = view;
+    a.componentType = component_type;
+    a.type = type;
+    a.count = count;
+    a.minValues = std::move(min);
+    a.maxValues = std::move(max);
+    m_.accessors.push_back(std::move(a));
+    return static_cast<int>(m_.accessors.size() - 1);
+  }
+
+  tinygltf::Accessor& get(int accessor) { return m_.accessors[static_cast<size_t>(accessor)]; }
+
+ private:
+  tinygltf::Model& m_;
+};
+
+void min_max3(const std::vector<float>& xyz, std::vector<double>& mn, std::vector<double>& mx) {
+  mn.assign(3, std::numeric_limits<double>::infinity());
+  mx.assign(3, -std::numeric_limits<double>::infinity());
+  for (size_t i = 0; i < xyz.size(); ++i) {
+    mn[i % 3] = std::min(mn[i % 3], double{xyz[i]});
+    mx[i % 3] = std::max(mx[i % 3], double{xyz[i]});
+  }
+}
+
+tinygltf::Value to_value(const nlohmann::json& j) {
+  switch (j.type()) {
+    case nlohmann::json::value_t::boolean:
+      return tinygltf::Value(j.get<bool>());
+    case nlohmann::json::value_t::number_integer:
+    case nlohmann::json::value_t::number_unsigned: {
+      const int64_t x = j.get<int64_t>();
+      if (x >= std::numeric_limits<int>::min() && x <= std::numeric_limits<int>::max())
+        return tinygltf::Value(static_cast<int>(x));
+      return tinygltf::Value(static_cast<double>(x));
+    }
+    case nlohmann::json::value_t::number_float:
+      return tinygltf::Value(j.get<double>());
+    case nlohmann::json::value_t::string:
+      return tinygltf::Value(j.get<std::string>());
+    case nlohmann::json::value_t::array: {
+      tinygltf::Value::Array a;
+      a.reserve(j.size());
+      for (const auto& e : j) a.push_back(to_value(e));
+      return tinygltf::Value(std::move(a));
+    }
+    case nlohmann::json::value_t::object: {
+      tinygltf::Value::Object o;
+      for (const auto& [k, v] : j.items()) o.emplace(k, to_value(v));
+      return tinygltf::Value(std::move(o));
+    }
+    default:
+      return tinygltf::Value();
+  }
+}
+
+nlohmann::json from_value(const tinygltf::Value& v) {
+  switch (v.Type()) {
+    case tinygltf::BOOL_TYPE:
+      return v.Get<bool>();
+    case tinygltf::INT_TYPE:
+      return v.Get<int>();
+    case tinygltf::REAL_TYPE:
+      return v.Get<double>();
+    case tinygltf::STRING_TYPE:
+      return v.Get<std::string>();
+    case tinygltf::ARRAY_TYPE: {
+      nlohmann::json a = nlohmann::json::array();
+      for (size_t i = 0; i < v.ArrayLen(); ++i) a.push_back(from_value(v.Get(static_cast<int>(i))));
+      return a;
+    }
+    case tinygltf::OBJECT_TYPE: {
+      nlohmann::json o = nlohmann::json::object();
+      for (const auto& k : v.Keys()) o[k] = from_value(v.Get(k));
+      return o;
+    }
+    default:
+      return nullptr;
+  }
+}
+
+// Run-length polygon sizes [size, count, size, count, ...]; empty for an all-triangle mesh.
+nlohmann::json polygon_runs(const Mesh& m) {
+  nlohmann::json runs = nlohmann::json::array();
+  int64_t covered = 0;
+  for (int32_t s : m.polygon_sizes) covered += s - 2;
+  const bool consistent = static_cast<int64_t>(m.face_polygon.size()) == m.F.rows() && covered == m.F.rows();
+  if (!consistent || std::all_of(m.polygon_sizes.begin(), m.polygon_sizes.end(), [](int32_t s) { return s == 3; }))
+    return runs;
+  for (size_t p = 0; p < m.polygon_sizes.size();) {
+    size_t q = p;
+    while (q < m.polygon_sizes.size() && m.polygon_sizes[q] == m.polygon_sizes[p]) ++q;
+    runs.push_back(m.polygon_sizes[p]);
+    runs.push_back(q - p);
+    p = q;
+  }
+  return runs;
+}
+
+}  // namespace
+
+Result<std::string> encode_gltf(const Rig& rig, bool binary, const std::string& name, const GltfWriteOptions& options,
+                                GltfWriteStats* stats) {
+  FX_RETURN_IF_ERROR(validate_rig(rig, name));
+  const Mesh& m = rig.neutral;
+  const GltfVertices gv = split_uv_seams(m);
+  const size_t ng = gv.source.size();
+
+  tinygltf::Model model;
+  model.asset.version = "2.0";
+  model.asset.generator = "facexfer";
+  ModelBuilder b(model);
+  tinygltf::Primitive prim;
+  prim.mode = TINYGLTF_MODE_TRIANGLES;
+
+  auto gather3 = [&](const MatrixX3f& X) {  // per glTF vertex, from its mesh vertex
+    std::vector<float> out(ng * 3);
+    for (size_t i = 0; i < ng; ++i)
+      for (int c = 0; c < 3; ++c) out[3 * i + static_cast<size_t>(c)] = X(gv.source[i], c);
+    return out;
+  };
+
+  // Indices: uint16 when every index fits below 65535 (65535 itself is the primitive-restart
+  // value that glTF forbids in a triangle list).
+  const size_t ni = static_cast<size_t>(gv.F.rows()) * 3;
+  if (ng < 65535) {
+    std::vector<uint16_t> idx(ni);
+    for (size_t i = 0; i < ni; ++i) idx[i] = static_cast<uint16_t>(gv.F.data()[i]);
+    prim.indices = b.accessor(b.view(idx.data(), idx.size() * 2, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
+                              TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_SCALAR, ni);
+  } else {
+    std::vector<uint32_t> idx(gv.F.data(), gv.F.data() + ni);
+    prim.indices = b.accessor(b.view(idx.data(), idx.size() * 4, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
+                              TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, ni);
+  }
+
+  {
+    std::vector<float> pos = gather3(m.V);
+    std::vector<double> mn, mx;
+    min_max3(pos, mn, mx);  // required for POSITION (bounding volumes, culling)
+    prim.attributes["POSITION"] = b.accessor(b.view(pos.data(), pos.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
+                                             TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, ng, mn, mx);
+  }
+  if (m.F.rows() > 0) {
+    std::vector<float> nrm = gather3(unit_vertex_normals(m.V, m.F));
+    prim.attributes["NORMAL"] = b.accessor(b.view(nrm.data(), nrm.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
+                                           TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, ng);
+  }
+  if (!gv.uv.empty())
+    prim.attributes["TEXCOORD_0"] = b.accessor(b.view(gv.uv.data(), gv.uv.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
+                                               TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC2, ng);
+  if (m.has_colors()) {
+    std::vector<float> col = gather3(m.C);
+    prim.attributes["COLOR_0"] = b.accessor(b.view(col.data(), col.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
+                                            TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, ng);
+  }
+  if (ng > static_cast<size_t>(m.V.rows())) {
+    std::vector<uint32_t> src(gv.source.begin(), gv.source.end());
+    prim.attributes[kVertexAttribute] = b.accessor(b.view(src.data(), src.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
+                                                   TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, ng);
+  }
+
+  int sparse_targets = 0;
+  for (size_t k = 0; k < rig.deltas.size(); ++k) {
+    std::vector<float> d = gather3(rig.deltas[k]);
+    std::vector<uint32_t> moving;
+    for (size_t i = 0; i < ng; ++i)
+      if (d[3 * i] != 0.0f || d[3 * i + 1] != 0.0f || d[3 * i + 2] != 0.0f) moving.push_back(static_cast<uint32_t>(i));
+    std::vector<double> mn, mx;
+    min_max3(d, mn, mx);  // over all #V values, zeros of a sparse accessor included
+    // glTF needs at least one sparse entry; an all-zero target lists vertex 0 with a zero delta.
+    if (moving.empty()) moving.push_back(0);
+    const size_t index_bytes = ng <= 256 ? 1 : ng <= 65536 ? 2 : 4;
+    const size_t sparse_bytes = (moving.size() * index_bytes + 3) / 4 * 4 + moving.size() * 12;
+    const size_t dense_bytes = ng * 12;
+    tinygltf::Accessor* a;
+    if (options.allow_sparse && sparse_bytes < dense_bytes) {
+      std::vector<unsigned char> idx(moving.size() * index_bytes);
+      std::vector<float> val(moving.size() * 3);
+      for (size_t j = 0; j < moving.size(); ++j) {
+        const uint32_t i = moving[j];
+        if (index_bytes == 1) idx[j] = static_cast<unsigned char>(i);
+        if (index_bytes == 2) {
+          const auto x = static_cast<uint16_t>(i);
+          std::memcpy(&idx[2 * j], &x, 2);
+        }
+        if (index_bytes == 4) std::memcpy(&idx[4 * j], &i, 4);
+        for (int c = 0; c < 3; ++c) val[3 * j + static_cast<size_t>(c)] = d[3 * i + static_cast<size_t>(c)];
+      }
+      const int iv = b.view(idx.data(), idx.size(), 0);  // sparse views have no target
+      const int vv = b.view(val.data(), val.size() * 4, 0);
+      const int acc = b.accessor(-1, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, ng, mn, mx);
+      a = &b.get(acc);
+      a->sparse.isSparse = true;
+      a->sparse.count = static_cast<int>(moving.size());
+      a->sparse.indices.bufferView = iv;
+      a->sparse.indices.byteOffset = 0;
+      a->sparse.indices.componentType = index_bytes == 1   ? TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE
+                                        : index_bytes == 2 ? TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT
+                                                           : TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
+      a->sparse.values.bufferView = vv;
+      a->sparse.values.byteOffset = 0;
+      ++sparse_targets;
+      prim.targets.push_back({{"POSITION", acc}});
+    } else {
+      const int acc = b.accessor(b.view(d.data(), d.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
+                                 TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, ng, mn, mx);
+      prim.targets.push_back({{"POSITION", acc}});
+    }
+  }
+
+  tinygltf::Mesh mesh;
+  mesh.name = "face";
+  mesh.primitives.push_back(std::move(prim));
+  nlohmann::json extras = nlohmann::json::object();
+  if (!rig.names.empty()) extras["targetNames"] = rig.names;
+  nlohmann::json ours = {{"version", 1}};
+  if (!rig.landmarks.empty()) ours["landmarks"] = internal::landmarks_to_json(rig.landmarks);
+  if (nlohmann::json runs = polygon_runs(m); !runs.empty()) ours["polygons"] = runs;
+  if (ng > static_cast<size_t>(m.V.rows())) ours["vertexAttribute"] = kVertexAttribute;
+  extras["facexfer"] = ours;
+  mesh.extras = to_value(extras);
+  model.meshes.push_back(std::move(mesh));
+
+  tinygltf::Node node;
+  node.mesh = 0;
+  node.name = "face";
+  model.nodes.push_back(std::move(node));
+  tinygltf::Scene scene;
+  scene.nodes = {0};
+  model.scenes.push_back(std::move(scene));
+  model.defaultScene = 0;
+
+  std::ostringstream out;
+  tinygltf::TinyGLTF writer;
+  if (!writer.WriteGltfSceneToStream(&model, out, /*prettyPrint=*/!binary, binary) || !out)
+    return error(name + ": the glTF writer failed");
+  std::string bytes = std::move(out).str();
+  if (stats) {
+    stats->gltf_vertices = static_cast<int64_t>(ng);
+    stats->sparse_targets = sparse_targets;
+    stats->dense_targets = static_cast<int>(rig.deltas.size()) - sparse_targets;
+    stats->bytes = static_cast<int64_t>(bytes.size());
+  }
+  return bytes;
+}
+
+Status write_gltf(const Rig& rig, const std::filesystem::path& path, const GltfWriteOptions& options,
+                  GltfWriteStats* stats) {
+  const std::string ext = lower_extension(path);
+  if (ext != ".glb" && ext != ".gltf")
+    return error(path.string() + ": a glTF file must end in .glb (binary) or .gltf (JSON), not '" + ext + "'");
+  FX_ASSIGN_OR_RETURN(std::string bytes, encode_gltf(rig, ext == ".glb", path.string(), options, stats));
+  return write_file_atomically(path, bytes);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading
+
+namespace {
+
+// Texture images are not part of a rig: keep the bytes undecoded, never fail on them.
+bool skip_image(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*) {
+  return true;
+}
+
+// One component as a double; integer components are normalised as glTF §3.11 says when the
+// accessor is `normalized` (KHR_mesh_quantization files use that for positions and deltas).
+double read_component(const unsigned char* p, int type, bool normalized) {
+  switch (type) {
+    case TINYGLTF_COMPONENT_TYPE_BYTE: {
+      int8_t x;
+      std::memcpy(&x, p, 1);
+      return normalized ? std::max(x / 127.0, -1.0) : x;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: {
+      uint8_t x;
+      std::memcpy(&x, p, 1);
+      return normalized ? x / 255.0 : x;
+    }
+    case TINYGLTF_COMPONENT_TYPE_SHORT: {
+      int16_t x;
+      std::memcpy(&x, p, 2);
+      return normalized ? std::max(x / 32767.0, -1.0) : x;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+      uint16_t x;
+      std::memcpy(&x, p, 2);
+      return normalized ? x / 65535.0 : x;
+    }
+    case TINYGLTF_COMPONENT_TYPE_INT: {
+      int32_t x;
+      std::memcpy(&x, p, 4);
+      return x;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
+      uint32_t x;
+      std::memcpy(&x, p, 4);
+      return x;
+    }
+    case TINYGLTF_COMPONENT_TYPE_FLOAT: {
+      float x;
+      std::memcpy(&x, p, 4);
+      return x;
+    }
+    case TINYGLTF_COMPONENT_TYPE_DOUBLE: {
+      double x;
+      std::memcpy(&x, p, 8);
+      return x;
+    }
+    default:
+      return 0.0;
+  }
+}
+
+// Byte range [offset, offset + bytes) of a bufferView must lie inside the view and its buffer.
+Status view_range(const tinygltf::Model& model, int view_index, size_t offset, size_t bytes, const std::string& what,
+                  const unsigned char*& data) {
+  if (view_index < 0 || static_cast<size_t>(view_index) >= model.bufferViews.size())
+    return error(what + ": bufferView " + std::to_string(view_index) + " does not exist");
+  const tinygltf::BufferView& v = model.bufferViews[static_cast<size_t>(view_index)];
+  if (v.buffer < 0 || static_cast<size_t>(v.buffer) >= model.buffers.size())
+    return error(what + ": buffer " + std::to_string(v.buffer) + " does not exist");
+  const auto& buf = model.buffers[static_cast<size_t>(v.buffer)].data;
+  if (v.byteOffset + v.byteLength > buf.size() || offset + bytes > v.byteLength)
+    return error(what + ": the data reaches past the end of its buffer (is the file truncated?)");
+  data = buf.data() + v.byteOffset + offset;
+  return ok_status();
+}
+
+// Reads accessor `index` as `want` components per element (an accessor with more components,
+// e.g. a VEC4 colour, is read as its first `want` when `allow_more`), sparse substitution
+// included. `what` names the file and the attribute in messages.
+Status read_accessor(const tinygltf::Model& model, int index, int want, bool allow_more, std::vector<double>& out,
+                     const std::string& what) {
+  if (index < 0 || static_cast<size_t>(index) >= model.accessors.size())
+    return error(what + ": accessor " + std::to_string(index) + " does not exist");
+  const tinygltf::Accessor& a = model.accessors[static_cast<size_t>(index)];
+  const int comps = tinygltf::GetNumComponentsInType(static_cast<uint32_t>(a.type));
+  const int csize = tinygltf::GetComponentSizeInBytes(static_cast<uint32_t>(a.componentType));
+  if (comps <= 0 || csize <= 0) return error(what + ": accessor " + std::to_string(index) + " has an invalid type");
+  if (comps != want && !(allow_more && comps > want))
+    return error(what + ": accessor " + std::to_string(index) + " has " + std::to_string(comps) +
+                 " components per element, expected " + std::to_string(want));
+  const size_t n = a.count, elem = static_cast<size_t>(comps) * static_cast<size_t>(csize);
+  out.assign(n * static_cast<size_t>(want), 0.0);  // no bufferView: zeros (glTF §3.6.2.3)
+  if (a.bufferView >= 0 && n > 0) {
+    if (static_cast<size_t>(a.bufferView) >= model.bufferViews.size())
+      return error(what + ": bufferView " + std::to_string(a.bufferView) + " does not exist");
+    const int stride = a.ByteStride(model.bufferViews[static_cast<size_t>(a.bufferView)]);
+    if (stride <= 0) return error(what + ": accessor " + std::to_string(index) + " has an invalid byteStride");
+    const unsigned char* p = nullptr;
+    FX_RETURN_IF_ERROR(view_range(model, a.bufferView, a.byteOffset, (n - 1) * static_cast<size_t>(stride) + elem,
+                                  what, p));
+    for (size_t i = 0; i < n; ++i)
+      for (int c = 0; c < want; ++c)
+        out[i * static_cast<size_t>(want) + static_cast<size_t>(c)] =
+            read_component(p + i * static_cast<size_t>(stride) + static_cast<size_t>(c * csize), a.componentType,
+                           a.normalized);
+  }
+  if (a.sparse.isSparse) {
+    const auto k = static_cast<size_t>(std::max(a.sparse.count, 0));
+    const int isize = tinygltf::GetComponentSizeInBytes(static_cast<uint32_t>(a.sparse.indices.componentType));
+    if (isize <= 0 || a.sparse.indices.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT)
+      return error(what + ": sparse accessor " + std::to_string(index) + " has invalid index type");
+    const unsigned char* ip = nullptr;
+    const unsigned char* vp = nullptr;
+    FX_RETURN_IF_ERROR(view_range(model, a.sparse.indices.bufferView, static_cast<size_t>(a.sparse.indices.byteOffset),
+                                  k * static_cast<size_t>(isize), what, ip));
+    FX_RETURN_IF_ERROR(view_range(model, a.sparse.values.bufferView, static_cast<size_t>(a.sparse.values.byteOffset),
+                                  k * elem, what, vp));
+    for (size_t j = 0; j < k; ++j) {
+      const double di = read_component(ip + j * static_cast<size_t>(isize), a.sparse.indices.componentType, false);
+      if (di < 0 || di >= static_cast<double>(n))
+        return error(what + ": sparse accessor " + std::to_string(index) + " names element " +
+                     std::to_string(static_cast<int64_t>(di)) + " of " + std::to_string(n));
+      const auto i = static_cast<size_t>(di);
+      for (int c = 0; c < want; ++c)
+        out[i * static_cast<size_t>(want) + static_cast<size_t>(c)] =
+            read_component(vp + j * elem + static_cast<size_t>(c * csize), a.componentType, a.normalized);
+    }
+  }
+  return ok_status();
+}
+
+bool is_unsigned_index_type(int t) {
+  return t == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE || t == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT ||
+         t == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
+}
+
+std::string trim(std::string s) {
+  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
+  for (char& c : s)
+    if (c == '\n') c = ';';
+  return s;
+}
+
+}  // namespace
+
+Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const std::filesystem::path& base_dir) {
+  const bool binary = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
+  if (bytes.size() > std::numeric_limits<unsigned int>::max()) return error(name + ": file too large for glTF (4 GiB)");
+  tinygltf::TinyGLTF loader;
+  loader.SetImageLoader(&skip_image, nullptr);
+  tinygltf::Model model;
+  std::string err, warn;
+  const bool ok = binary ? loader.LoadBinaryFromMemory(&model, &err, &warn,
+                                                       reinterpret_cast<const unsigned char*>(bytes.data()),
+                                                       static_cast<unsigned int>(bytes.size()), base_dir.string())
+                         : loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(),
+                                                      static_cast<unsigned int>(bytes.size()), base_dir.string());
+  if (!ok)
+    return error(name + ": not a valid " + (binary ? "GLB" : "glTF") + " file: " +
+                 (err.empty() ? std::string("unknown reason") : trim(err)));
+  if (model.meshes.empty()) return error(name + ": the file contains no mesh");
+  const tinygltf::Mesh& gm = model.meshes[0];
+  if (gm.primitives.empty()) return error(name + ": mesh 0 has no primitives");
+  const tinygltf::Primitive& prim = gm.primitives[0];
+  const std::string where = name + ": mesh 0, primitive 0";
+
+  auto attr = [&](const char* key) {
+    auto it = prim.attributes.find(key);
+    return it == prim.attributes.end() ? -1 : it->second;
+  };
+  if (attr("POSITION") < 0) return error(where + " has no POSITION attribute");
+  std::vector<double> P;
+  FX_RETURN_IF_ERROR(read_accessor(model, attr("POSITION"), 3, false, P, where + " POSITION"));
+  const size_t ng = P.size() / 3;
+  if (ng == 0) return error(where + ": empty mesh (no vertices)");
+  if (ng > static_cast<size_t>(std::numeric_limits<int32_t>::max())) return error(where + ": too many vertices");
+
+  // Indices, then triangles by mode (glTF §3.7.2.1).
+  std::vector<uint32_t> idx;
+  if (prim.indices >= 0) {
+    if (static_cast<size_t>(prim.indices) >= model.accessors.size() ||
+        !is_unsigned_index_type(model.accessors[static_cast<size_t>(prim.indices)].componentType))
+      return error(where + ": the indices accessor must hold unsigned integers");
+    std::vector<double> tmp;
+    FX_RETURN_IF_ERROR(read_accessor(model, prim.indices, 1, false, tmp, where + " indices"));
+    idx.assign(tmp.begin(), tmp.end());
+  } else {
+    idx.resize(ng);  // non-indexed: vertices 0, 1, 2, ... in order
+    std::iota(idx.begin(), idx.end(), 0u);
+  }
+  for (size_t i = 0; i < idx.size(); ++i)
+    if (idx[i] >= ng)
+      return error(where + ": index " + std::to_string(i) + " refers to vertex " + std::to_string(idx[i]) +
+                   ", out of range [0, " + std::to_string(ng) + ")");
+  std::vector<int32_t> tri;
+  const int mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
+  if (mode == TINYGLTF_MODE_TRIANGLES) {
+    if (idx.size() % 3) return error(where + ": " + std::to_string(idx.size()) + " indices is not a whole number of triangles");
+    tri.assign(idx.begin(), idx.end());
+  } else if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+    for (size_t i = 0; i + 2 < idx.size(); ++i)
+      tri.insert(tri.end(), {static_cast<int32_t>(idx[i]), static_cast<int32_t>(idx[i + 1 + i % 2]),
+                             static_cast<int32_t>(idx[i + 2 - i % 2])});
+  } else if (mode == TINYGLTF_MODE_TRIANGLE_FAN) {
+    for (size_t i = 0; i + 2 < idx.size(); ++i)
+      tri.insert(tri.end(), {static_cast<int32_t>(idx[i + 1]), static_cast<int32_t>(idx[i + 2]),
+                             static_cast<int32_t>(idx[0])});
+  } else {
+    return error(where + " has mode " + std::to_string(mode) + " (points or lines), not triangles");
+  }
+  const auto nf = static_cast<Eigen::Index>(tri.size() / 3);
+
+  // Our seam map: glTF vertex -> mesh vertex. Without it every glTF vertex is a mesh vertex.
+  std::vector<int32_t> src(ng);
+  std::iota(src.begin(), src.end(), 0);
+  int32_t nv = static_cast<int32_t>(ng);
+  if (attr(kVertexAttribute) >= 0) {
+    std::vector<double> tmp;
+    FX_RETURN_IF_ERROR(read_accessor(model, attr(kVertexAttribute), 1, false, tmp, where + " " + kVertexAttribute));
+    if (tmp.size() != ng) return error(where + ": " + kVertexAttribute + " does not have one entry per vertex");
+    std::vector<char> seen(ng, 0);
+    nv = 0;
+    for (size_t i = 0; i < ng; ++i) {
+      if (!(tmp[i] >= 0 && tmp[i] < static_cast<double>(ng)))
+        return error(where + ": " + kVertexAttribute + "[" + std::to_string(i) + "] is out of range");
+      src[i] = static_cast<int32_t>(tmp[i]);
+      seen[static_cast<size_t>(src[i])] = 1;
+      nv = std::max(nv, src[i] + 1);
+    }
+    for (int32_t v = 0; v < nv; ++v)
+      if (!seen[static_cast<size_t>(v)])
+        return error(where + ": " + kVertexAttribute + " never names vertex " + std::to_string(v));
+  }
+  // First glTF vertex of each mesh vertex (seam copies carry the same position and deltas).
+  std::vector<int32_t> first(static_cast<size_t>(nv), -1);
+  for (size_t i = 0; i < ng; ++i)
+    if (first[static_cast<size_t>(src[i])] < 0) first[static_cast<size_t>(src[i])] = static_cast<int32_t>(i);
+  auto merge3 = [&](const std::vector<double>& X) {
+    MatrixX3f out(nv, 3);
+    for (int32_t v = 0; v < nv; ++v)
+      for (int c = 0; c < 3; ++c) out(v, c) = static_cast<float>(X[3 * static_cast<size_t>(first[static_cast<size_t>(v)]) + static_cast<size_t>(c)]);
+    return out;
+  };
+
+  Rig rig;
+  Mesh& m = rig.neutral;
+  m.V = merge3(P);
+  m.F.resize(nf, 3);
+  for (Eigen::Index t = 0; t < nf; ++t)
+    for (int c = 0; c < 3; ++c) m.F(t, c) = src[static_cast<size_t>(tri[static_cast<size_t>(3 * t + c)])];
+  if (attr("TEXCOORD_0") >= 0 && nf > 0) {
+    std::vector<double> T;
+    FX_RETURN_IF_ERROR(read_accessor(model, attr("TEXCOORD_0"), 2, false, T, where + " TEXCOORD_0"));
+    if (T.size() != 2 * ng) return error(where + ": TEXCOORD_0 does not have one entry per vertex");
+    m.UV.resize(static_cast<Eigen::Index>(ng), 2);
+    for (size_t i = 0; i < ng; ++i) {
+      m.UV(static_cast<Eigen::Index>(i), 0) = static_cast<float>(T[2 * i]);
+      m.UV(static_cast<Eigen::Index>(i), 1) = static_cast<float>(1.0 - T[2 * i + 1]);  // back to OBJ's v up
+    }
+    m.FUV = Eigen::Map<const MatrixX3i>(tri.data(), nf, 3);
+  }
+  if (attr("COLOR_0") >= 0) {
+    std::vector<double> C;
+    FX_RETURN_IF_ERROR(read_accessor(model, attr("COLOR_0"), 3, true, C, where + " COLOR_0"));
+    if (C.size() != 3 * ng) return error(where + ": COLOR_0 does not have one entry per vertex");
+    m.C = merge3(C);
+  }
+
+  // Extras: ours, and the targetNames convention.
+  nlohmann::json extras = from_value(gm.extras);
+  nlohmann::json prim_extras = from_value(prim.extras);
+  const nlohmann::json* ours = extras.is_object() && extras.contains("facexfer") ? &extras["facexfer"] : nullptr;
+
+  m.polygon_sizes.assign(static_cast<size_t>(nf), 3);
+  m.face_polygon.resize(static_cast<size_t>(nf));
+  std::iota(m.face_polygon.begin(), m.face_polygon.end(), 0);
+  if (ours && ours->contains("polygons")) {
+    const nlohmann::json& runs = (*ours)["polygons"];
+    std::vector<int32_t> sizes;
+    int64_t covered = 0;
+    bool good = runs.is_array() && runs.size() % 2 == 0;
+    for (size_t i = 0; good && i < runs.size(); i += 2) {
+      good = runs[i].is_number_integer() && runs[i + 1].is_number_integer() && runs[i].get<int64_t>() >= 3 &&
+             runs[i + 1].get<int64_t>() >= 0;
+      if (!good) break;
+      const int64_t s = runs[i].get<int64_t>(), count = runs[i + 1].get<int64_t>();
+      covered += (s - 2) * count;
+      if (covered > nf) break;
+      sizes.insert(sizes.end(), static_cast<size_t>(count), static_cast<int32_t>(s));
+    }
+    if (!good || covered != nf)
+      return error(where + ": extras.facexfer.polygons does not match the " + std::to_string(nf) + " triangles");
+    m.polygon_sizes = std::move(sizes);
+    size_t t = 0;
+    for (size_t p = 0; p < m.polygon_sizes.size(); ++p)
+      for (int k = 0; k < m.polygon_sizes[p] - 2; ++k) m.face_polygon[t++] = static_cast<int32_t>(p);
+  }
+
+  // Morph targets.
+  const nlohmann::json* names = nullptr;
+  if (extras.is_object() && extras.contains("targetNames")) names = &extras["targetNames"];
+  else if (prim_extras.is_object() && prim_extras.contains("targetNames")) names = &prim_extras["targetNames"];
+  const bool names_ok = names && names->is_array() && names->size() == prim.targets.size() &&
+                        std::all_of(names->begin(), names->end(), [](const nlohmann::json& s) { return s.is_string(); });
+  std::set<std::string> used;
+  for (size_t k = 0; k < prim.targets.size(); ++k) {
+    MatrixX3f D = MatrixX3f::Zero(nv, 3);
+    auto it = prim.targets[k].find("POSITION");
+    if (it != prim.targets[k].end()) {
+      std::vector<double> X;
+      FX_RETURN_IF_ERROR(read_accessor(model, it->second, 3, false, X, where + " target " + std::to_string(k)));
+      if (X.size() != 3 * ng)
+        return error(where + ": morph target " + std::to_string(k) + " has " + std::to_string(X.size() / 3) +
+                     " vertices, the mesh has " + std::to_string(ng));
+      D = merge3(X);
+    }
+    std::string nm = names_ok ? (*names)[k].get<std::string>() : std::string();
+    if (nm.empty()) nm = "target_" + std::to_string(k);
+    // Rig names must be unique; a third-party file may repeat one.
+    for (int dup = 2; used.count(nm); ++dup) nm = (names_ok ? (*names)[k].get<std::string>() : "target") + "_" + std::to_string(dup);
+    used.insert(nm);
+    rig.names.push_back(nm);
+    rig.deltas.push_back(std::move(D));
+  }
+
+  if (ours && ours->contains("landmarks")) {
+    FX_ASSIGN_OR_RETURN(rig.landmarks,
+                        internal::landmarks_from_json((*ours)["landmarks"], name + ": extras.facexfer.landmarks"));
+    FX_RETURN_IF_ERROR(internal::check_landmarks(rig.landmarks, m, name + ": extras.facexfer.landmarks"));
+  }
+  FX_RETURN_IF_ERROR(validate_rig(rig, name));
+  return rig;
+}
+
+Result<Rig> read_gltf(const std::filesystem::path& path) {
+  FX_ASSIGN_OR_RETURN(std::string bytes, read_file(path));
+  return decode_gltf(bytes, path.string(), path.parent_path());
+}
+
+}  // namespace facexfer::io

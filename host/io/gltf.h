@@ -1,0 +1,63 @@
+// glTF 2.0 (.gltf with embedded buffers, or binary .glb) for rigs: one mesh, one triangle
+// primitive, one morph target per blendshape.
+//
+// What write_gltf puts in the file (and read_gltf takes back):
+//   POSITION, NORMAL    float VEC3; normals are area-weighted vertex normals of the neutral
+//   TEXCOORD_0          float VEC2, v flipped (glTF's origin is top-left, OBJ's bottom-left)
+//   COLOR_0             float VEC3, when the mesh has vertex colours
+//   _FACEXFER_VERTEX    uint32 SCALAR, only when UV seams split vertices: glTF vertex i came from
+//                       mesh vertex _FACEXFER_VERTEX[i]. glTF vertices 0..#V-1 are the mesh's
+//                       own vertices in order; seam copies follow. So vertex indices (landmarks)
+//                       mean the same thing in the file and in the Mesh.
+//   indices             uint16 when they fit, else uint32; the triangles of Mesh::F in order
+//   targets[k].POSITION blendshape k's deltas; a sparse accessor (only the moving vertices)
+//                       when that is smaller than the dense one
+//   mesh.extras.targetNames            the blendshape names (three.js, Blender, Babylon read it)
+//   mesh.extras.facexfer.landmarks     the 68 landmarks, the sidecar format of landmarks_json.h
+//   mesh.extras.facexfer.polygons      the polygon split, run-length: [size, count, size, ...]
+// Groups are not written. Node transforms, skins, materials and other meshes of third-party
+// files are ignored on read.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include "host/core/status.h"
+#include "host/mesh/mesh.h"
+
+namespace facexfer::io {
+
+struct GltfWriteOptions {
+  bool allow_sparse = true;  // false: every target dense (for readers without sparse support)
+};
+
+// What a write produced, for summaries and tests.
+struct GltfWriteStats {
+  int64_t gltf_vertices = 0;   // #V plus the seam copies
+  int sparse_targets = 0;      // targets written as sparse accessors
+  int dense_targets = 0;
+  int64_t bytes = 0;           // file size
+};
+
+// Writes `rig` to `path`: binary GLB for ".glb", JSON with base64-embedded buffers for ".gltf"
+// (any other extension is an error). Atomic: on failure nothing is left at `path`.
+// Precondition: validate_rig(rig) is ok (checked; an invalid rig is an error, not a bad file).
+Status write_gltf(const Rig& rig, const std::filesystem::path& path, const GltfWriteOptions& options = {},
+                  GltfWriteStats* stats = nullptr);
+// The file's bytes, GLB when `binary`, else .gltf JSON; `name` prefixes messages.
+Result<std::string> encode_gltf(const Rig& rig, bool binary, const std::string& name,
+                                const GltfWriteOptions& options = {}, GltfWriteStats* stats = nullptr);
+
+// Reads the first primitive of the first mesh of a .glb or .gltf (told apart by the GLB magic,
+// not the extension) as a rig: positions, triangles (TRIANGLES, TRIANGLE_STRIP or TRIANGLE_FAN;
+// indices of any unsigned type, or none = non-indexed), TEXCOORD_0, COLOR_0, every morph
+// target's POSITION (dense or sparse; targets without POSITION are all-zero deltas), names from
+// mesh.extras.targetNames (else "target_N"), and what write_gltf adds. Accessors may be float or
+// (normalised) integers, interleaved or not. External .bin files are read relative to the file's
+// folder; images are not decoded. The result passes validate_rig.
+Result<Rig> read_gltf(const std::filesystem::path& path);
+// The same from bytes in memory; `base_dir` is where external buffers are looked up.
+Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const std::filesystem::path& base_dir);
+
+}  // namespace facexfer::io

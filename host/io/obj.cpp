@@ -1,0 +1,433 @@
+#include "host/io/obj.h"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <map>
+#include <optional>
+#include <vector>
+
+#include "host/io/file_util.h"
+
+namespace facexfer::io {
+
+namespace {
+
+inline bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
+
+inline const char* skip_blanks(const char* p, const char* e) {
+  while (p < e && is_blank(*p)) ++p;
+  return p;
+}
+
+inline const char* token_end(const char* p, const char* e) {
+  while (p < e && !is_blank(*p)) ++p;
+  return p;
+}
+
+// Walks the text line by line and formats "name:line: problem" errors. The last line of a file
+// that does not end in a newline is where a truncated download or copy stops, so errors there
+// say so.
+class LineReader {
+ public:
+  LineReader(std::string_view text, const std::string& name)
+      : p_(text.data()), end_(text.data() + text.size()), name_(name),
+        unterminated_(!text.empty() && text.back() != '\n') {}
+
+  // The next line without its newline (and without a trailing '\r'); false at the end.
+  bool next(const char*& b, const char*& e) {
+    if (p_ >= end_) return false;
+    ++line_;
+    const char* nl = static_cast<const char*>(std::memchr(p_, '\n', static_cast<size_t>(end_ - p_)));
+    b = p_;
+    e = nl ? nl : end_;
+    p_ = nl ? nl + 1 : end_;
+    if (e > b && e[-1] == '\r') --e;
+    return true;
+  }
+
+  int64_t line() const { return line_; }
+  bool at_last_line() const { return p_ >= end_; }
+
+  Status fail(const std::string& problem) const { return fail_at(line_, problem, at_last_line()); }
+  Status fail_at(int64_t line, const std::string& problem, bool last = false) const {
+    std::string m = name_ + ":" + std::to_string(line) + ": " + problem;
+    if (last && unterminated_) m += " (the file ends in the middle of this line: is it truncated?)";
+    return error(m);
+  }
+
+ private:
+  const char* p_;
+  const char* end_;
+  const std::string& name_;
+  bool unterminated_;
+  int64_t line_ = 0;
+};
+
+std::string quote(const char* b, const char* e) { return "'" + std::string(b, e) + "'"; }
+
+// Parses the float token at [b, e) (e = the token's end). `what` names the value in messages.
+// from_chars does not take a leading '+', which some exporters write, so it is skipped here.
+Status parse_float(const LineReader& lr, const char* b, const char* e, const char* what, float& out) {
+  const char* s = b;
+  if (s < e && *s == '+' && s + 1 < e && (std::isdigit(static_cast<unsigned char>(s[1])) || s[1] == '.')) ++s;
+  auto [ptr, ec] = std::from_chars(s, e, out);
+  if (ec == std::errc::result_out_of_range) {
+    // Underflow (1e-50) is a zero in any practical mesh; overflow would be an infinite value.
+    double d = 0;
+    auto r = std::from_chars(s, e, d);
+    if (r.ptr == e && r.ec == std::errc() && std::fabs(d) < 1.0) {
+      out = 0.0f;
+      return ok_status();
+    }
+    return lr.fail(std::string(what) + " " + quote(b, e) + " is too large for a float (it would be infinite)");
+  }
+  if (ec != std::errc() || ptr != e) return lr.fail(std::string("malformed number ") + quote(b, e) + " in " + what);
+  if (std::isnan(out)) return lr.fail(std::string(what) + " is NaN (" + quote(b, e) + ")");
+  if (std::isinf(out)) return lr.fail(std::string(what) + " is infinite (" + quote(b, e) + ")");
+  return ok_status();
+}
+
+// Reads up to `max` floats from the rest of a line into `out`; returns how many via `count`.
+Status parse_floats(const LineReader& lr, const char* p, const char* e, const char* what, float* out, int max,
+                    int& count) {
+  count = 0;
+  for (p = skip_blanks(p, e); p < e; p = skip_blanks(p, e)) {
+    const char* te = token_end(p, e);
+    if (*p == '#') break;  // a trailing comment
+    if (count == max)
+      return lr.fail(std::string("too many values on a ") + what + " line (at most " + std::to_string(max) +
+                     ", got more at " + quote(p, te) + ")");
+    FX_RETURN_IF_ERROR(parse_float(lr, p, te, what, out[count]));
+    ++count;
+    p = te;
+  }
+  return ok_status();
+}
+
+struct Corner {
+  int64_t v = 0, vt = 0, vn = 0;  // raw OBJ indices (1-based, or negative = relative)
+  bool has_vt = false, has_vn = false;
+};
+
+// Parses one face corner token "v", "v/vt", "v//vn" or "v/vt/vn" at [b, e).
+Status parse_corner(const LineReader& lr, const char* b, const char* e, Corner& c) {
+  auto parse_index = [e](const char*& p, int64_t& out) {
+    const char* s = p;
+    if (s < e && *s == '+') ++s;
+    auto [ptr, ec] = std::from_chars(s, e, out);
+    if (ec != std::errc()) return false;
+    p = ptr;
+    return true;
+  };
+  c = Corner{};
+  const char* p = b;
+  bool ok = parse_index(p, c.v);
+  if (ok && p < e && *p == '/') {
+    ++p;
+    if (p < e && *p == '/') {
+      ++p;
+      ok = c.has_vn = parse_index(p, c.vn);
+    } else {
+      ok = c.has_vt = parse_index(p, c.vt);
+      if (ok && p < e && *p == '/') {
+        ++p;
+        ok = c.has_vn = parse_index(p, c.vn);
+      }
+    }
+  }
+  if (!ok || p != e) {
+    if (e[-1] == '/') return lr.fail("face corner " + quote(b, e) + " is cut off after '/'");
+    return lr.fail("malformed face corner " + quote(b, e) + " (expected v, v/vt, v//vn or v/vt/vn)");
+  }
+  return ok_status();
+}
+
+// A forward reference (an index past what has been read so far) can only be checked at the end.
+struct ForwardRef {
+  int64_t index;  // 0-based
+  int64_t line;
+};
+
+// Turns a raw 1-based / negative OBJ index into a 0-based one, given `count` elements read so far.
+Status resolve_index(const LineReader& lr, int64_t raw, int64_t count, const char* kind, const char* b,
+                     const char* e, std::vector<ForwardRef>& forward, int32_t& out) {
+  int64_t idx;
+  if (raw == 0) return lr.fail("face corner " + quote(b, e) + " has " + kind + " index 0 (OBJ indices start at 1)");
+  if (raw < 0) {
+    idx = count + raw;
+    if (idx < 0)
+      return lr.fail("face corner " + quote(b, e) + ": relative " + kind + " index " + std::to_string(raw) +
+                     " points before the first " + kind + " (only " + std::to_string(count) + " so far)");
+  } else {
+    idx = raw - 1;
+    if (idx > std::numeric_limits<int32_t>::max() - 1)
+      return lr.fail("face corner " + quote(b, e) + ": " + kind + " index " + std::to_string(raw) + " is out of range");
+    if (idx >= count) forward.push_back({idx, lr.line()});
+  }
+  out = static_cast<int32_t>(idx);
+  return ok_status();
+}
+
+Status check_forward(const LineReader& lr, const std::vector<ForwardRef>& forward, int64_t count, const char* kind) {
+  for (const ForwardRef& f : forward)
+    if (f.index >= count)
+      return lr.fail_at(f.line, std::string("face ") + kind + " index " + std::to_string(f.index + 1) +
+                                    " is out of range (the file has " + std::to_string(count) + " " + kind +
+                                    (count == 1 ? "" : "s") + ")");
+  return ok_status();
+}
+
+}  // namespace
+
+Result<Mesh> parse_obj(std::string_view text, const std::string& name) {
+  LineReader lr(text, name);
+  // Flat arrays, copied into Eigen at the end: push_back on a vector is the fastest append.
+  std::vector<float> pos, col, uv;
+  pos.reserve(text.size() / 24);
+  int64_t num_colored = 0, num_normals = 0;
+  std::vector<int32_t> tri, tri_uv, face_polygon, polygon_sizes;
+  bool all_corners_have_uv = true;
+  std::vector<ForwardRef> fwd_v, fwd_vt, fwd_vn;
+  std::vector<Corner> corners;
+  std::vector<int32_t> cv, cvt;
+
+  std::vector<VertexGroup> groups;
+  std::map<std::string, int> group_index;
+  int current_group = -1;
+
+  const char* b;
+  const char* e;
+  while (lr.next(b, e)) {
+    const char* p = skip_blanks(b, e);
+    if (p == e || *p == '#') continue;
+    const char* ke = token_end(p, e);
+    const size_t klen = static_cast<size_t>(ke - p);
+    if (klen == 1 && *p == 'v') {
+      float x[7];
+      int n = 0;
+      FX_RETURN_IF_ERROR(parse_floats(lr, ke, e, "vertex coordinate", x, 7, n));
+      if (n < 3) return lr.fail("vertex has " + std::to_string(n) + " coordinate(s), expected x y z");
+      if (n == 5) return lr.fail("vertex has 5 values, expected x y z [w] or x y z r g b");
+      pos.insert(pos.end(), x, x + 3);
+      if (n >= 6) {
+        // Colours are rare, so they are stored for the vertices that have one, in order; they
+        // are kept only if that turns out to be every vertex.
+        if (num_colored == static_cast<int64_t>(pos.size() / 3) - 1) col.insert(col.end(), x + 3, x + 6);
+        ++num_colored;
+      }
+    } else if (klen == 2 && p[0] == 'v' && p[1] == 't') {
+      float x[3] = {0, 0, 0};
+      int n = 0;
+      FX_RETURN_IF_ERROR(parse_floats(lr, ke, e, "texture coordinate", x, 3, n));
+      if (n < 1) return lr.fail("texture coordinate line has no values");
+      uv.push_back(x[0]);
+      uv.push_back(x[1]);
+    } else if (klen == 2 && p[0] == 'v' && p[1] == 'n') {
+      float x[3];
+      int n = 0;
+      FX_RETURN_IF_ERROR(parse_floats(lr, ke, e, "normal", x, 3, n));
+      if (n < 3) return lr.fail("normal has " + std::to_string(n) + " value(s), expected x y z");
+      ++num_normals;
+    } else if (klen == 1 && *p == 'f') {
+      cv.clear();
+      cvt.clear();
+      bool face_has_uv = true;
+      const int64_t nv = static_cast<int64_t>(pos.size() / 3), nt = static_cast<int64_t>(uv.size() / 2);
+      for (p = skip_blanks(ke, e); p < e && *p != '#'; p = skip_blanks(p, e)) {
+        const char* te = token_end(p, e);
+        Corner c;
+        FX_RETURN_IF_ERROR(parse_corner(lr, p, te, c));
+        int32_t v = 0, t = -1, unused = 0;
+        FX_RETURN_IF_ERROR(resolve_index(lr, c.v, nv, "vertex", p, te, fwd_v, v));
+        if (c.has_vt) FX_RETURN_IF_ERROR(resolve_index(lr, c.vt, nt, "texture coordinate", p, te, fwd_vt, t));
+        if (c.has_vn) FX_RETURN_IF_ERROR(resolve_index(lr, c.vn, num_normals, "normal", p, te, fwd_vn, unused));
+        if (t < 0) face_has_uv = false;
+        cv.push_back(v);
+        cvt.push_back(t);
+        p = te;
+      }
+      if (cv.size() < 3)
+        return lr.fail("face has " + std::to_string(cv.size()) + " corner(s), a face needs at least 3");
+      if (!face_has_uv) all_corners_have_uv = false;
+      const auto poly = static_cast<int32_t>(polygon_sizes.size());
+      polygon_sizes.push_back(static_cast<int32_t>(cv.size()));
+      for (size_t k = 1; k + 1 < cv.size(); ++k) {
+        tri.insert(tri.end(), {cv[0], cv[k], cv[k + 1]});
+        if (all_corners_have_uv) tri_uv.insert(tri_uv.end(), {cvt[0], cvt[k], cvt[k + 1]});
+        face_polygon.push_back(poly);
+      }
+      if (current_group >= 0) {
+        auto& gv = groups[static_cast<size_t>(current_group)].vertices;
+        gv.insert(gv.end(), cv.begin(), cv.end());
+      }
+    } else if (klen == 1 && (*p == 'g' || *p == 'o')) {
+      const char* nb = skip_blanks(ke, e);
+      const char* ne = e;
+      while (ne > nb && is_blank(ne[-1])) --ne;
+      std::string gname(nb, ne);
+      if (gname.empty()) gname = "default";
+      auto [it, inserted] = group_index.emplace(gname, static_cast<int>(groups.size()));
+      if (inserted) groups.push_back({gname, {}});
+      current_group = it->second;
+    }
+    // Anything else (mtllib, usemtl, s, l, p, vp, curves...) says nothing about the geometry we keep.
+  }
+
+  const int64_t nv = static_cast<int64_t>(pos.size() / 3);
+  if (nv == 0) return error(name + ": empty mesh: no vertex ('v') lines in " + std::to_string(lr.line()) + " lines");
+  if (nv > std::numeric_limits<int32_t>::max()) return error(name + ": too many vertices");
+  FX_RETURN_IF_ERROR(check_forward(lr, fwd_v, nv, "vertex"));
+  FX_RETURN_IF_ERROR(check_forward(lr, fwd_vt, static_cast<int64_t>(uv.size() / 2), "texture coordinate"));
+  FX_RETURN_IF_ERROR(check_forward(lr, fwd_vn, num_normals, "normal"));
+
+  Mesh m;
+  m.V = Eigen::Map<const MatrixX3f>(pos.data(), nv, 3);
+  const auto nf = static_cast<Eigen::Index>(tri.size() / 3);
+  m.F = Eigen::Map<const MatrixX3i>(tri.data(), nf, 3);
+  m.face_polygon = std::move(face_polygon);
+  m.polygon_sizes = std::move(polygon_sizes);
+  if (all_corners_have_uv && nf > 0 && !uv.empty()) {
+    m.UV = Eigen::Map<const MatrixX2f>(uv.data(), static_cast<Eigen::Index>(uv.size() / 2), 2);
+    m.FUV = Eigen::Map<const MatrixX3i>(tri_uv.data(), nf, 3);
+  }
+  if (num_colored == nv) m.C = Eigen::Map<const MatrixX3f>(col.data(), nv, 3);
+  for (auto& g : groups) {
+    if (g.vertices.empty()) continue;
+    std::sort(g.vertices.begin(), g.vertices.end());
+    g.vertices.erase(std::unique(g.vertices.begin(), g.vertices.end()), g.vertices.end());
+    m.groups.push_back(std::move(g));
+  }
+  return m;
+}
+
+Result<Mesh> read_obj(const std::filesystem::path& path) {
+  FX_ASSIGN_OR_RETURN(std::string text, read_file(path));
+  return parse_obj(text, path.string());
+}
+
+Result<MatrixX3f> parse_obj_positions(std::string_view text, const std::string& name) {
+  LineReader lr(text, name);
+  std::vector<float> pos;
+  pos.reserve(text.size() / 24);
+  const char* b;
+  const char* e;
+  while (lr.next(b, e)) {
+    const char* p = skip_blanks(b, e);
+    // Only "v" lines: one character compare rejects faces, UVs and normals without tokenising.
+    if (e - p < 2 || p[0] != 'v' || !is_blank(p[1])) continue;
+    float x[7];
+    int n = 0;
+    FX_RETURN_IF_ERROR(parse_floats(lr, p + 1, e, "vertex coordinate", x, 7, n));
+    if (n < 3) return lr.fail("vertex has " + std::to_string(n) + " coordinate(s), expected x y z");
+    pos.insert(pos.end(), x, x + 3);
+  }
+  const int64_t nv = static_cast<int64_t>(pos.size() / 3);
+  if (nv == 0) return error(name + ": empty mesh: no vertex ('v') lines in " + std::to_string(lr.line()) + " lines");
+  return MatrixX3f(Eigen::Map<const MatrixX3f>(pos.data(), nv, 3));
+}
+
+Result<MatrixX3f> read_obj_positions(const std::filesystem::path& path) {
+  FX_ASSIGN_OR_RETURN(std::string text, read_file(path));
+  return parse_obj_positions(text, path.string());
+}
+
+namespace {
+
+void append_float(std::string& out, float x) {
+  char buf[32];
+  auto r = std::to_chars(buf, buf + sizeof buf, x);  // shortest text that reads back exactly
+  out.append(buf, r.ptr);
+}
+
+void append_int(std::string& out, int64_t x) {
+  char buf[24];
+  auto r = std::to_chars(buf, buf + sizeof buf, x);
+  out.append(buf, r.ptr);
+}
+
+// True when triangles [t0, t0 + n - 2) are exactly the fan split of one n-gon in `I` (F or FUV):
+// triangle k is (c0, c_{k+1}, c_{k+2}).
+bool is_fan(const MatrixX3i& I, Eigen::Index t0, int n) {
+  for (int k = 1; k < n - 2; ++k) {
+    if (I(t0 + k, 0) != I(t0, 0) || I(t0 + k, 1) != I(t0 + k - 1, 2)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::string format_obj(const Mesh& m) {
+  std::string out;
+  out.reserve(static_cast<size_t>(m.V.rows() * 40 + m.F.rows() * 30));
+  out += "# written by facexfer: ";
+  append_int(out, m.V.rows());
+  out += " vertices\n";
+  const bool colors = m.has_colors(), uvs = m.has_uv();
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i) {
+    out += 'v';
+    for (int c = 0; c < 3; ++c) out += ' ', append_float(out, m.V(i, c));
+    if (colors)
+      for (int c = 0; c < 3; ++c) out += ' ', append_float(out, m.C(i, c));
+    out += '\n';
+  }
+  if (uvs)
+    for (Eigen::Index i = 0; i < m.UV.rows(); ++i) {
+      out += "vt ";
+      append_float(out, m.UV(i, 0));
+      out += ' ';
+      append_float(out, m.UV(i, 1));
+      out += '\n';
+    }
+
+  auto corner = [&](Eigen::Index t, int c) {
+    out += ' ';
+    append_int(out, int64_t{m.F(t, c)} + 1);
+    if (uvs) {
+      out += '/';
+      append_int(out, int64_t{m.FUV(t, c)} + 1);
+    }
+  };
+  auto write_triangle = [&](Eigen::Index t) {
+    out += 'f';
+    for (int c = 0; c < 3; ++c) corner(t, c);
+    out += '\n';
+  };
+
+  // The polygon record is trusted only if it covers the triangles exactly; a mesh edited since
+  // it was read (or made in code) is written as triangles.
+  int64_t covered = 0;
+  for (int32_t s : m.polygon_sizes) covered += s >= 3 ? s - 2 : 1 << 30;
+  const bool polygons_ok = static_cast<int64_t>(m.face_polygon.size()) == m.F.rows() && covered == m.F.rows();
+  if (!polygons_ok) {
+    for (Eigen::Index t = 0; t < m.F.rows(); ++t) write_triangle(t);
+    return out;
+  }
+  Eigen::Index t = 0;
+  for (size_t p = 0; p < m.polygon_sizes.size(); ++p) {
+    const int n = m.polygon_sizes[p];
+    bool fan = true;
+    for (int k = 0; k < n - 2; ++k) fan = fan && m.face_polygon[static_cast<size_t>(t + k)] == static_cast<int32_t>(p);
+    fan = fan && is_fan(m.F, t, n) && (!uvs || is_fan(m.FUV, t, n));
+    if (!fan) {
+      for (int k = 0; k < n - 2; ++k) write_triangle(t + k);
+    } else {
+      out += 'f';
+      corner(t, 0);
+      corner(t, 1);
+      for (int k = 0; k < n - 2; ++k) corner(t + k, 2);
+      out += '\n';
+    }
+    t += n - 2;
+  }
+  return out;
+}
+
+Status write_obj(const Mesh& mesh, const std::filesystem::path& path) {
+  FX_RETURN_IF_ERROR(validate_mesh(mesh, path.string()));
+  return write_file_atomically(path, format_obj(mesh));
+}
+
+}  // namespace facexfer::io

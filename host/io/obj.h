@@ -1,0 +1,55 @@
+// Wavefront OBJ: a fast hand-written reader (every error names the file and the line) and a
+// writer that gives back the user's polygons.
+//
+// What the reader understands:
+//   v x y z [w]            a vertex (w is ignored)
+//   v x y z r g b [a]      a vertex with a colour; colours (0..1) are kept only when every vertex
+//                          has one, because Mesh::C is all or nothing
+//   vt u [v [w]]           a texture coordinate; kept only when every face corner has one
+//   vn x y z               parsed and range-checked, then dropped (normals are recomputed where
+//                          needed; Mesh has none)
+//   f a b c ...            corners as v, v/vt, v//vn or v/vt/vn; indices are 1-based, negative
+//                          ones count back from the last element read so far (-1 = the last).
+//                          Quads and n-gons are fan-split from their first corner, in order, and
+//                          Mesh::face_polygon / polygon_sizes record the split.
+//   g name / o name        the following faces' vertices join the vertex group `name` (groups of
+//                          the same name merge; groups without faces are dropped)
+//   #, mtllib, usemtl, s, l, p, vp and unknown statements are ignored.
+// Errors, each "FILE:LINE: problem": unreadable file, malformed number, NaN or infinite
+// coordinate, a vertex with < 3 coordinates, a face with < 3 corners or a cut-off corner
+// ("1/2/"), index 0, an index out of range, no vertices at all. An error on a last line without
+// its newline says that the file looks truncated.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include "host/core/status.h"
+#include "host/mesh/mesh.h"
+
+namespace facexfer::io {
+
+// Reads a whole mesh (positions, triangles + polygon split, UVs, colours, groups). The result
+// passes validate_mesh. A file with vertices but no faces is a valid point set.
+Result<Mesh> read_obj(const std::filesystem::path& path);
+// The same from text in memory; `name` stands for the file in messages.
+Result<Mesh> parse_obj(std::string_view text, const std::string& name);
+
+// Positions only (#V x 3, file order): what an expression OBJ of a known topology needs. Only
+// `v` lines are parsed and checked; everything else is skipped unread, so this is several times
+// faster than read_obj.
+Result<MatrixX3f> read_obj_positions(const std::filesystem::path& path);
+Result<MatrixX3f> parse_obj_positions(std::string_view text, const std::string& name);
+
+// Writes `mesh` as OBJ: v (with colours when has_colors()), vt (when has_uv()), and f lines that
+// give back the original polygons from face_polygon/polygon_sizes (a polygon whose triangles are
+// no longer its fan split, e.g. after editing F, is written as its triangles). Floats are written
+// in the shortest form that reads back to the same float, so write_obj -> read_obj is exact.
+// Groups are not written (they are vertex sets, OBJ groups are face sets). Atomic: on failure
+// nothing is left at `path`. Precondition: validate_mesh(mesh) is ok.
+Status write_obj(const Mesh& mesh, const std::filesystem::path& path);
+// The text write_obj writes.
+std::string format_obj(const Mesh& mesh);
+
+}  // namespace facexfer::io
