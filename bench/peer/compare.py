@@ -256,6 +256,14 @@ def main():
         out.append("| " + " | ".join(cells) + " |")
     out.append("")
     for n, r in results.items():
+        runs = r["timings"].get("runs") or []
+        if len(runs) > 1:
+            def span(k):
+                v = [x[k] for x in runs if x.get(k) is not None]
+                return f"{min(v):.3f}-{max(v):.3f}" if v else "-"
+            out.append(f"- {n}: {len(runs)} runs in one process (the table shows the last): "
+                       f"bind {span('bind_s')} s, per shape {span('per_shape_mean_s')} s, "
+                       f"total {span('total_s')} s.")
         for sn, sv in r["summary"].items():
             sk = sv["shapes_without_displacement"]
             if sk:
