@@ -1,0 +1,20 @@
+# Each bench/<name>_bench.cpp is one benchmark program. They check their result against the CPU
+# reference before timing anything, and print GPU/CPU ratios measured in the same run.
+# Run them from the build folder: ./bench/<name>_bench [--help].
+file(GLOB FACEXFER_BENCHES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
+set(FACEXFER_BENCH_DATA_DIR "${CMAKE_SOURCE_DIR}/../shared/data")
+if(DEFINED FACEXFER_TEST_DATA_DIR)
+  set(FACEXFER_BENCH_DATA_DIR "${FACEXFER_TEST_DATA_DIR}")
+endif()
+foreach(src ${FACEXFER_BENCHES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE FACEXFER_BENCH_DATA_DIR="${FACEXFER_BENCH_DATA_DIR}")
+  target_link_libraries(${name} PRIVATE facexfer_core facexfer_warnings)
+  foreach(lib facexfer_io facexfer_mapping facexfer_transfer facexfer_render facexfer_eval)
+    if(TARGET ${lib})
+      target_link_libraries(${name} PRIVATE ${lib})
+    endif()
+  endforeach()
+endforeach()

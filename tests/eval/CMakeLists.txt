@@ -1,0 +1,1 @@
+facexfer_add_test(eval_test SOURCES metrics_test.cpp LIBS facexfer_eval)
