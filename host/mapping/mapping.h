@@ -14,6 +14,12 @@ namespace facexfer {
 struct Mapping {
   int64_t num_source_vertices = 0;
   int64_t num_target_vertices = 0;
+  // Added by the mapping stage (host/mapping/mapping_io.h): the source's triangle count and
+  // fingerprints of both meshes' triangle lists (topology_hash), so that a mapping file read
+  // back can be checked against the meshes it is applied to.
+  int64_t num_source_triangles = 0;
+  uint64_t source_topology_hash = 0;
+  uint64_t target_topology_hash = 0;
 
   // Per target vertex (#Vt entries / rows):
   std::vector<int32_t> region;           // super-triangle id in [0, #regions) (every vertex ends labelled)

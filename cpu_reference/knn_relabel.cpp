@@ -1,0 +1,114 @@
+#include "cpu_reference/knn_relabel.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace facexfer::ref {
+
+int64_t knn_relabel_pass(const std::vector<int32_t>& in, std::vector<int32_t>& out, const Csr& neighbors, int32_t k) {
+  const auto n = static_cast<int32_t>(in.size());
+  out.resize(in.size());
+  int64_t changed = 0;
+  for (int32_t v = 0; v < n; ++v) {
+    out[v] = in[v];
+    if (in[v] >= 0) continue;
+    const int32_t begin = neighbors.offsets[v], end = neighbors.offsets[v + 1];
+    const int32_t degree = end - begin;
+    if (degree == 0) continue;
+    int32_t labelled = 0;
+    for (int32_t e = begin; e < end; ++e) labelled += in[neighbors.items[e]] >= 0 ? 1 : 0;
+    if (labelled < std::min(k, degree)) continue;
+    // Majority by counting, for each labelled neighbour, how many share its label: O(degree^2),
+    // no scratch memory, the same loop as the shader.
+    int32_t best = -1, best_count = 0;
+    for (int32_t e = begin; e < end; ++e) {
+      const int32_t l = in[neighbors.items[e]];
+      if (l < 0) continue;
+      int32_t count = 0;
+      for (int32_t f = begin; f < end; ++f) count += in[neighbors.items[f]] == l ? 1 : 0;
+      if (count > best_count || (count == best_count && l < best)) {
+        best = l;
+        best_count = count;
+      }
+    }
+    out[v] = best;
+    ++changed;
+  }
+  return changed;
+}
+
+int64_t label_by_nearest(std::vector<int32_t>& labels, const MatrixX3f& V) {
+  const auto n = static_cast<int32_t>(labels.size());
+  std::vector<int32_t> labelled;
+  for (int32_t v = 0; v < n; ++v)
+    if (labels[v] >= 0) labelled.push_back(v);
+  if (labelled.empty() || static_cast<int32_t>(labelled.size()) == n) return 0;
+  // A uniform grid over the labelled vertices, searched in growing shells of cells.
+  Eigen::Vector3f lo = V.row(labelled[0]), hi = lo;
+  for (int32_t v : labelled) {
+    lo = lo.cwiseMin(V.row(v).transpose());
+    hi = hi.cwiseMax(V.row(v).transpose());
+  }
+  const float extent = std::max((hi - lo).maxCoeff(), 1e-12f);
+  const int res = std::clamp(static_cast<int>(std::cbrt(static_cast<double>(labelled.size()))), 1, 128);
+  const float cell = extent / static_cast<float>(res) * 1.0001f;
+  auto cell_of = [&](const Eigen::Vector3f& p, int axis) {
+    return std::clamp(static_cast<int>(std::floor((p(axis) - lo(axis)) / cell)), 0, res - 1);
+  };
+  std::vector<std::vector<int32_t>> grid(static_cast<size_t>(res) * res * res);
+  auto index = [&](int x, int y, int z) { return (static_cast<size_t>(z) * res + y) * res + x; };
+  for (int32_t v : labelled) {
+    const Eigen::Vector3f p = V.row(v);
+    grid[index(cell_of(p, 0), cell_of(p, 1), cell_of(p, 2))].push_back(v);
+  }
+  std::vector<int32_t> result = labels;
+  int64_t count = 0;
+  for (int32_t v = 0; v < n; ++v) {
+    if (labels[v] >= 0) continue;
+    const Eigen::Vector3f p = V.row(v);
+    // Distance from p to the grid box (p may lie outside it), in cells: shells before it are empty.
+    const int cx = cell_of(p, 0), cy = cell_of(p, 1), cz = cell_of(p, 2);
+    float best = std::numeric_limits<float>::infinity();
+    int32_t best_v = -1;
+    for (int r = 0; r < res; ++r) {
+      for (int z = std::max(cz - r, 0); z <= std::min(cz + r, res - 1); ++z)
+        for (int y = std::max(cy - r, 0); y <= std::min(cy + r, res - 1); ++y)
+          for (int x = std::max(cx - r, 0); x <= std::min(cx + r, res - 1); ++x) {
+            if (std::max({std::abs(x - cx), std::abs(y - cy), std::abs(z - cz)}) != r) continue;
+            for (int32_t u : grid[index(x, y, z)]) {
+              const float d = (V.row(u) - V.row(v)).squaredNorm();
+              if (d < best || (d == best && u < best_v)) {
+                best = d;
+                best_v = u;
+              }
+            }
+          }
+      // Every unvisited cell is at least r cells away from p's (clamped) cell along one axis;
+      // p inside the box is then at least r * cell away from it.
+      const Eigen::Vector3f outside = (lo - p).cwiseMax(p - hi).cwiseMax(0.0f);
+      const float reach = static_cast<float>(r) * cell - outside.norm();
+      if (best_v >= 0 && reach > 0 && reach * reach >= best) break;
+    }
+    result[v] = labels[best_v];
+    ++count;
+  }
+  labels = std::move(result);
+  return count;
+}
+
+KnnRelabelStats knn_relabel(std::vector<int32_t>& labels, const Csr& neighbors, const MatrixX3f& V, int32_t k) {
+  KnnRelabelStats stats;
+  std::vector<int32_t> next;
+  while (true) {
+    const int64_t changed = knn_relabel_pass(labels, next, neighbors, k);
+    ++stats.passes;
+    labels.swap(next);
+    if (changed == 0) break;
+    stats.by_neighbors += changed;
+  }
+  stats.by_nearest = label_by_nearest(labels, V);
+  return stats;
+}
+
+}  // namespace facexfer::ref

@@ -1,0 +1,152 @@
+#include "cpu_reference/project.h"
+
+#include <cassert>
+#include <cmath>
+#include <limits>
+
+namespace facexfer::ref {
+
+namespace {
+
+// Dot product summed x, y, z in that order (the shader writes the same sum, `precise`).
+float dot3(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
+  const float xy = a.x() * b.x() + a.y() * b.y();
+  return xy + a.z() * b.z();
+}
+
+Eigen::Vector3f apply_rows(const float* m, int stride, const Eigen::Vector3f& p, bool affine) {
+  Eigen::Vector3f q;
+  for (int i = 0; i < 3; ++i) {
+    const float* r = m + i * stride;
+    float s = r[0] * p.x() + r[1] * p.y();
+    s = s + r[2] * p.z();
+    if (affine) s = s + r[3];
+    q(i) = s;
+  }
+  return q;
+}
+
+}  // namespace
+
+MatrixX3f triangle_cross_normals(const MatrixX3f& V, const MatrixX3i& F) {
+  MatrixX3f N(F.rows(), 3);
+  for (Eigen::Index t = 0; t < F.rows(); ++t) {
+    const Eigen::Vector3f a = V.row(F(t, 0)), b = V.row(F(t, 1)), c = V.row(F(t, 2));
+    const Eigen::Vector3f e1 = b - a, e2 = c - a;
+    N.row(t) << e1.y() * e2.z() - e1.z() * e2.y(), e1.z() * e2.x() - e1.x() * e2.z(),
+        e1.x() * e2.y() - e1.y() * e2.x();
+  }
+  return N;
+}
+
+Eigen::Vector3f closest_point_on_triangle(const Eigen::Vector3f& p, const Eigen::Vector3f& a, const Eigen::Vector3f& b,
+                                          const Eigen::Vector3f& c, Eigen::Vector3f* bary) {
+  const Eigen::Vector3f ab = b - a, ac = c - a, ap = p - a;
+  const float d1 = dot3(ab, ap), d2 = dot3(ac, ap);
+  if (d1 <= 0 && d2 <= 0) {
+    *bary = {1, 0, 0};
+    return a;
+  }
+  const Eigen::Vector3f bp = p - b;
+  const float d3 = dot3(ab, bp), d4 = dot3(ac, bp);
+  if (d3 >= 0 && d4 <= d3) {
+    *bary = {0, 1, 0};
+    return b;
+  }
+  const float vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+    const float v = d1 / (d1 - d3);
+    *bary = {1 - v, v, 0};
+    return a + v * ab;
+  }
+  const Eigen::Vector3f cp = p - c;
+  const float d5 = dot3(ab, cp), d6 = dot3(ac, cp);
+  if (d6 >= 0 && d5 <= d6) {
+    *bary = {0, 0, 1};
+    return c;
+  }
+  const float vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+    const float w = d2 / (d2 - d6);
+    *bary = {1 - w, 0, w};
+    return a + w * ac;
+  }
+  const float va = d3 * d6 - d5 * d4;
+  const float d43 = d4 - d3, d56 = d5 - d6;
+  if (va <= 0 && d43 >= 0 && d56 >= 0) {
+    const float w = d43 / (d43 + d56);
+    *bary = {0, 1 - w, w};
+    return b + w * (c - b);
+  }
+  const float denom = 1 / ((va + vb) + vc);
+  const float v = vb * denom, w = vc * denom;
+  *bary = {1 - v - w, v, w};
+  return a + ab * v + ac * w;
+}
+
+void project(const ProjectProblem& pr, ProjectResult& out) {
+  const Eigen::Index n = pr.points.rows();
+  assert(pr.normals.rows() == n && static_cast<Eigen::Index>(pr.list.size()) == n);
+  out.triangle.assign(static_cast<size_t>(n), -1);
+  out.bary.setZero(n, 3);
+  out.offset.assign(static_cast<size_t>(n), 0.0f);
+  out.distance.assign(static_cast<size_t>(n), 0.0f);
+  // The shader's kInf: larger than any squared distance that matters, and a literal GLSL accepts.
+  const float inf = 1e38f;
+  auto corner = [&](int32_t t, int k) -> Eigen::Vector3f { return pr.source_V.row(pr.source_F(t, k)); };
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const int32_t list = pr.list[i];
+    const float* map = pr.maps.data() + static_cast<size_t>(list / 2) * kProjectMapStride;
+    const Eigen::Vector3f q = apply_rows(map, 4, pr.points.row(i).transpose(), true);
+    const Eigen::Vector3f m = apply_rows(map + 12, 3, pr.normals.row(i).transpose(), false);
+    const float mm = dot3(m, m);
+    const int32_t begin = pr.candidates.offsets[list], end = pr.candidates.offsets[list + 1];
+    auto candidate = [&](int32_t t, bool use_filter) {
+      const Eigen::Vector3f nt = pr.source_normals.row(t);
+      const float nn = dot3(nt, nt);
+      if (nn == 0) return false;
+      if (!use_filter) return true;
+      const float d = dot3(m, nt);
+      return d > 0 && d * d >= pr.cos2 * (mm * nn);
+    };
+    auto dist2 = [&](int32_t t, Eigen::Vector3f* foot, Eigen::Vector3f* bary) {
+      *foot = closest_point_on_triangle(q, corner(t, 0), corner(t, 1), corner(t, 2), bary);
+      const Eigen::Vector3f d = q - *foot;
+      return dot3(d, d);
+    };
+    Eigen::Vector3f foot, bary;
+    auto smallest = [&](bool use_filter) {
+      float best = inf;
+      for (int32_t e = begin; e < end; ++e) {
+        const int32_t t = pr.candidates.items[e];
+        if (!candidate(t, use_filter)) continue;
+        const float d = dist2(t, &foot, &bary);
+        if (d < best) best = d;
+      }
+      return best;
+    };
+    bool filter = true;
+    float best = smallest(true);
+    if (best == inf) {
+      filter = false;
+      best = smallest(false);
+    }
+    if (best == inf) continue;
+    const float threshold = best + pr.tie_tolerance;
+    for (int32_t e = begin; e < end; ++e) {
+      const int32_t t = pr.candidates.items[e];
+      if (!candidate(t, filter)) continue;
+      if (dist2(t, &foot, &bary) <= threshold) {
+        out.triangle[i] = t;
+        out.bary.row(i) = bary.transpose();
+        const Eigen::Vector3f nt = pr.source_normals.row(t);
+        const Eigen::Vector3f d = q - foot;
+        out.offset[i] = dot3(d, nt) / std::sqrt(dot3(nt, nt));
+        out.distance[i] = std::sqrt(dot3(d, d));
+        break;
+      }
+    }
+  }
+}
+
+}  // namespace facexfer::ref

@@ -1,0 +1,62 @@
+// CPU reference (the specification) of shaders/project.comp: each target point carried into the
+// source through its super-triangle's affine map, then the exact closest point on the source
+// triangles that are candidates for it (DESIGN §3, project).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "host/mesh/adjacency.h"
+#include "host/mesh/mesh.h"
+
+namespace facexfer::ref {
+
+// Floats per region in ProjectProblem::maps: the 3 x 4 affine point map (row-major, 12), the
+// 3 x 3 normal map (row-major, 9), 3 unused.
+constexpr int kProjectMapStride = 24;
+
+// Everything project reads. Built by host/mapping/build_mapping.cpp; the kernel takes the same.
+struct ProjectProblem {
+  MatrixX3f points;   // #N x 3 target positions (target mesh units)
+  MatrixX3f normals;  // #N x 3 target vertex normals (any length; zero: no direction)
+  // #N: the candidate list of each point; list / 2 is its region (which map it takes).
+  std::vector<int32_t> list;
+  // #R * kProjectMapStride: per region, q = M p + t (target mesh -> source mesh coordinates) and
+  // the normal map (M^-T), which carries a target normal into the source.
+  std::vector<float> maps;
+  // The candidate lists (#lists = offsets.size() - 1): source triangle ids, ascending in each.
+  Csr candidates;
+  MatrixX3f source_V;        // #Vs x 3
+  MatrixX3i source_F;        // #Fs x 3
+  MatrixX3f source_normals;  // #Fs x 3 unnormalised triangle normals cross(b - a, c - a); a zero
+                             // one marks a degenerate triangle, never a candidate
+  // Normal agreement: a candidate t needs dot(m, n_t) > 0 and
+  // dot(m, n_t)^2 >= cos2 * |m|^2 |n_t|^2 (m: the carried point normal), i.e. an angle below
+  // acos(sqrt(cos2)); when no candidate of the list agrees, all of them are used.
+  float cos2 = 0;
+  // Tie rule: of the candidates whose squared distance is <= (the smallest) + tie_tolerance, the
+  // first in list order (the lowest triangle id). An absolute tolerance in squared source units,
+  // so that points equally near two triangles in exact arithmetic (a shared edge or vertex) pick
+  // the same one on CPU and GPU despite the divisions' rounding.
+  float tie_tolerance = 0;
+};
+
+struct ProjectResult {
+  std::vector<int32_t> triangle;  // #N source triangle (-1: empty candidate list)
+  MatrixX3f bary;                 // #N x 3 barycentric coordinates of the foot point on it
+  std::vector<float> offset;      // #N signed distance from the foot point along the unit normal
+  std::vector<float> distance;    // #N |q - foot| (q: the carried point)
+};
+
+// Unnormalised triangle normals cross(b - a, c - a), #F x 3, each component computed as
+// e1.y*e2.z - e1.z*e2.y etc. in float.
+MatrixX3f triangle_cross_normals(const MatrixX3f& V, const MatrixX3i& F);
+
+// Closest point on triangle (a, b, c) to p: Ericson, Real-Time Collision Detection §5.1.5,
+// returning the barycentric weights of a, b, c. Precondition: a non-degenerate triangle.
+Eigen::Vector3f closest_point_on_triangle(const Eigen::Vector3f& p, const Eigen::Vector3f& a, const Eigen::Vector3f& b,
+                                          const Eigen::Vector3f& c, Eigen::Vector3f* bary);
+
+void project(const ProjectProblem& problem, ProjectResult& result);
+
+}  // namespace facexfer::ref

@@ -1,0 +1,153 @@
+// facexfer map: the mapping of every target vertex onto the source surface (DESIGN §3), written to
+// a mapping file that many transfers can share (host/mapping/mapping_io.h).
+#include <filesystem>
+#include <iostream>
+
+#include "host/cli/cli.h"
+#include "host/core/context.h"
+#include "host/io/landmarks_json.h"
+#include "host/io/obj.h"
+#include "host/io/rig.h"
+#include "host/mapping/build_mapping.h"
+#include "host/mapping/mapping_io.h"
+
+namespace facexfer::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Input {
+  Mesh mesh;
+  Landmarks landmarks;
+  fs::path mesh_path, landmarks_path;
+};
+
+// A mesh and its landmarks: an OBJ, or a rig folder's neutral (only the neutral is read: the
+// mapping needs no expressions). Landmarks: `explicit_landmarks`, else a sidecar
+// "<stem>.landmarks.json" / "<name>.landmarks.json" next to the mesh, else the folder's built-in
+// file (ICT vertex_indices.json).
+Result<Input> load_input(const std::string& what, const fs::path& path, const std::string& explicit_landmarks) {
+  Input in;
+  fs::path builtin;
+  if (fs::is_directory(path)) {
+    FX_ASSIGN_OR_RETURN(io::RigFolder folder, io::scan_rig_folder(path));
+    in.mesh_path = folder.neutral;
+    builtin = folder.landmarks;
+  } else {
+    in.mesh_path = path;
+  }
+  FX_ASSIGN_OR_RETURN(in.mesh, io::read_obj(in.mesh_path));
+  std::vector<fs::path> tries;
+  if (!explicit_landmarks.empty()) {
+    tries.push_back(explicit_landmarks);
+  } else {
+    const fs::path dir = in.mesh_path.parent_path();
+    tries = {dir / (in.mesh_path.stem().string() + ".landmarks.json"),
+             dir / (in.mesh_path.filename().string() + ".landmarks.json")};
+    if (!builtin.empty()) tries.push_back(builtin);
+  }
+  for (const fs::path& p : tries) {
+    if (!explicit_landmarks.empty() || fs::exists(p)) {
+      FX_ASSIGN_OR_RETURN(in.landmarks, io::read_landmarks_json(p, in.mesh));
+      in.landmarks_path = p;
+      return in;
+    }
+  }
+  return error(what + " " + path.string() +
+               ": no landmarks found (give --" + what + "-landmarks FILE, or make them with `facexfer landmarks`)");
+}
+
+void print_comparison(const mapping::MappingReport& gpu, const mapping::MappingReport& cpu, const Mapping& a,
+                      const Mapping& b) {
+  std::cout << "time per step, ms (" << gpu.device << " | CPU reference):\n";
+  for (size_t i = 0; i < gpu.steps.size() && i < cpu.steps.size(); ++i)
+    std::printf("  %-18s %10.1f | %10.1f\n", gpu.steps[i].name.c_str(), gpu.steps[i].ms, cpu.steps[i].ms);
+  std::printf("  %-18s %10.1f | %10.1f\n", "total", gpu.total_ms, cpu.total_ms);
+  int64_t region_diff = 0, tri_diff = 0;
+  double max_bary = 0, max_off = 0;
+  for (size_t i = 0; i < a.region.size(); ++i) {
+    region_diff += a.region[i] != b.region[i];
+    tri_diff += a.source_triangle[i] != b.source_triangle[i];
+    if (a.source_triangle[i] == b.source_triangle[i]) {
+      max_bary = std::max(max_bary, double((a.bary.row(i) - b.bary.row(i)).cwiseAbs().maxCoeff()));
+      max_off = std::max(max_off, double(std::abs(a.offset[i] - b.offset[i])));
+    }
+  }
+  std::printf("parity GPU vs CPU: regions differ at %lld, triangles at %lld of %zu; max |bary diff| %.2e, "
+              "max |offset diff| %.2e\n",
+              (long long)region_diff, (long long)tri_diff, a.region.size(), max_bary, max_off);
+}
+
+int run_map(const Args& args) {
+  const Command& self = commands().at("map");
+  if (args.positional().size() != 2) return usage_error(self, "expected SOURCE and TARGET");
+  const auto out = args.get("output");
+  if (!out) return usage_error(self, "missing -o MAPPING");
+  mapping::MappingOptions options;
+  auto k = args.get_int("knn", options.knn_k);
+  if (!k.ok()) return usage_error(self, k.status().message());
+  if (*k < 1) return usage_error(self, "--knn must be at least 1");
+  options.knn_k = static_cast<int32_t>(*k);
+  auto cos = args.get_double("normal-cos", options.normal_cos);
+  if (!cos.ok()) return usage_error(self, cos.status().message());
+  options.normal_cos = *cos;
+
+  std::cerr << "[map] reading " << args.positional()[0] << " and " << args.positional()[1] << "\n";
+  auto source = load_input("source", args.positional()[0], args.get_or("source-landmarks", ""));
+  if (!source.ok()) return fail("map", source.status());
+  auto target = load_input("target", args.positional()[1], args.get_or("target-landmarks", ""));
+  if (!target.ok()) return fail("map", target.status());
+  std::cout << "source: " << source->mesh_path.string() << " (landmarks " << source->landmarks_path.string() << ")\n"
+            << "target: " << target->mesh_path.string() << " (landmarks " << target->landmarks_path.string() << ")\n";
+
+  auto ctx = open_device(args);
+  if (!ctx.ok()) return fail("map", ctx.status());
+  const vk::Device* device = *ctx ? (*ctx)->device.get() : nullptr;
+  mapping::MappingReport report;
+  std::cerr << "[map] mapping on " << (device ? device->info().name : "the CPU reference") << "\n";
+  auto m = mapping::build_mapping(source->mesh, source->landmarks, target->mesh, target->landmarks, options, device,
+                                  &report);
+  if (!m.ok()) return fail("map", m.status());
+  std::cout << report.format(!args.flag("brief"));
+  if (args.flag("compare") && device) {
+    std::cerr << "[map] again with the CPU reference\n";
+    mapping::MappingReport cpu_report;
+    auto cpu = mapping::build_mapping(source->mesh, source->landmarks, target->mesh, target->landmarks, options,
+                                      nullptr, &cpu_report);
+    if (!cpu.ok()) return fail("map", cpu.status());
+    print_comparison(report, cpu_report, *m, *cpu);
+  }
+  if (Status s = mapping::write_mapping(*m, *out); !s.ok()) return fail("map", s);
+  std::cout << "wrote " << *out << "\n";
+  return kExitOk;
+}
+
+const Register reg({"map", "map every target vertex onto the source surface (the mapping stage)",
+                    std::string("usage: facexfer map SOURCE TARGET -o MAPPING [options]\n\n"
+                                "For every TARGET vertex, where it lives on the SOURCE surface: the source\n"
+                                "triangle, barycentric coordinates and normal offset (DESIGN §3). Both faces are\n"
+                                "aligned on their 68 landmarks, cut into 97 super-triangles, each vertex is\n"
+                                "classified into one (KNN over mesh neighbours for the rest), carried into the\n"
+                                "source by its super-triangle's affine map and projected onto the nearest source\n"
+                                "triangle of that region that faces its way. SOURCE and TARGET are OBJ files or rig\n"
+                                "folders (ICT FaceKit, Jeeliz: only the neutral is read).\n\n"
+                                "Writes MAPPING (binary, see host/mapping/mapping_io.h), which `facexfer transfer`\n"
+                                "reuses, and prints a report: coverage, points per region, points labelled by KNN,\n"
+                                "projection distances, time per step, device.\n\n"
+                                "options:\n"
+                                "  -o, --output MAPPING       the mapping file to write\n"
+                                "  --source-landmarks FILE    landmark JSON for SOURCE (default: <mesh stem>.landmarks.json\n"
+                                "                             beside it, or the folder's own, e.g. ICT vertex_indices.json)\n"
+                                "  --target-landmarks FILE    the same for TARGET\n"
+                                "  --knn K                    KNN relabel: labelled neighbours needed (default 2)\n"
+                                "  --normal-cos C             normal agreement of the projection, cos of the largest\n"
+                                "                             angle (default 0.3)\n"
+                                "  --compare                  also run the CPU reference: times side by side and parity\n"
+                                "  --brief                    leave the per-region counts out of the report\n") +
+                        kDeviceHelp,
+                    {"cpu", "compare", "brief"},
+                    {"output", "device", "knn", "normal-cos", "source-landmarks", "target-landmarks"},
+                    run_map});
+
+}  // namespace
+}  // namespace facexfer::cli

@@ -1,0 +1,368 @@
+#include "host/mapping/build_mapping.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <set>
+
+#include "cpu_reference/classify.h"
+#include "cpu_reference/knn_relabel.h"
+#include "cpu_reference/vertex_normals.h"
+#include "host/mapping/canonical.h"
+#include "host/mapping/face_template.h"
+#include "host/mapping/mapping_io.h"
+#include "host/mesh/adjacency.h"
+#include "kernels/classify.h"
+#include "kernels/knn_relabel.h"
+#include "kernels/project.h"
+
+namespace facexfer::mapping {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+class Timer {
+ public:
+  explicit Timer(std::vector<StepTime>* steps) : steps_(steps) {}
+  void lap(const std::string& name) {
+    const auto now = Clock::now();
+    steps_->push_back({name, std::chrono::duration<double, std::milli>(now - last_).count()});
+    last_ = now;
+  }
+
+ private:
+  std::vector<StepTime>* steps_;
+  Clock::time_point last_ = Clock::now();
+};
+
+MatrixX2f xy(const MatrixX3f& p) { return p.leftCols<2>(); }
+
+// 0 for vertices in a connected component that holds a landmark, 1 for the others (inner parts:
+// separate eyeballs, teeth, tongue...). A landmark on a triangle marks the triangle's corners.
+std::vector<int32_t> vertex_classes(const Mesh& mesh, const Landmarks& landmarks) {
+  int32_t count = 0;
+  const std::vector<int32_t> comp = connected_components(mesh, &count);
+  std::vector<char> has_landmark(static_cast<size_t>(count), 0);
+  for (const SurfacePoint& p : landmarks.points) {
+    if (p.vertex >= 0) {
+      has_landmark[comp[p.vertex]] = 1;
+    } else {
+      for (int k = 0; k < 3; ++k) has_landmark[comp[mesh.F(p.triangle, k)]] = 1;
+    }
+  }
+  std::vector<int32_t> cls(comp.size());
+  for (size_t v = 0; v < comp.size(); ++v) cls[v] = has_landmark[comp[v]] ? 0 : 1;
+  return cls;
+}
+
+// The frame of a super-triangle (a, b, c) for the affine map: columns b - a, c - a and the unit
+// normal scaled by sqrt(area), so that the offset along the normal scales with the triangle's
+// size (the deformation-transfer construction the paper uses).
+Eigen::Matrix3d triangle_frame(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                               bool* ok) {
+  const Eigen::Vector3d e1 = b - a, e2 = c - a, n = e1.cross(e2);
+  const double len = n.norm();
+  Eigen::Matrix3d f;
+  *ok = len > 1e-12 * std::max(e1.squaredNorm(), e2.squaredNorm()) && len > 0;
+  if (!*ok) return Eigen::Matrix3d::Identity();
+  f.col(0) = e1;
+  f.col(1) = e2;
+  f.col(2) = n / len * std::sqrt(0.5 * len);
+  return f;
+}
+
+int64_t count_labelled(const std::vector<int32_t>& l) {
+  return std::count_if(l.begin(), l.end(), [](int32_t x) { return x >= 0; });
+}
+
+}  // namespace
+
+MatrixX3f mapped_positions(const Mapping& m, const Mesh& source) {
+  MatrixX3f out(static_cast<Eigen::Index>(m.source_triangle.size()), 3);
+  for (Eigen::Index i = 0; i < out.rows(); ++i) {
+    const int32_t t = m.source_triangle[i];
+    if (t < 0) {
+      out.row(i).setConstant(std::numeric_limits<float>::quiet_NaN());
+      continue;
+    }
+    out.row(i) = m.bary(i, 0) * source.V.row(source.F(t, 0)) + m.bary(i, 1) * source.V.row(source.F(t, 1)) +
+                 m.bary(i, 2) * source.V.row(source.F(t, 2));
+  }
+  return out;
+}
+
+Result<Mapping> build_mapping(const Rig& source, const Mesh& target, const Landmarks& target_landmarks,
+                              const MappingOptions& options, const vk::Device* device, MappingReport* report) {
+  return build_mapping(source.neutral, source.landmarks, target, target_landmarks, options, device, report);
+}
+
+Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landmarks, const Mesh& target,
+                              const Landmarks& target_landmarks, const MappingOptions& options,
+                              const vk::Device* device, MappingReport* report_out) {
+  MappingReport local_report;
+  MappingReport& report = report_out ? *report_out : local_report;
+  report = MappingReport{};
+  const auto start = Clock::now();
+  Timer timer(&report.steps);
+  FX_RETURN_IF_ERROR(validate_mesh(source, "source"));
+  FX_RETURN_IF_ERROR(validate_mesh(target, "target"));
+  if (source_landmarks.points.size() != static_cast<size_t>(kNumLandmarks))
+    return error("source: the mapping needs the 68 landmarks of the source (none given)");
+  if (target_landmarks.points.size() != static_cast<size_t>(kNumLandmarks))
+    return error("target: the mapping needs the 68 landmarks of the target (give --target-landmarks, or find them "
+                 "with `facexfer landmarks`)");
+  FX_RETURN_IF_ERROR(validate_landmarks(source, source_landmarks, "source"));
+  FX_RETURN_IF_ERROR(validate_landmarks(target, target_landmarks, "target"));
+  if (source.num_faces() == 0) return error("source: no triangles to map onto");
+  if (options.knn_k < 1) return error("knn k must be at least 1");
+  report.device = device ? device->info().name : "CPU reference";
+  report.source_vertices = source.num_vertices();
+  report.source_triangles = source.num_faces();
+  report.target_vertices = target.num_vertices();
+
+  // 1. Canonical frames.
+  const MatrixX3f src_lm = landmark_positions(source, source_landmarks);
+  const MatrixX3f tgt_lm = landmark_positions(target, target_landmarks);
+  auto src_frame_or = canonical_frame(src_lm);
+  if (!src_frame_or.ok()) return src_frame_or.status().with_context("source");
+  auto tgt_frame_or = canonical_frame(tgt_lm);
+  if (!tgt_frame_or.ok()) return tgt_frame_or.status().with_context("target");
+  const Similarity src_frame = *src_frame_or, tgt_frame = *tgt_frame_or;
+  const MatrixX3f src_c = src_frame.apply(source.V), tgt_c = tgt_frame.apply(target.V);
+  const MatrixX3f src_lm_c = src_frame.apply(src_lm), tgt_lm_c = tgt_frame.apply(tgt_lm);
+  timer.lap("canonical frames");
+
+  // 2. Classification of target and source vertices.
+  const MatrixX3i& st = super_triangles();
+  std::vector<int32_t> tgt_label, src_label;
+  MatrixX3f tgt_bary, src_bary;
+  if (device) {
+    FX_RETURN_IF_ERROR(kernels::classify(*device, xy(tgt_c), xy(tgt_lm_c), st, tgt_label, tgt_bary));
+    FX_RETURN_IF_ERROR(kernels::classify(*device, xy(src_c), xy(src_lm_c), st, src_label, src_bary));
+  } else {
+    ref::classify(xy(tgt_c), xy(tgt_lm_c), st, tgt_label, tgt_bary);
+    ref::classify(xy(src_c), xy(src_lm_c), st, src_label, src_bary);
+  }
+  report.target_classified = count_labelled(tgt_label);
+  report.source_classified = count_labelled(src_label);
+  if (report.target_classified == 0)
+    return error("target: no vertex lies inside the landmarks' super-triangles (are the landmarks on this mesh?)");
+  if (report.source_classified == 0)
+    return error("source: no vertex lies inside the landmarks' super-triangles (are the landmarks on this mesh?)");
+  if (options.keep_detail) {
+    report.detail.target_classified = tgt_label;
+    report.detail.target_classify_bary = tgt_bary;
+    report.detail.source_classified = src_label;
+  }
+  timer.lap("classify");
+
+  // 3. KNN relabel.
+  const Csr tgt_nbr = vertex_neighbors(target.F, target.num_vertices());
+  const Csr src_nbr = vertex_neighbors(source.F, source.num_vertices());
+  ref::KnnRelabelStats tk, sk;
+  if (device) {
+    FX_RETURN_IF_ERROR(kernels::knn_relabel(*device, tgt_label, tgt_nbr, target.V, options.knn_k, &tk));
+    FX_RETURN_IF_ERROR(kernels::knn_relabel(*device, src_label, src_nbr, source.V, options.knn_k, &sk));
+  } else {
+    tk = ref::knn_relabel(tgt_label, tgt_nbr, target.V, options.knn_k);
+    sk = ref::knn_relabel(src_label, src_nbr, source.V, options.knn_k);
+  }
+  report.target_by_knn = tk.by_neighbors;
+  report.target_by_nearest = tk.by_nearest;
+  report.target_knn_passes = tk.passes;
+  report.source_by_knn = sk.by_neighbors;
+  report.source_by_nearest = sk.by_nearest;
+  report.source_knn_passes = sk.passes;
+  timer.lap("knn relabel");
+
+  // 4. Candidate lists: source triangle t joins list (r, class) for every region r of its
+  // corners (DESIGN §3: a source triangle belongs to every region of its vertices).
+  const std::vector<int32_t> tgt_class = vertex_classes(target, target_landmarks);
+  const std::vector<int32_t> src_class = vertex_classes(source, source_landmarks);
+  const int num_lists = 2 * kNumSuperTriangles;
+  std::vector<std::vector<int32_t>> lists(num_lists);
+  std::vector<int32_t> class_all[2];
+  for (int32_t t = 0; t < source.num_faces(); ++t) {
+    const int32_t c = src_class[source.F(t, 0)];
+    class_all[c].push_back(t);
+    int32_t seen[3] = {-1, -1, -1};
+    for (int k = 0; k < 3; ++k) {
+      const int32_t r = src_label[source.F(t, k)];
+      if (r < 0 || r == seen[0] || r == seen[1]) continue;
+      seen[k] = r;
+      lists[2 * r + c].push_back(t);
+    }
+  }
+  // An empty list falls back to every source triangle of that class (the nearest in the
+  // canonical frame decides), and to all triangles when the source has no such class.
+  std::vector<int32_t> all(static_cast<size_t>(source.num_faces()));
+  std::iota(all.begin(), all.end(), 0);
+  report.candidates_per_region.assign(kNumSuperTriangles, 0);
+  ref::ProjectProblem pr;
+  pr.candidates.offsets.assign(1, 0);
+  for (int l = 0; l < num_lists; ++l) {
+    report.candidates_per_region[l / 2] += static_cast<int64_t>(lists[l].size());
+    const std::vector<int32_t>& use =
+        !lists[l].empty() ? lists[l] : (!class_all[l % 2].empty() ? class_all[l % 2] : all);
+    pr.candidates.items.insert(pr.candidates.items.end(), use.begin(), use.end());
+    pr.candidates.offsets.push_back(static_cast<int32_t>(pr.candidates.items.size()));
+  }
+  timer.lap("candidate lists");
+
+  // 5. Affine maps per region: target mesh -> canonical target -> (super-triangle r's affine map)
+  // -> canonical source -> source mesh.
+  Mapping mapping;
+  mapping.region_maps.resize(kNumSuperTriangles);
+  pr.maps.assign(static_cast<size_t>(kNumSuperTriangles) * ref::kProjectMapStride, 0.0f);
+  const Eigen::Matrix4d to_tgt_c = tgt_frame.matrix(), from_src_c = src_frame.inverse().matrix();
+  for (int r = 0; r < kNumSuperTriangles; ++r) {
+    const int a = st(r, 0), b = st(r, 1), c = st(r, 2);
+    bool ok_t = false, ok_s = false;
+    const Eigen::Matrix3d ft = triangle_frame(tgt_lm_c.row(a).cast<double>(), tgt_lm_c.row(b).cast<double>(),
+                                              tgt_lm_c.row(c).cast<double>(), &ok_t);
+    const Eigen::Matrix3d fs = triangle_frame(src_lm_c.row(a).cast<double>(), src_lm_c.row(b).cast<double>(),
+                                              src_lm_c.row(c).cast<double>(), &ok_s);
+    // A degenerate super-triangle (landmarks on a line) has no affine map; the canonical frames
+    // already align the faces, so it keeps the identity between them.
+    const Eigen::Matrix3d m = ok_t && ok_s ? Eigen::Matrix3d(fs * ft.inverse()) : Eigen::Matrix3d::Identity();
+    Eigen::Matrix4d region = Eigen::Matrix4d::Identity();
+    region.topLeftCorner<3, 3>() = m;
+    region.topRightCorner<3, 1>() =
+        src_lm_c.row(a).transpose().cast<double>() - m * tgt_lm_c.row(a).transpose().cast<double>();
+    const Eigen::Matrix4d full = from_src_c * region * to_tgt_c;
+    const Eigen::Matrix3d lin = full.topLeftCorner<3, 3>();
+    const Eigen::Matrix3d normal_map = lin.inverse().transpose();
+    float* dst = pr.maps.data() + static_cast<size_t>(r) * ref::kProjectMapStride;
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 4; ++j) dst[4 * i + j] = static_cast<float>(full(i, j));
+      for (int j = 0; j < 3; ++j) dst[12 + 3 * i + j] = static_cast<float>(normal_map(i, j));
+    }
+    mapping.region_maps[r] = lin.inverse().cast<float>();
+  }
+  timer.lap("region maps");
+
+  // 6. Projection.
+  pr.points = target.V;
+  pr.normals = ref::vertex_normals(target.V, target.F);
+  pr.list.resize(static_cast<size_t>(target.num_vertices()));
+  for (int32_t v = 0; v < target.num_vertices(); ++v) pr.list[v] = 2 * tgt_label[v] + tgt_class[v];
+  pr.source_V = source.V;
+  pr.source_F = source.F;
+  pr.source_normals = ref::triangle_cross_normals(source.V, source.F);
+  const double cos = std::clamp(options.normal_cos, 0.0, 1.0);
+  pr.cos2 = static_cast<float>(cos * cos);
+  const Bounds sb = bounds(source.V);
+  const double diag = (sb.max - sb.min).cast<double>().norm();
+  pr.tie_tolerance = static_cast<float>(std::pow(options.tie_relative * diag, 2));
+  timer.lap("projection set-up");
+  ref::ProjectResult res;
+  if (device) {
+    FX_RETURN_IF_ERROR(kernels::project(*device, pr, res));
+  } else {
+    ref::project(pr, res);
+  }
+  timer.lap("project");
+
+  // 7. The mapping.
+  mapping.num_source_vertices = source.num_vertices();
+  mapping.num_source_triangles = source.num_faces();
+  mapping.num_target_vertices = target.num_vertices();
+  mapping.source_topology_hash = topology_hash(source);
+  mapping.target_topology_hash = topology_hash(target);
+  mapping.region = tgt_label;
+  mapping.source_triangle = res.triangle;
+  mapping.bary = res.bary;
+  mapping.offset = res.offset;
+  mapping.source_landmarks = source_landmarks;
+  std::vector<char> taken(static_cast<size_t>(target.num_vertices()), 0);
+  const Csr src_inc = vertex_faces(source.F, source.num_vertices());
+  for (int i = 0; i < kNumLandmarks; ++i) {
+    const SurfacePoint& p = target_landmarks.points[i];
+    int32_t v = p.vertex;
+    if (v < 0) {
+      int k = 0;
+      p.bary.maxCoeff(&k);
+      v = target.F(p.triangle, k);
+    }
+    if (taken[v]) continue;  // two landmarks on one vertex: the first keeps it
+    taken[v] = 1;
+    mapping.landmark_target_vertex.push_back(v);
+    mapping.landmark_index.push_back(i);
+    if (!options.snap_landmarks) continue;
+    const SurfacePoint& s = source_landmarks.points[i];
+    if (s.vertex >= 0) {
+      if (src_inc.size(s.vertex) == 0) continue;
+      const int32_t t = src_inc.items[src_inc.offsets[s.vertex]];
+      mapping.source_triangle[v] = t;
+      for (int k = 0; k < 3; ++k) mapping.bary(v, k) = source.F(t, k) == s.vertex ? 1.0f : 0.0f;
+    } else {
+      mapping.source_triangle[v] = s.triangle;
+      mapping.bary.row(v) = s.bary.transpose();
+    }
+    mapping.offset[v] = 0;
+  }
+  timer.lap("mapping");
+
+  report.points_per_region.assign(kNumSuperTriangles, 0);
+  for (int32_t r : tgt_label) ++report.points_per_region[r];
+  report.target_inner = std::count(tgt_class.begin(), tgt_class.end(), 1);
+  double sum = 0, mx = 0;
+  for (float d : res.distance) {
+    sum += d;
+    mx = std::max(mx, static_cast<double>(d));
+  }
+  report.mean_distance = res.distance.empty() ? 0 : sum / static_cast<double>(res.distance.size());
+  report.max_distance = mx;
+  report.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+  if (options.keep_detail) {
+    report.detail.target_labels = tgt_label;
+    report.detail.source_labels = src_label;
+    report.detail.target_class = tgt_class;
+    report.detail.source_class = src_class;
+    report.detail.problem = std::move(pr);
+    report.detail.projection = std::move(res);
+    report.detail.target_canonical = tgt_c;
+    report.detail.source_canonical = src_c;
+  }
+  return mapping;
+}
+
+std::string MappingReport::format(bool per_region) const {
+  std::string s;
+  char line[256];
+  auto add = [&](const char* fmt, auto... args) {
+    std::snprintf(line, sizeof(line), fmt, args...);
+    s += line;
+  };
+  auto pct = [](int64_t a, int64_t b) { return b ? 100.0 * double(a) / double(b) : 0.0; };
+  add("device: %s\n", device.c_str());
+  add("source: %lld vertices, %lld triangles; target: %lld vertices (%lld in inner parts)\n",
+      (long long)source_vertices, (long long)source_triangles, (long long)target_vertices, (long long)target_inner);
+  add("coverage (target vertices inside a super-triangle): %.1f %% (%lld)\n", 100 * coverage(),
+      (long long)target_classified);
+  add("target labelled by KNN: %lld (%.1f %%, %d passes), by nearest labelled point: %lld (%.1f %%)\n",
+      (long long)target_by_knn, pct(target_by_knn, target_vertices), target_knn_passes, (long long)target_by_nearest,
+      pct(target_by_nearest, target_vertices));
+  add("source: classified %lld (%.1f %%), by KNN %lld (%d passes), by nearest %lld\n", (long long)source_classified,
+      pct(source_classified, source_vertices), (long long)source_by_knn, source_knn_passes,
+      (long long)source_by_nearest);
+  add("projection distance (source units): mean %.4f, max %.4f\n", mean_distance, max_distance);
+  if (per_region && !points_per_region.empty()) {
+    s += "points per region (region: target points / source candidate triangles):\n";
+    for (size_t r = 0; r < points_per_region.size(); ++r) {
+      add("  %2zu: %6lld / %6lld%s", r, (long long)points_per_region[r],
+          (long long)(r < candidates_per_region.size() ? candidates_per_region[r] : 0), r % 4 == 3 ? "\n" : "");
+    }
+    if (points_per_region.size() % 4 != 0) s += "\n";
+  }
+  s += "time per step (ms):";
+  for (const StepTime& t : steps) add(" %s %.1f;", t.name.c_str(), t.ms);
+  add(" total %.1f\n", total_ms);
+  return s;
+}
+
+}  // namespace facexfer::mapping

@@ -1,0 +1,91 @@
+// The mapping stage's orchestration (DESIGN §3): canonical frames, classification of target
+// vertices and source vertices, KNN relabel, per-region candidate lists and affine maps, and the
+// projection, on the GPU (kernels/) or with the CPU reference (cpu_reference/).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "cpu_reference/project.h"
+#include "host/core/device.h"
+#include "host/mapping/mapping.h"
+#include "host/mesh/mesh.h"
+
+namespace facexfer::mapping {
+
+struct MappingOptions {
+  // KNN relabel: an unlabelled vertex takes its neighbours' majority label once at least
+  // min(knn_k, degree) of them are labelled. 2 lets the front advance one ring per pass on any
+  // triangulation without waiting for a third neighbour at corners, yet ignores a single
+  // neighbour reaching across a thin strip.
+  int32_t knn_k = 2;
+  // Normal agreement of the projection (ref::ProjectProblem::cos2 = normal_cos^2): a candidate
+  // source triangle must face within acos(normal_cos) of the target normal carried into the
+  // source. 0.3 (about 72 degrees) keeps the mouth socket and inner lip surfaces (facing back or
+  // down) off the outer lip skin, and skin off them, while tolerating the normal noise of a
+  // coarse or remeshed target; with no agreeing candidate the point takes the nearest of all.
+  double normal_cos = 0.3;
+  // Tie tolerance of the projection in squared source units: (tie_relative * source bounding
+  // box diagonal)^2. 1e-5 of a 40 cm head is 4 micrometres.
+  double tie_relative = 1e-5;
+  // Landmark target vertices are mapped exactly onto their source landmark (DESIGN §4: they take
+  // their landmark's displacement).
+  bool snap_landmarks = true;
+  // Keep intermediate results in the report (MappingReport::detail), for tests.
+  bool keep_detail = false;
+};
+
+struct StepTime {
+  std::string name;
+  double ms = 0;
+};
+
+// What the steps produced before the final Mapping (only with keep_detail).
+struct MappingDetail {
+  std::vector<int32_t> target_classified;  // classify labels of target vertices (-1: none)
+  MatrixX3f target_classify_bary;
+  std::vector<int32_t> source_classified;  // classify labels of source vertices
+  std::vector<int32_t> target_labels;      // after the KNN relabel
+  std::vector<int32_t> source_labels;
+  std::vector<int32_t> target_class;       // 0: in a component with a landmark, 1: inner part
+  std::vector<int32_t> source_class;
+  ref::ProjectProblem problem;
+  ref::ProjectResult projection;
+  MatrixX3f target_canonical;              // #Vt x 3, target in the canonical frame
+  MatrixX3f source_canonical;
+};
+
+struct MappingReport {
+  std::string device;  // the Vulkan device, or "CPU reference"
+  int64_t source_vertices = 0, source_triangles = 0, target_vertices = 0;
+  int64_t target_classified = 0, target_by_knn = 0, target_by_nearest = 0;
+  int64_t source_classified = 0, source_by_knn = 0, source_by_nearest = 0;
+  int32_t target_knn_passes = 0, source_knn_passes = 0;
+  int64_t target_inner = 0;  // target vertices in components without a landmark
+  std::vector<int64_t> points_per_region;
+  std::vector<int64_t> candidates_per_region;  // source triangles in each region (both classes)
+  double mean_distance = 0, max_distance = 0;  // projection distance |q - foot|, source units
+  std::vector<StepTime> steps;
+  double total_ms = 0;
+  MappingDetail detail;
+
+  double coverage() const { return target_vertices ? double(target_classified) / double(target_vertices) : 0; }
+  // A readable multi-line report (what `facexfer map` prints).
+  std::string format(bool per_region = true) const;
+};
+
+// Builds the mapping of every target vertex onto the source surface. Preconditions checked
+// (errors, not asserts): both meshes valid, 68 landmarks on each, the source has triangles, some
+// target vertex lies inside the target's super-triangles. `device` nullptr = CPU reference.
+// Handles any triangle soup: duplicate vertices, non-manifold edges, holes, several components,
+// isolated vertices, degenerate triangles (never candidates).
+Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landmarks, const Mesh& target,
+                              const Landmarks& target_landmarks, const MappingOptions& options,
+                              const vk::Device* device, MappingReport* report);
+Result<Mapping> build_mapping(const Rig& source, const Mesh& target, const Landmarks& target_landmarks,
+                              const MappingOptions& options, const vk::Device* device, MappingReport* report);
+
+// Where target vertex v lands on the source: sum_k bary_k * source.V[F(t, k)] (t its triangle).
+MatrixX3f mapped_positions(const Mapping& mapping, const Mesh& source);
+
+}  // namespace facexfer::mapping

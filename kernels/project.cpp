@@ -1,0 +1,68 @@
+#include "kernels/project.h"
+
+#include "shaders/project.spv.h"
+
+namespace facexfer::kernels {
+
+namespace {
+struct Push {
+  uint32_t num_points;
+  float cos2;
+  float tie_tolerance;
+};
+
+template <typename Matrix>
+auto span_of(const Matrix& m) {
+  return std::span<const typename Matrix::Scalar>(m.data(), static_cast<size_t>(m.size()));
+}
+}  // namespace
+
+Result<Project> Project::create(const vk::Device& device) {
+  FX_ASSIGN_OR_RETURN(auto p, vk::ComputePipeline::create(
+                                  device, {"project", spirv::project, 11, sizeof(Push), {kLocalSize}}));
+  return Project(std::move(p));
+}
+
+Status Project::record(vk::Commands& commands, const Buffers& b, uint32_t num_points, float cos2,
+                       float tie_tolerance) const {
+  return commands.dispatch(pipeline_,
+                           {b.points, b.normals, b.lists, b.maps, b.list_offsets, b.list_items, b.source_v, b.source_f,
+                            b.source_n, b.out_triangle, b.out_floats},
+                           Push{num_points, cos2, tie_tolerance}, vk::group_count(num_points, kLocalSize));
+}
+
+Status project(const vk::Device& device, const ref::ProjectProblem& pr, ref::ProjectResult& out) {
+  FX_ASSIGN_OR_RETURN(Project kernel, Project::create(device));
+  const auto n = static_cast<size_t>(pr.points.rows());
+  FX_ASSIGN_OR_RETURN(auto points, device.create_buffer_from(span_of(pr.points)));
+  FX_ASSIGN_OR_RETURN(auto normals, device.create_buffer_from(span_of(pr.normals)));
+  FX_ASSIGN_OR_RETURN(auto lists, device.create_buffer_from(std::span<const int32_t>(pr.list)));
+  FX_ASSIGN_OR_RETURN(auto maps, device.create_buffer_from(std::span<const float>(pr.maps)));
+  FX_ASSIGN_OR_RETURN(auto offsets, device.create_buffer_from(std::span<const int32_t>(pr.candidates.offsets)));
+  FX_ASSIGN_OR_RETURN(auto items, device.create_buffer_from(std::span<const int32_t>(pr.candidates.items)));
+  FX_ASSIGN_OR_RETURN(auto sv, device.create_buffer_from(span_of(pr.source_V)));
+  FX_ASSIGN_OR_RETURN(auto sf, device.create_buffer_from(span_of(pr.source_F)));
+  FX_ASSIGN_OR_RETURN(auto sn, device.create_buffer_from(span_of(pr.source_normals)));
+  FX_ASSIGN_OR_RETURN(auto tri, device.create_buffer(n * sizeof(int32_t)));
+  FX_ASSIGN_OR_RETURN(auto floats, device.create_buffer(n * 5 * sizeof(float)));
+  FX_ASSIGN_OR_RETURN(auto cmd, vk::Commands::create(device));
+  FX_RETURN_IF_ERROR(cmd.begin());
+  FX_RETURN_IF_ERROR(kernel.record(cmd, {&points, &normals, &lists, &maps, &offsets, &items, &sv, &sf, &sn, &tri, &floats},
+                                   static_cast<uint32_t>(n), pr.cos2, pr.tie_tolerance));
+  FX_RETURN_IF_ERROR(cmd.submit_and_wait());
+  out.triangle.resize(n);
+  FX_RETURN_IF_ERROR(device.read_into(tri, std::span<int32_t>(out.triangle)));
+  std::vector<float> f(n * 5);
+  FX_RETURN_IF_ERROR(device.read_into(floats, std::span<float>(f)));
+  out.bary.resize(static_cast<Eigen::Index>(n), 3);
+  out.offset.resize(n);
+  out.distance.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    out.bary.row(static_cast<Eigen::Index>(i)) << f[5 * i], f[5 * i + 1], f[5 * i + 2];
+    out.offset[i] = f[5 * i + 3];
+    out.distance[i] = f[5 * i + 4];
+  }
+  return ok_status();
+}
+
+}  // namespace facexfer::kernels

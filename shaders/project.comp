@@ -1,0 +1,180 @@
+// project: carry each target point into the source through its region's affine map, then the
+// exact closest point (Ericson) on its candidate source triangles. The specification (normal
+// agreement, tie rule) is cpu_reference/project.h; this shader performs the same float
+// operations in the same order, `precise` so that nothing is fused. Decisions that depend only on
+// products and sums (the Voronoi region of the closest point, normal agreement) therefore agree
+// exactly with the CPU; divisions may round differently, which the tie tolerance absorbs.
+#version 450
+
+layout(local_size_x_id = 0) in;
+
+layout(std430, set = 0, binding = 0) readonly buffer Points { float points[]; };        // #N*3
+layout(std430, set = 0, binding = 1) readonly buffer Normals { float normals[]; };      // #N*3
+layout(std430, set = 0, binding = 2) readonly buffer Lists { int lists[]; };            // #N
+layout(std430, set = 0, binding = 3) readonly buffer Maps { float maps[]; };            // #R*24
+layout(std430, set = 0, binding = 4) readonly buffer ListOffsets { int list_offsets[]; };  // #lists+1
+layout(std430, set = 0, binding = 5) readonly buffer ListItems { int list_items[]; };
+layout(std430, set = 0, binding = 6) readonly buffer SourceV { float source_v[]; };     // #Vs*3
+layout(std430, set = 0, binding = 7) readonly buffer SourceF { int source_f[]; };       // #Fs*3
+layout(std430, set = 0, binding = 8) readonly buffer SourceN { float source_n[]; };     // #Fs*3
+layout(std430, set = 0, binding = 9) writeonly buffer OutTriangle { int out_triangle[]; };  // #N
+layout(std430, set = 0, binding = 10) writeonly buffer OutFloats { float out_floats[]; };   // #N*5
+
+layout(push_constant) uniform Push {
+  uint num_points;
+  float cos2;
+  float tie_tolerance;
+} pc;
+
+// Larger than any squared distance of finite points in float (1e38 < FLT_MAX).
+const float kInf = 1e38;
+
+float dot3(vec3 a, vec3 b) {
+  precise float xy = a.x * b.x + a.y * b.y;
+  precise float r = xy + a.z * b.z;
+  return r;
+}
+
+vec3 vertex(int v) { return vec3(source_v[3 * v], source_v[3 * v + 1], source_v[3 * v + 2]); }
+
+// Ericson, Real-Time Collision Detection §5.1.5; bary: weights of a, b, c.
+vec3 closest_point(vec3 p, vec3 a, vec3 b, vec3 c, out vec3 bary) {
+  precise vec3 ab = b - a;
+  precise vec3 ac = c - a;
+  precise vec3 ap = p - a;
+  float d1 = dot3(ab, ap), d2 = dot3(ac, ap);
+  if (d1 <= 0.0 && d2 <= 0.0) {
+    bary = vec3(1, 0, 0);
+    return a;
+  }
+  precise vec3 bp = p - b;
+  float d3 = dot3(ab, bp), d4 = dot3(ac, bp);
+  if (d3 >= 0.0 && d4 <= d3) {
+    bary = vec3(0, 1, 0);
+    return b;
+  }
+  precise float vc = d1 * d4 - d3 * d2;
+  if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) {
+    precise float v = d1 / (d1 - d3);
+    bary = vec3(1.0 - v, v, 0.0);
+    precise vec3 r = a + v * ab;
+    return r;
+  }
+  precise vec3 cp = p - c;
+  float d5 = dot3(ab, cp), d6 = dot3(ac, cp);
+  if (d6 >= 0.0 && d5 <= d6) {
+    bary = vec3(0, 0, 1);
+    return c;
+  }
+  precise float vb = d5 * d2 - d1 * d6;
+  if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) {
+    precise float w = d2 / (d2 - d6);
+    bary = vec3(1.0 - w, 0.0, w);
+    precise vec3 r = a + w * ac;
+    return r;
+  }
+  precise float va = d3 * d6 - d5 * d4;
+  precise float d43 = d4 - d3;
+  precise float d56 = d5 - d6;
+  if (va <= 0.0 && d43 >= 0.0 && d56 >= 0.0) {
+    precise float w = d43 / (d43 + d56);
+    bary = vec3(0.0, 1.0 - w, w);
+    precise vec3 r = b + w * (c - b);
+    return r;
+  }
+  precise float denom = 1.0 / ((va + vb) + vc);
+  precise float v = vb * denom;
+  precise float w = vc * denom;
+  precise float u = 1.0 - v - w;
+  bary = vec3(u, v, w);
+  precise vec3 r = a + ab * v + ac * w;
+  return r;
+}
+
+vec3 q;
+vec3 m;
+float mm;
+
+bool candidate(int t, bool use_filter) {
+  vec3 nt = vec3(source_n[3 * t], source_n[3 * t + 1], source_n[3 * t + 2]);
+  float nn = dot3(nt, nt);
+  if (nn == 0.0) return false;
+  if (!use_filter) return true;
+  float d = dot3(m, nt);
+  precise float dd = d * d;
+  precise float rhs = pc.cos2 * (mm * nn);
+  return d > 0.0 && dd >= rhs;
+}
+
+float dist2(int t, out vec3 foot, out vec3 bary) {
+  foot = closest_point(q, vertex(source_f[3 * t]), vertex(source_f[3 * t + 1]), vertex(source_f[3 * t + 2]), bary);
+  precise vec3 d = q - foot;
+  return dot3(d, d);
+}
+
+float smallest(int begin, int end, bool use_filter) {
+  float best = kInf;
+  vec3 foot, bary;
+  for (int e = begin; e < end; ++e) {
+    int t = list_items[e];
+    if (!candidate(t, use_filter)) continue;
+    float d = dist2(t, foot, bary);
+    if (d < best) best = d;
+  }
+  return best;
+}
+
+vec3 apply_rows(int base, int stride, vec3 p, bool affine) {
+  vec3 r;
+  for (int i = 0; i < 3; ++i) {
+    int row = base + i * stride;
+    precise float s = maps[row] * p.x + maps[row + 1] * p.y;
+    s = s + maps[row + 2] * p.z;
+    if (affine) s = s + maps[row + 3];
+    r[i] = s;
+  }
+  return r;
+}
+
+void main() {
+  uint i = gl_GlobalInvocationID.x;
+  if (i >= pc.num_points) return;
+  int list = lists[i];
+  int base = (list / 2) * 24;
+  q = apply_rows(base, 4, vec3(points[3 * i], points[3 * i + 1], points[3 * i + 2]), true);
+  m = apply_rows(base + 12, 3, vec3(normals[3 * i], normals[3 * i + 1], normals[3 * i + 2]), false);
+  mm = dot3(m, m);
+  int begin = list_offsets[list], end = list_offsets[list + 1];
+  bool use_filter = true;
+  float best = smallest(begin, end, true);
+  if (best == kInf) {
+    use_filter = false;
+    best = smallest(begin, end, false);
+  }
+  int chosen = -1;
+  vec3 bary = vec3(0.0);
+  float offset = 0.0, distance = 0.0;
+  if (best != kInf) {
+    precise float threshold = best + pc.tie_tolerance;
+    for (int e = begin; e < end; ++e) {
+      int t = list_items[e];
+      if (!candidate(t, use_filter)) continue;
+      vec3 foot, b;
+      if (dist2(t, foot, b) <= threshold) {
+        chosen = t;
+        bary = b;
+        vec3 nt = vec3(source_n[3 * t], source_n[3 * t + 1], source_n[3 * t + 2]);
+        precise vec3 d = q - foot;
+        offset = dot3(d, nt) / sqrt(dot3(nt, nt));
+        distance = sqrt(dot3(d, d));
+        break;
+      }
+    }
+  }
+  out_triangle[i] = chosen;
+  out_floats[5 * i] = bary.x;
+  out_floats[5 * i + 1] = bary.y;
+  out_floats[5 * i + 2] = bary.z;
+  out_floats[5 * i + 3] = offset;
+  out_floats[5 * i + 4] = distance;
+}
