@@ -40,7 +40,7 @@ int main(int argc, char** argv) {
                              {"ict-facekit/generic_neutral_mesh.obj", 1}, {"ict-facekit/generic_neutral_mesh.obj", 2},
                              {"ict-facekit/generic_neutral_mesh.obj", 3}};
   for (const auto& c : cases) {
-    auto base = read_obj(bench::data_dir() / c.file);
+    auto base = io::read_obj(bench::data_dir() / c.file);
     if (!base.ok()) bench::die(base.status().message());
     Mesh m = *base;
     for (int l = 0; l < c.levels; ++l) m = subdivide_midpoint(m);

@@ -28,14 +28,15 @@ TEST(VertexNormalsReference, FlatSquareFacesPlusZ) {
 }
 
 // Two triangles at a right-angle fold sharing the edge 0-1 (along X); the one in the XY plane
-// has area 2, the one in the XZ plane area 1/2, so the shared vertices' normal leans 4:1 to +Z.
+// has area 2, the one in the XZ plane (vertex 3 at z = 1/2) area 1/2, so the shared vertices'
+// normal leans 4:1 to +Z.
 //   z            triangle 0 = (0, 1, 2): XY plane, area 2, normal +Z
 //   |  3         triangle 1 = (1, 0, 3): XZ plane, area 1/2, normal +Y
 //   0 ---- 1 -- x
 //    \ 2 (y = 2)
 TEST(VertexNormalsReference, WeightsByArea) {
   MatrixX3f V(4, 3);
-  V << 0, 0, 0, 2, 0, 0, 0, 2, 0, 0, 0, -1;
+  V << 0, 0, 0, 2, 0, 0, 0, 2, 0, 0, 0, 0.5f;
   MatrixX3i F(2, 3);
   F << 0, 1, 2, 1, 0, 3;
   MatrixX3f N = ref::vertex_normals(V, F);
@@ -64,7 +65,7 @@ class VertexNormalsParity : public testing::VulkanTest, public ::testing::WithPa
 // unit vector is ~0.006 degrees. Vertices whose summed cross product is nearly zero (degenerate
 // fans) amplify that difference and are counted separately.
 TEST_P(VertexNormalsParity, GpuMatchesCpuReference) {
-  auto mesh = read_obj(testing::data_path(GetParam()));
+  auto mesh = io::read_obj(testing::data_path(GetParam()));
   ASSERT_TRUE(mesh.ok()) << mesh.status().message();
   MatrixX3f cpu = ref::vertex_normals(mesh->V, mesh->F);
   auto gpu = kernels::vertex_normals(device(), mesh->V, mesh->F);
@@ -87,8 +88,8 @@ TEST_P(VertexNormalsParity, GpuMatchesCpuReference) {
 }
 
 INSTANTIATE_TEST_SUITE_P(SharedMeshes, VertexNormalsParity, ::testing::ValuesIn(testing::shared_neutral_meshes()),
-                         [](const auto& info) {
-                           std::string s = info.param.substr(0, info.param.find('/'));
+                         [](const auto& param_info) {
+                           std::string s = param_info.param.substr(0, param_info.param.find('/'));
                            for (auto& c : s) c = std::isalnum(static_cast<unsigned char>(c)) ? c : '_';
                            return s;
                          });
