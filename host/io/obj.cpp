@@ -171,12 +171,13 @@ Status resolve_index(const LineReader& lr, int64_t raw, int64_t count, const cha
   return ok_status();
 }
 
-Status check_forward(const LineReader& lr, const std::vector<ForwardRef>& forward, int64_t count, const char* kind) {
+Status check_forward(const LineReader& lr, const std::vector<ForwardRef>& forward, int64_t count, const char* kind,
+                     const char* kinds) {
   for (const ForwardRef& f : forward)
     if (f.index >= count)
       return lr.fail_at(f.line, std::string("face ") + kind + " index " + std::to_string(f.index + 1) +
-                                    " is out of range (the file has " + std::to_string(count) + " " + kind +
-                                    (count == 1 ? "" : "s") + ")");
+                                    " is out of range (the file has " + std::to_string(count) + " " +
+                                    (count == 1 ? kind : kinds) + ")");
   return ok_status();
 }
 
@@ -279,9 +280,9 @@ Result<Mesh> parse_obj(std::string_view text, const std::string& name) {
   const int64_t nv = static_cast<int64_t>(pos.size() / 3);
   if (nv == 0) return error(name + ": empty mesh: no vertex ('v') lines in " + std::to_string(lr.line()) + " lines");
   if (nv > std::numeric_limits<int32_t>::max()) return error(name + ": too many vertices");
-  FX_RETURN_IF_ERROR(check_forward(lr, fwd_v, nv, "vertex"));
-  FX_RETURN_IF_ERROR(check_forward(lr, fwd_vt, static_cast<int64_t>(uv.size() / 2), "texture coordinate"));
-  FX_RETURN_IF_ERROR(check_forward(lr, fwd_vn, num_normals, "normal"));
+  FX_RETURN_IF_ERROR(check_forward(lr, fwd_v, nv, "vertex", "vertices"));
+  FX_RETURN_IF_ERROR(check_forward(lr, fwd_vt, static_cast<int64_t>(uv.size() / 2), "texture coordinate", "texture coordinates"));
+  FX_RETURN_IF_ERROR(check_forward(lr, fwd_vn, num_normals, "normal", "normals"));
 
   Mesh m;
   m.V = Eigen::Map<const MatrixX3f>(pos.data(), nv, 3);

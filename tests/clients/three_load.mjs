@@ -1,0 +1,90 @@
+#!/usr/bin/env node
+// Loads a .glb/.gltf with three.js's GLTFLoader under Node (loader.parse on an ArrayBuffer, as a
+// web page would after fetch) and prints, as JSON, the first mesh's vertex count and its morph
+// targets: count, names by index, and how many vertices each moves. Exits 1 when loading fails
+// or an expectation below is not met, 2 when it cannot run.
+//   node tests/clients/three_load.mjs FILE.glb [--expect-count N] [--expect-names a,b,c]
+//                                              [--expect-moving]
+//   --expect-names   the names in target order (comma-separated)
+//   --expect-moving  every target moves at least one vertex (an all-zero target in three.js
+//                    means a sparse accessor was not understood)
+import { readFile } from 'node:fs/promises';
+import path from 'node:path';
+
+const SETUP = 'the Node packages of the client tests are missing: run `npm ci --prefix tests/clients` ' +
+  '(or bash scripts/setup.sh)';
+
+const args = process.argv.slice(2);
+let file = null, expectCount = null, expectNames = null, expectMoving = false;
+for (let i = 0; i < args.length; i++) {
+  if (args[i] === '--expect-count') expectCount = Number(args[++i]);
+  else if (args[i] === '--expect-names') expectNames = args[++i].split(',');
+  else if (args[i] === '--expect-moving') expectMoving = true;
+  else if (!file && !args[i].startsWith('--')) file = args[i];
+  else { console.error(`three_load.mjs: unknown argument ${args[i]}`); process.exit(2); }
+}
+if (!file) {
+  console.error('usage: node three_load.mjs FILE.glb [--expect-count N] [--expect-names a,b,c] [--expect-moving]');
+  process.exit(2);
+}
+
+let GLTFLoader;
+try {
+  await import('three');
+  ({ GLTFLoader } = await import('three/addons/loaders/GLTFLoader.js'));
+} catch (e) {
+  console.error(`three_load.mjs: ${SETUP} (${e.code ?? e.message})`);
+  process.exit(2);
+}
+
+const fail = (msg) => { console.error(`three_load.mjs: ${file}: ${msg}`); process.exit(1); };
+
+let buf;
+try {
+  buf = await readFile(file);
+} catch (e) {
+  fail(`cannot read: ${e.message}`);
+}
+const arrayBuffer = buf.buffer.slice(buf.byteOffset, buf.byteOffset + buf.byteLength);
+let gltf;
+try {
+  gltf = await new Promise((resolve, reject) =>
+    new GLTFLoader().parse(arrayBuffer, path.dirname(path.resolve(file)) + '/', resolve, reject));
+} catch (e) {
+  fail(`GLTFLoader failed: ${e?.message ?? e}`);
+}
+
+let mesh = null;
+gltf.scene.traverse((o) => { if (!mesh && o.isMesh) mesh = o; });
+if (!mesh) fail('no mesh in the scene');
+const geometry = mesh.geometry;
+const targets = geometry.morphAttributes.position ?? [];
+const dict = mesh.morphTargetDictionary ?? {};
+const names = Object.entries(dict).sort((a, b) => a[1] - b[1]).map(([name]) => name);
+const moving = targets.map((attr) => {
+  let n = 0;
+  for (let i = 0; i < attr.count; i++)
+    if (attr.getX(i) !== 0 || attr.getY(i) !== 0 || attr.getZ(i) !== 0) n++;
+  return n;
+});
+const out = {
+  file,
+  vertices: geometry.attributes.position.count,
+  indexed: geometry.index !== null,
+  morphTargets: targets.length,
+  names,
+  movingVertices: moving,
+};
+console.log(JSON.stringify(out, null, 1));
+
+if (expectCount !== null && targets.length !== expectCount)
+  fail(`three.js sees ${targets.length} morph targets, expected ${expectCount}`);
+if (expectNames !== null) {
+  if (names.length !== expectNames.length) fail(`three.js sees ${names.length} names, expected ${expectNames.length}`);
+  for (let i = 0; i < names.length; i++)
+    if (names[i] !== expectNames[i]) fail(`morph target ${i} is named '${names[i]}', expected '${expectNames[i]}'`);
+}
+if (expectMoving) {
+  const still = moving.map((n, i) => (n === 0 ? names[i] ?? String(i) : null)).filter((x) => x !== null);
+  if (still.length) fail(`morph targets that move no vertex in three.js: ${still.join(', ')}`);
+}
