@@ -34,7 +34,12 @@ namespace facexfer::ref {
 struct TvSmoothOptions {
   int levels = 2;            // L: neighbour rings 1..L
   float sigma = 1.0f;        // Gaussian width over ring levels: w_1 = 0.61, w_2 = 0.14 at sigma 1
-  float lambda = 0.01f;      // strength, relative to each field's largest displacement (see above)
+  // Strength, relative to each field's largest displacement (see above). The default keeps the
+  // shape: on ICT FaceKit's jawOpen / mouthSmile_L / eyeBlink_R a clean shape changes by
+  // e_disp 0.8 / 1.5 / 2.7 %, and 2 % noise drops to 0.68 / 0.68 / 0.77 of its RMS; 0.01 halves
+  // the noise (0.41 / 0.35 / 0.63) but changes the clean shapes by 2.1 / 3.7 / 7.9 %
+  // (tests/transfer/tv_smooth_test.cpp).
+  float lambda = 0.002f;
   float eps = 1e-3f;         // Huber threshold, relative likewise (> 0)
   int iterations = 20;       // used by callers that run a fixed count (host/transfer)
   int max_neighbours = 64;   // cap on a vertex's list (see tv_neighbours)

@@ -1,0 +1,188 @@
+#include "host/transfer/quality.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+namespace facexfer::transfer {
+
+namespace {
+
+Eigen::Vector3f point_of(const MatrixX3f& V, const MatrixX3i& F, const SurfacePoint& p) {
+  if (p.vertex >= 0) return V.row(p.vertex).transpose();
+  Eigen::Vector3f x = Eigen::Vector3f::Zero();
+  for (int k = 0; k < 3; ++k) x += p.bary[k] * V.row(F(p.triangle, k)).transpose();
+  return x;
+}
+
+// Unit up axis of a face (see compute_quality), and the eye line's length.
+struct FaceFrame {
+  Eigen::Vector3f up;
+  double eye_width;
+};
+FaceFrame face_frame(const Mesh& m, const Landmarks& l) {
+  auto P = [&](int i) { return point_of(m.V, m.F, l.points[i]); };
+  Eigen::Vector3f eyes = Eigen::Vector3f::Zero();
+  for (int i = 36; i <= 47; ++i) eyes += P(i) / 12.0f;
+  Eigen::Vector3f right = P(45) - P(36);
+  const double width = right.norm();
+  if (width > 0) right /= static_cast<float>(width);
+  Eigen::Vector3f up = eyes - P(8);
+  up -= up.dot(right) * right;
+  const float n = up.norm();
+  return {n > 0 ? Eigen::Vector3f(up / n) : Eigen::Vector3f::UnitY(), width};
+}
+
+int64_t count_flips(const MatrixX3f& V, const MatrixX3f& D, const MatrixX3i& F) {
+  int64_t flips = 0;
+  for (Eigen::Index t = 0; t < F.rows(); ++t) {
+    const Eigen::Vector3f a = V.row(F(t, 0)), b = V.row(F(t, 1)), c = V.row(F(t, 2));
+    const Eigen::Vector3f n0 = (b - a).cross(c - a);
+    if (n0.squaredNorm() == 0) continue;  // degenerate in the neutral: no orientation to keep
+    const Eigen::Vector3f a1 = a + D.row(F(t, 0)).transpose(), b1 = b + D.row(F(t, 1)).transpose(),
+                          c1 = c + D.row(F(t, 2)).transpose();
+    if (n0.dot((b1 - a1).cross(c1 - a1)) < 0) ++flips;
+  }
+  return flips;
+}
+
+double max_norm(const MatrixX3f& D) { return D.rows() ? double(D.rowwise().norm().maxCoeff()) : 0.0; }
+
+}  // namespace
+
+double face_scale(const Mesh& source, const Landmarks& sl, const Mesh& target, const Landmarks& tl) {
+  if (!sl.empty() && !tl.empty()) {
+    const double s = (point_of(source.V, source.F, sl.points[45]) - point_of(source.V, source.F, sl.points[36])).norm();
+    const double t = (point_of(target.V, target.F, tl.points[45]) - point_of(target.V, target.F, tl.points[36])).norm();
+    if (s > 0 && t > 0) return t / s;
+  }
+  const Bounds bs = bounds(source.V), bt = bounds(target.V);
+  const double s = (bs.max - bs.min).norm(), t = (bt.max - bt.min).norm();
+  return s > 0 ? t / s : 1.0;
+}
+
+ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, const MatrixX3f& sd,
+                             const MatrixX3f& td) {
+  ShapeQuality q;
+  q.name = name;
+  const Mesh& S = *in.source;
+  const Mesh& T = *in.target;
+  q.flipped_triangles = count_flips(T.V, td, T.F);
+  q.source_flipped = count_flips(S.V, sd, S.F);
+  q.max_displacement = max_norm(td);
+  q.source_max_displacement = max_norm(sd);
+  q.displacement_ratio = q.source_max_displacement > 0 ? q.max_displacement / (q.source_max_displacement * in.scale) : 0;
+  char buf[200];
+  if (q.flipped_triangles > q.source_flipped) {
+    std::snprintf(buf, sizeof buf, "%lld triangles flipped (source: %lld)", (long long)q.flipped_triangles,
+                  (long long)q.source_flipped);
+    q.warnings.push_back(buf);
+  }
+  if (q.source_max_displacement > 0 && (q.displacement_ratio < 0.5 || q.displacement_ratio > 2.0)) {
+    std::snprintf(buf, sizeof buf, "largest displacement %.3g x the source's (scaled)", q.displacement_ratio);
+    q.warnings.push_back(buf);
+  }
+  const bool have = in.source_landmarks && !in.source_landmarks->empty() && in.target_landmarks &&
+                    !in.target_landmarks->empty();
+  if (!have) return q;
+  const Landmarks& SL = *in.source_landmarks;
+  const Landmarks& TL = *in.target_landmarks;
+  const FaceFrame sf = face_frame(S, SL), tf = face_frame(T, TL);
+  const MatrixX3f Ss = S.V + sd, Ts = T.V + td;
+  for (const LandmarkPair& pair : kGapPairs) {
+    GapQuality g;
+    g.name = pair.name;
+    g.upper = pair.upper;
+    g.lower = pair.lower;
+    const Eigen::Vector3f tu = point_of(Ts, T.F, TL.points[pair.upper]), tlo = point_of(Ts, T.F, TL.points[pair.lower]);
+    const Eigen::Vector3f su = point_of(Ss, S.F, SL.points[pair.upper]), slo = point_of(Ss, S.F, SL.points[pair.lower]);
+    const double source_neutral_gap =
+        (point_of(S.V, S.F, SL.points[pair.upper]) - point_of(S.V, S.F, SL.points[pair.lower])).norm();
+    g.gap = (tu - tlo).norm();
+    g.neutral_gap = (point_of(T.V, T.F, TL.points[pair.upper]) - point_of(T.V, T.F, TL.points[pair.lower])).norm();
+    g.source_gap = (su - slo).norm();
+    g.expected_gap = g.source_gap * in.scale;
+    g.signed_gap = (tu - tlo).dot(tf.up);
+    g.source_signed_gap = (su - slo).dot(sf.up);
+    g.crossed = g.signed_gap < -0.01 * tf.eye_width;
+    g.crossed_in_source = g.source_signed_gap < -0.01 * sf.eye_width;
+    if (g.crossed && !g.crossed_in_source) {
+      std::snprintf(buf, sizeof buf, "%s: upper landmark %d passes below %d by %.3g", pair.name, pair.upper, pair.lower,
+                    -g.signed_gap);
+      q.warnings.push_back(buf);
+    }
+    const bool closes_in_source = g.source_gap < std::max(0.1 * source_neutral_gap, 0.02 * sf.eye_width);
+    if (closes_in_source && g.gap > 0.25 * g.neutral_gap && g.gap > 0.02 * tf.eye_width) {
+      std::snprintf(buf, sizeof buf, "%s: closes in the source but stays open (gap %.3g, neutral %.3g)", pair.name,
+                    g.gap, g.neutral_gap);
+      q.warnings.push_back(buf);
+    }
+    q.gaps.push_back(g);
+  }
+  return q;
+}
+
+std::string quality_json(const std::vector<ShapeQuality>& report) {
+  nlohmann::ordered_json shapes = nlohmann::ordered_json::array();
+  for (const ShapeQuality& q : report) {
+    nlohmann::ordered_json s;
+    s["name"] = q.name;
+    s["flipped_triangles"] = q.flipped_triangles;
+    s["source_flipped_triangles"] = q.source_flipped;
+    s["max_displacement"] = q.max_displacement;
+    s["source_max_displacement"] = q.source_max_displacement;
+    s["displacement_ratio"] = q.displacement_ratio;
+    nlohmann::ordered_json gaps = nlohmann::ordered_json::array();
+    for (const GapQuality& g : q.gaps)
+      gaps.push_back({{"name", g.name},
+                      {"upper", g.upper},
+                      {"lower", g.lower},
+                      {"gap", g.gap},
+                      {"neutral_gap", g.neutral_gap},
+                      {"source_gap", g.source_gap},
+                      {"expected_gap", g.expected_gap},
+                      {"signed_gap", g.signed_gap},
+                      {"source_signed_gap", g.source_signed_gap},
+                      {"crossed", g.crossed},
+                      {"crossed_in_source", g.crossed_in_source}});
+    s["gaps"] = gaps;
+    s["warnings"] = q.warnings;
+    shapes.push_back(s);
+  }
+  nlohmann::ordered_json root;
+  root["format"] = "facexfer-transfer-quality";
+  root["units"] = "target mesh units (source_* fields: source units)";
+  root["shapes"] = shapes;
+  return root.dump(2) + "\n";
+}
+
+std::string quality_table(const std::vector<ShapeQuality>& report) {
+  std::string out;
+  char buf[400];
+  std::snprintf(buf, sizeof buf, "%-22s %6s %9s %7s %9s %9s  %s\n", "shape", "flips", "max|d|", "ratio", "lid gap",
+                "lip gap", "check");
+  out += buf;
+  for (const ShapeQuality& q : report) {
+    double lid = 0, lip = 0;  // the smallest gap of each kind (the one that matters for closing)
+    bool first_lid = true, first_lip = true;
+    for (const GapQuality& g : q.gaps) {
+      const bool is_lip = g.upper >= 60;
+      double& v = is_lip ? lip : lid;
+      bool& first = is_lip ? first_lip : first_lid;
+      v = first ? g.gap : std::min(v, g.gap);
+      first = false;
+    }
+    std::string gaps_lid = q.gaps.empty() ? "-" : (std::snprintf(buf, sizeof buf, "%.3g", lid), std::string(buf));
+    std::string gaps_lip = q.gaps.empty() ? "-" : (std::snprintf(buf, sizeof buf, "%.3g", lip), std::string(buf));
+    std::string check = q.warnings.empty() ? "ok" : "LOOK: " + q.warnings.front();
+    if (q.warnings.size() > 1) check += " (+" + std::to_string(q.warnings.size() - 1) + " more)";
+    std::snprintf(buf, sizeof buf, "%-22s %6lld %9.4g %7.3f %9s %9s  %s\n", q.name.c_str(),
+                  (long long)q.flipped_triangles, q.max_displacement, q.displacement_ratio, gaps_lid.c_str(),
+                  gaps_lip.c_str(), check.c_str());
+    out += buf;
+  }
+  return out;
+}
+
+}  // namespace facexfer::transfer

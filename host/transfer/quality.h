@@ -1,0 +1,75 @@
+// The quality report of a transfer, per shape: what a user should look at without opening each
+// shape (issue 4 item 3). Plain functions of the meshes and displacements, no GPU.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "host/mesh/mesh.h"
+
+namespace facexfer::transfer {
+
+// The landmark pairs whose gap is measured: upper lid / lower lid, upper inner lip / lower inner
+// lip (iBUG 68 indices).
+struct LandmarkPair {
+  const char* name;
+  int upper, lower;
+};
+inline constexpr LandmarkPair kGapPairs[] = {
+    {"right lid outer", 37, 41}, {"right lid inner", 38, 40}, {"left lid inner", 43, 47},
+    {"left lid outer", 44, 46},  {"lips left", 61, 67},        {"lips middle", 62, 66},
+    {"lips right", 63, 65}};
+
+struct GapQuality {
+  std::string name;
+  int upper = 0, lower = 0;
+  double gap = 0;                 // |upper - lower| on the target shape (target units)
+  double neutral_gap = 0;         // the same on the target neutral
+  double source_gap = 0;          // |upper - lower| on the source shape (source units)
+  double expected_gap = 0;        // source_gap * scale: what the target's gap should be (target units)
+  double signed_gap = 0;          // (upper - lower) . up on the target shape: < 0 means upper below lower
+  double source_signed_gap = 0;   // the same on the source (source units)
+  bool crossed = false;           // the target's upper landmark ends below the lower one
+  bool crossed_in_source = false; // ... and the source's (then the target only follows it)
+};
+
+struct ShapeQuality {
+  std::string name;
+  int64_t flipped_triangles = 0;   // target triangles whose normal turns > 90 deg from the neutral's
+  int64_t source_flipped = 0;      // the same count on the source shape
+  double max_displacement = 0;     // largest |d| on the target (target units)
+  double source_max_displacement = 0;  // largest |delta| on the source (source units)
+  double displacement_ratio = 0;   // max_displacement / (source_max * scale); 1 = in proportion
+  std::vector<GapQuality> gaps;    // one per kGapPairs entry; empty without landmarks on both sides
+  std::vector<std::string> warnings;  // why the shape needs a look; empty = looks fine
+};
+
+// Everything compute_quality needs, by reference.
+struct QualityInputs {
+  const Mesh* source = nullptr;           // source neutral
+  const Landmarks* source_landmarks = nullptr;
+  const Mesh* target = nullptr;           // target neutral
+  const Landmarks* target_landmarks = nullptr;
+  double scale = 1.0;                     // target size / source size (see mapping_scale)
+};
+
+// The report of one shape: `source_delta` #Vs x 3 and `target_delta` #Vt x 3.
+// Up axis of each face: from the chin (8) to the middle of the eyes (36-47), made orthogonal to
+// the eye line (36 -> 45). A gap "crosses" when the signed gap is below -1 % of the eye line's
+// length (so touching lips are not counted). Warnings: flipped triangles beyond the source's;
+// a displacement ratio outside [0.5, 2]; a crossing that the source does not have; a gap that
+// closes in the source (below 10 % of the source neutral's, or 2 % of the eye line) but stays
+// above 25 % of the target neutral's.
+ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, const MatrixX3f& source_delta,
+                             const MatrixX3f& target_delta);
+
+// A size ratio of the two faces: the distance between the outer eye corners (36, 45) on the
+// target over that on the source, when both have landmarks; else the bounding-box diagonal ratio.
+double face_scale(const Mesh& source, const Landmarks& source_landmarks, const Mesh& target,
+                  const Landmarks& target_landmarks);
+
+// The report as JSON text (an object {"shapes": [...]}), and a fixed-width table for stderr.
+std::string quality_json(const std::vector<ShapeQuality>& report);
+std::string quality_table(const std::vector<ShapeQuality>& report);
+
+}  // namespace facexfer::transfer

@@ -1,0 +1,171 @@
+#include "host/transfer/transfer_rig.h"
+
+#include <algorithm>
+#include <chrono>
+#include <set>
+
+#include "cpu_reference/transfer.h"
+#include "kernels/transfer.h"
+#include "kernels/tv_smooth.h"
+#include "host/transfer/transfer_map.h"
+
+namespace facexfer::transfer {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// Smoothes `fields` in place in batches that fit one device buffer.
+Status smooth_fields(const Mesh& target, const std::vector<int32_t>& fixed, std::vector<MatrixX3f>& fields,
+                     const ref::TvSmoothOptions& options, const vk::Device* device, std::vector<double>& before,
+                     std::vector<double>& after, const ProgressFn& progress) {
+  before.clear();
+  after.clear();
+  if (fields.empty()) return ok_status();
+  if (!device) {
+    FX_ASSIGN_OR_RETURN(ref::TvSmoother s, ref::TvSmoother::create(target, fixed, options));
+    FX_RETURN_IF_ERROR(s.set_fields(fields));
+    before = s.energy();
+    s.run(options.iterations);
+    after = s.energy();
+    fields = s.fields();
+    if (progress) progress("smoothing", fields.size(), fields.size());
+    return ok_status();
+  }
+  FX_ASSIGN_OR_RETURN(kernels::TvSmoother s, kernels::TvSmoother::create(*device, target, fixed, options));
+  const uint64_t range = device->info().max_storage_buffer_range;
+  const uint64_t per = static_cast<uint64_t>(target.num_vertices()) * 3 * sizeof(float);
+  const size_t batch = std::max<size_t>(1, std::min<uint64_t>({fields.size(), range ? range / per : fields.size(), 65535}));
+  for (size_t first = 0; first < fields.size(); first += batch) {
+    const size_t count = std::min(batch, fields.size() - first);
+    std::vector<MatrixX3f> part(fields.begin() + first, fields.begin() + first + count);
+    FX_RETURN_IF_ERROR(s.set_fields(part));
+    FX_ASSIGN_OR_RETURN(auto e0, s.energy());
+    FX_RETURN_IF_ERROR(s.run(options.iterations));
+    FX_ASSIGN_OR_RETURN(auto e1, s.energy());
+    FX_ASSIGN_OR_RETURN(auto out, s.fields());
+    before.insert(before.end(), e0.begin(), e0.end());
+    after.insert(after.end(), e1.begin(), e1.end());
+    std::move(out.begin(), out.end(), fields.begin() + first);
+    if (progress) progress("smoothing", first + count, fields.size());
+  }
+  return ok_status();
+}
+}  // namespace
+
+Result<std::vector<size_t>> select_shapes(const Rig& source, const std::vector<std::string>& names) {
+  std::vector<size_t> out;
+  if (names.empty()) {
+    for (size_t k = 0; k < source.num_shapes(); ++k) out.push_back(k);
+    return out;
+  }
+  std::set<std::string> seen;
+  for (const std::string& n : names) {
+    if (!seen.insert(n).second) return error("shape '" + n + "' is asked for twice");
+    auto it = std::find(source.names.begin(), source.names.end(), n);
+    if (it == source.names.end()) {
+      std::string list;
+      for (const auto& s : source.names) list += (list.empty() ? "" : ", ") + s;
+      return error("the source rig has no shape '" + n + "' (it has: " + (list.empty() ? "none" : list) + ")");
+    }
+    out.push_back(static_cast<size_t>(it - source.names.begin()));
+  }
+  return out;
+}
+
+Landmarks result_landmarks(const Mapping& mapping, const Landmarks& target_landmarks) {
+  if (!target_landmarks.empty()) return target_landmarks;
+  Landmarks l;
+  l.points.resize(kNumLandmarks);
+  std::vector<bool> have(kNumLandmarks, false);
+  for (size_t k = 0; k < mapping.landmark_index.size(); ++k) {
+    l.points[mapping.landmark_index[k]].vertex = mapping.landmark_target_vertex[k];
+    have[mapping.landmark_index[k]] = true;
+  }
+  if (std::count(have.begin(), have.end(), true) != kNumLandmarks) return {};
+  return l;
+}
+
+Result<FieldsResult> transfer_fields(const Mesh& source, const Landmarks& source_landmarks, const Mesh& target,
+                                     const Mapping& mapping, const std::vector<MatrixX3f>& fields,
+                                     const TransferOptions& options, const vk::Device* device,
+                                     const ProgressFn& progress) {
+  FX_RETURN_IF_ERROR(ref::validate_tv_options(options.smoothing));
+  for (size_t s = 0; s < fields.size(); ++s)
+    if (fields[s].rows() != source.num_vertices())
+      return error("displacement field " + std::to_string(s) + " has " + std::to_string(fields[s].rows()) +
+                   " rows, the source mesh " + std::to_string(source.num_vertices()) + " vertices");
+  FieldsResult r;
+  auto t0 = Clock::now();
+  FX_ASSIGN_OR_RETURN(ref::TransferMap map, pack_transfer_map(mapping, source, source_landmarks));
+  r.pack_ms = ms_since(t0);
+  if (progress) progress("transfer", 0, fields.size());
+  t0 = Clock::now();
+  if (device) {
+    FX_ASSIGN_OR_RETURN(r.fields, kernels::transfer(*device, map, fields));
+  } else {
+    FX_RETURN_IF_ERROR(ref::validate_transfer_map(map, "transfer map"));
+    r.fields = ref::transfer(map, fields);
+  }
+  r.transfer_ms = ms_since(t0);
+  if (progress) progress("transfer", fields.size(), fields.size());
+  if (options.keep_unsmoothed) r.unsmoothed = r.fields;
+  if (options.smooth) {
+    t0 = Clock::now();
+    std::vector<int32_t> fixed = mapping.landmark_target_vertex;
+    std::sort(fixed.begin(), fixed.end());
+    fixed.erase(std::unique(fixed.begin(), fixed.end()), fixed.end());
+    FX_RETURN_IF_ERROR(smooth_fields(target, fixed, r.fields, options.smoothing, device, r.energy_before,
+                                     r.energy_after, progress));
+    r.smooth_ms = ms_since(t0);
+  }
+  return r;
+}
+
+Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& target, Mapping mapping,
+                                                 const TransferOptions& options, const vk::Device* device,
+                                                 const ProgressFn& progress, const std::string& mapping_name) {
+  const auto t_all = Clock::now();
+  FX_RETURN_IF_ERROR(validate_rig(source, "the source rig"));
+  FX_RETURN_IF_ERROR(validate_mesh(target.neutral, "the target mesh"));
+  FX_RETURN_IF_ERROR(validate_mapping(mapping, source.neutral, target.neutral, mapping_name));
+  FX_ASSIGN_OR_RETURN(std::vector<size_t> picked, select_shapes(source, options.shapes));
+  std::vector<MatrixX3f> deltas;
+  deltas.reserve(picked.size());
+  for (size_t k : picked) deltas.push_back(source.deltas[k]);
+
+  FX_ASSIGN_OR_RETURN(FieldsResult f, transfer_fields(source.neutral, source.landmarks, target.neutral, mapping, deltas,
+                                                      options, device, progress));
+  TransferResult r;
+  r.device = device ? device->info().name : "CPU reference";
+  r.timings.pack_ms = f.pack_ms;
+  r.timings.transfer_ms = f.transfer_ms;
+  r.timings.smooth_ms = f.smooth_ms;
+  r.energy_before = std::move(f.energy_before);
+  r.energy_after = std::move(f.energy_after);
+  r.unsmoothed = std::move(f.unsmoothed);
+
+  r.rig.neutral = target.neutral;
+  r.rig.landmarks = result_landmarks(mapping, target.landmarks);
+  for (size_t i = 0; i < picked.size(); ++i) r.rig.names.push_back(source.names[picked[i]]);
+  r.rig.deltas = std::move(f.fields);
+
+  if (options.quality) {
+    const auto t0 = Clock::now();
+    const Landmarks& sl = mapping.source_landmarks.empty() ? source.landmarks : mapping.source_landmarks;
+    QualityInputs in{&source.neutral, &sl, &r.rig.neutral, &r.rig.landmarks, 1.0};
+    in.scale = face_scale(source.neutral, sl, r.rig.neutral, r.rig.landmarks);
+    for (size_t i = 0; i < picked.size(); ++i) {
+      r.quality.push_back(compute_quality(in, r.rig.names[i], source.deltas[picked[i]], r.rig.deltas[i]));
+      if (progress) progress("quality", i + 1, picked.size());
+    }
+    r.timings.quality_ms = ms_since(t0);
+  }
+  r.mapping = std::move(mapping);
+  r.timings.total_ms = ms_since(t_all);
+  return r;
+}
+
+}  // namespace facexfer::transfer

@@ -1,0 +1,73 @@
+// The transfer stage end to end (DESIGN §4): every expression of a source rig onto a target
+// face through a mapping, smoothed, with a quality report. The library function behind
+// `facexfer transfer`, and what evaluate, the benchmarks and the demo call.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "cpu_reference/tv_smooth.h"
+#include "host/core/device.h"
+#include "host/mapping/mapping.h"
+#include "host/mesh/mesh.h"
+#include "host/transfer/quality.h"
+
+namespace facexfer::transfer {
+
+struct TransferOptions {
+  std::vector<std::string> shapes;  // names of the source shapes to transfer; empty = all, in rig order
+  bool smooth = true;               // run tv_smooth on the transferred fields (landmarks fixed)
+  ref::TvSmoothOptions smoothing;   // its options; smoothing.iterations steps are run
+  bool quality = true;              // compute the per-shape quality report
+  bool keep_unsmoothed = false;     // also return the fields before smoothing
+};
+
+struct TransferTimings {  // wall-clock milliseconds of each stage (uploads and downloads included)
+  double mapping_ms = 0, pack_ms = 0, transfer_ms = 0, smooth_ms = 0, quality_ms = 0, total_ms = 0;
+};
+
+struct TransferResult {
+  Rig rig;          // the target's neutral mesh (UVs, colours, polygons, groups kept) + the shapes + landmarks
+  Mapping mapping;  // the mapping used (built or given)
+  std::vector<MatrixX3f> unsmoothed;  // when keep_unsmoothed: the fields before smoothing
+  std::vector<double> energy_before, energy_after;  // smoothing energy per shape (empty when not smoothed)
+  std::vector<ShapeQuality> quality;  // per shape, when options.quality
+  TransferTimings timings;
+  std::string device;  // what ran the kernels: the Vulkan device's name or "CPU reference"
+};
+
+// Called between steps: stage ("mapping", "transfer", "smoothing", "quality"), done, total.
+using ProgressFn = std::function<void(const std::string& stage, size_t done, size_t total)>;
+
+// Indices into source.names of `names` (all when empty). Errors name the unknown shape and list
+// the rig's shapes; a name given twice is an error.
+Result<std::vector<size_t>> select_shapes(const Rig& source, const std::vector<std::string>& names);
+
+// The target landmarks a result carries: `target_landmarks` when given, else the mapping's
+// pinned landmark vertices when they cover all 68, else none.
+Landmarks result_landmarks(const Mapping& mapping, const Landmarks& target_landmarks);
+
+// Transfers displacement fields of the source (each #Vs x 3) through `mapping`: the transfer
+// kernel, then (options.smooth) the smoother with the mapping's landmark vertices fixed.
+// `device` null runs the CPU reference. Returns one #Vt x 3 field per input; `before`, when not
+// null, receives the unsmoothed fields, and `energy_before/after` the smoothing energies.
+// This is also the on-line path of sequences: a frame's displacement goes through here.
+struct FieldsResult {
+  std::vector<MatrixX3f> fields, unsmoothed;
+  std::vector<double> energy_before, energy_after;
+  double pack_ms = 0, transfer_ms = 0, smooth_ms = 0;
+};
+Result<FieldsResult> transfer_fields(const Mesh& source, const Landmarks& source_landmarks, const Mesh& target,
+                                     const Mapping& mapping, const std::vector<MatrixX3f>& fields,
+                                     const TransferOptions& options, const vk::Device* device,
+                                     const ProgressFn& progress = {});
+
+// The rig transfer with a given mapping (validated against both meshes: a mapping of another
+// target is an error naming both vertex counts). `mapping_name` names it in messages.
+Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& target, Mapping mapping,
+                                                 const TransferOptions& options, const vk::Device* device,
+                                                 const ProgressFn& progress = {},
+                                                 const std::string& mapping_name = "the mapping");
+
+}  // namespace facexfer::transfer

@@ -1,0 +1,62 @@
+// The real rigs of ../shared/data, each loaded once per test process (geometry-central's
+// asset fixture), and small helpers shared by the transfer tests.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <memory>
+#include <random>
+
+#include "host/io/rig.h"
+#include "tests/common/test_data.h"
+
+namespace facexfer::testing {
+
+// load_rig of data_path(relative), cached. Fails the test (and returns an empty rig) on error.
+inline const Rig& shared_rig(const std::string& relative) {
+  static std::map<std::string, std::unique_ptr<Rig>> cache;
+  auto& slot = cache[relative];
+  if (!slot) {
+    auto r = io::load_rig(data_path(relative));
+    EXPECT_TRUE(r.ok()) << relative << ": " << r.status().message();
+    slot = std::make_unique<Rig>(r.ok() ? std::move(r).value() : Rig{});
+  }
+  return *slot;
+}
+
+// A smooth synthetic displacement field on a mesh without blendshapes: a few sine waves over
+// the positions, scaled to about 2 % of the bounding box, different per `seed`.
+inline MatrixX3f synthetic_field(const Mesh& m, int seed) {
+  const Bounds b = bounds(m.V);
+  const float size = (b.max - b.min).norm();
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-1, 1);
+  Eigen::Matrix3f K;
+  for (int i = 0; i < 9; ++i) K.data()[i] = u(rng) * 6.0f / size;
+  MatrixX3f d(m.num_vertices(), 3);
+  for (int64_t v = 0; v < m.num_vertices(); ++v)
+    for (int c = 0; c < 3; ++c) d(v, c) = 0.02f * size * std::sin(K.row(c).dot(m.V.row(v).transpose() - b.min));
+  return d;
+}
+
+struct FieldError {
+  double max = 0, mean = 0, scale = 0;  // max / mean |a_i - b_i| over entries; scale = max |b_i| (row norm)
+};
+inline FieldError field_error(const std::vector<MatrixX3f>& a, const std::vector<MatrixX3f>& b) {
+  FieldError e;
+  double sum = 0;
+  int64_t n = 0;
+  for (size_t s = 0; s < a.size(); ++s) {
+    const MatrixX3f diff = (a[s] - b[s]).cwiseAbs();
+    e.max = std::max<double>(e.max, diff.maxCoeff());
+    sum += diff.cast<double>().sum();
+    n += diff.size();
+    e.scale = std::max<double>(e.scale, b[s].rowwise().norm().maxCoeff());
+  }
+  e.mean = n ? sum / n : 0;
+  return e;
+}
+
+}  // namespace facexfer::testing

@@ -1,0 +1,248 @@
+// The transfer kernel against its CPU reference and against exact answers, on the shared real
+// meshes; the rig transfer end to end through constructed mappings (tests/transfer/test_mappings.h);
+// the quality report; the GLB round trip.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "cpu_reference/transfer.h"
+#include "host/io/gltf.h"
+#include "host/transfer/quality.h"
+#include "host/transfer/transfer_map.h"
+#include "host/transfer/transfer_rig.h"
+#include "kernels/transfer.h"
+#include "tests/common/vk_fixture.h"
+#include "tests/transfer/assets.h"
+#include "tests/transfer/test_mappings.h"
+
+namespace facexfer {
+namespace {
+
+using testing::copy_mapping;
+using testing::field_error;
+using testing::rotation_scale;
+using testing::shared_rig;
+
+constexpr const char* kIct = "ict-facekit";
+
+// GPU vs CPU tolerance of the transfer kernel: the two may round the three-term sums
+// differently (fused multiply-add), a few float ulps of the field's size.
+constexpr double kTransferTolerance = 4e-6;  // relative to the largest displacement
+
+class TransferKernelTest : public testing::VulkanTest {};
+
+size_t index_of(const Rig& rig, const std::string& name) {
+  auto it = std::find(rig.names.begin(), rig.names.end(), name);
+  EXPECT_NE(it, rig.names.end()) << name;
+  return static_cast<size_t>(it - rig.names.begin());
+}
+
+TEST_F(TransferKernelTest, IctOntoItselfReturnsItsExpressionsExactly) {
+  const Rig& ict = shared_rig(kIct);
+  ASSERT_EQ(ict.num_shapes(), 57u);
+  const Mapping m = copy_mapping(ict.neutral, ict.landmarks, Eigen::Matrix3f::Identity());
+  auto map = transfer::pack_transfer_map(m, ict.neutral, ict.landmarks);
+  ASSERT_TRUE(map.ok()) << map.status().message();
+  const auto cpu = ref::transfer(*map, ict.deltas);
+  auto gpu = kernels::transfer(device(), *map, ict.deltas);
+  ASSERT_TRUE(gpu.ok()) << gpu.status().message();
+  const auto ec = field_error(cpu, ict.deltas), eg = field_error(*gpu, ict.deltas);
+  std::cerr << "ICT onto itself, 57 expressions: CPU max " << ec.max << " mean " << ec.mean << ", GPU max " << eg.max
+            << " mean " << eg.mean << " (largest displacement " << ec.scale << " cm)\n";
+  // Weights (1, 0, 0) and A = I reproduce every float exactly.
+  EXPECT_EQ(ec.max, 0.0);
+  EXPECT_EQ(eg.max, 0.0);
+}
+
+TEST_F(TransferKernelTest, IctOntoRotatedScaledCopyGivesTheTransformedExpressions) {
+  const Rig& ict = shared_rig(kIct);
+  const Eigen::Matrix3f M = rotation_scale(30.0f, 1.7f);
+  const Mapping m = copy_mapping(ict.neutral, ict.landmarks, M, 5);
+  auto map = transfer::pack_transfer_map(m, ict.neutral, ict.landmarks);
+  ASSERT_TRUE(map.ok()) << map.status().message();
+  std::vector<MatrixX3f> expected;
+  for (const MatrixX3f& d : ict.deltas)
+    expected.push_back((d.cast<double>() * M.cast<double>().transpose()).cast<float>());
+  const auto cpu = ref::transfer(*map, ict.deltas);
+  auto gpu = kernels::transfer(device(), *map, ict.deltas);
+  ASSERT_TRUE(gpu.ok()) << gpu.status().message();
+  const auto ec = field_error(cpu, expected), eg = field_error(*gpu, expected), ep = field_error(*gpu, cpu);
+  std::cerr << "ICT onto 1.7 x rotated copy: CPU vs exact max " << ec.max << " mean " << ec.mean
+            << "; GPU vs exact max " << eg.max << " mean " << eg.mean << "; GPU vs CPU max " << ep.max << " mean "
+            << ep.mean << " (largest displacement " << ec.scale << ")\n";
+  EXPECT_LE(ec.max, kTransferTolerance * ec.scale);
+  EXPECT_LE(eg.max, kTransferTolerance * ec.scale);
+  EXPECT_LE(ep.max, kTransferTolerance * ec.scale);
+}
+
+// Every shared mesh: its own shapes (or smooth synthetic fields where it has none), random
+// convex barycentrics on each vertex's triangle and a different random map per region, so that
+// every index and weight path of the kernel is exercised.
+TEST_F(TransferKernelTest, GpuMatchesCpuReferenceOnEverySharedMesh) {
+  const std::vector<std::string> rigs = {kIct, "jeeliz-boy", "jeeliz-fox", "mediapipe/canonical_face_model.obj",
+                                         "lee-perry-smith/LeePerrySmith.obj"};
+  for (const std::string& name : rigs) {
+    const Rig& rig = shared_rig(name);
+    ASSERT_GT(rig.neutral.num_vertices(), 0) << name;
+    std::vector<MatrixX3f> fields = rig.deltas;
+    for (int s = 0; fields.size() < 4; ++s) fields.push_back(testing::synthetic_field(rig.neutral, s));
+    Mapping m = copy_mapping(rig.neutral, Landmarks{}, Eigen::Matrix3f::Identity(), 9);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(0.05f, 1.0f), a(-1.5f, 1.5f);
+    for (int64_t v = 0; v < m.bary.rows(); ++v) {
+      Eigen::Vector3f w(u(rng), u(rng), u(rng));
+      m.bary.row(v) = (w / w.sum()).transpose();
+    }
+    for (auto& A : m.region_maps)
+      for (int i = 0; i < 9; ++i) A.data()[i] = a(rng);
+    auto map = transfer::pack_transfer_map(m, rig.neutral, {});
+    ASSERT_TRUE(map.ok()) << map.status().message();
+    const auto cpu = ref::transfer(*map, fields);
+    auto gpu = kernels::transfer(device(), *map, fields);
+    ASSERT_TRUE(gpu.ok()) << gpu.status().message();
+    const auto e = field_error(*gpu, cpu);
+    std::cerr << name << " (" << rig.neutral.num_vertices() << " vertices, " << fields.size()
+              << " fields): GPU vs CPU max " << e.max << " mean " << e.mean << " (largest " << e.scale << ")\n";
+    EXPECT_LE(e.max, kTransferTolerance * e.scale) << name;
+  }
+}
+
+TEST_F(TransferKernelTest, LandmarkVertexTakesItsSurfaceLandmarksDisplacement) {
+  const Rig& ict = shared_rig(kIct);
+  const Eigen::Matrix3f M = rotation_scale(-20.0f, 0.8f);
+  Mapping m = copy_mapping(ict.neutral, ict.landmarks, M);
+  // Source landmark 30 (nose tip) becomes a surface point on some other triangle.
+  const int32_t t = 1234;
+  m.source_landmarks.points[30] = SurfacePoint{-1, t, Eigen::Vector3f(0.2f, 0.5f, 0.3f)};
+  const size_t shape = index_of(ict, "jawOpen");
+  auto map = transfer::pack_transfer_map(m, ict.neutral, ict.landmarks);
+  ASSERT_TRUE(map.ok()) << map.status().message();
+  auto gpu = kernels::transfer(device(), *map, {ict.deltas[shape]});
+  ASSERT_TRUE(gpu.ok()) << gpu.status().message();
+  const MatrixX3f& d = ict.deltas[shape];
+  Eigen::Vector3f s = Eigen::Vector3f::Zero();
+  for (int k = 0; k < 3; ++k) s += m.source_landmarks.points[30].bary[k] * d.row(ict.neutral.F(t, k)).transpose();
+  const Eigen::Vector3f want = M * s;
+  const int32_t p = ict.landmarks.points[30].vertex;
+  ASSERT_GE(p, 0);
+  const Eigen::Vector3f got = (*gpu)[0].row(p).transpose();
+  EXPECT_LE((got - want).norm(), 1e-5 * (1 + want.norm())) << got.transpose() << " vs " << want.transpose();
+  EXPECT_GT((want - M * d.row(p).transpose()).norm(), 1e-3) << "the test's landmark must move differently";
+  // Landmark 31 (a vertex landmark) keeps its own vertex's displacement.
+  const int32_t q = ict.landmarks.points[31].vertex;
+  EXPECT_LE(((*gpu)[0].row(q).transpose() - M * d.row(q).transpose()).norm(), 1e-5);
+}
+
+TEST_F(TransferKernelTest, MappingOfAnotherMeshIsAClearError) {
+  const Rig& ict = shared_rig(kIct);
+  const Rig& boy = shared_rig("jeeliz-boy");
+  const Mapping m = copy_mapping(ict.neutral, ict.landmarks, Eigen::Matrix3f::Identity());
+  transfer::TransferOptions o;
+  auto r = transfer::transfer_rig_with_mapping(ict, boy, m, o, &device(), {}, "map.bin");
+  ASSERT_FALSE(r.ok());
+  const std::string msg = r.status().message();
+  std::cerr << msg << "\n";
+  EXPECT_NE(msg.find("map.bin"), std::string::npos);
+  EXPECT_NE(msg.find(std::to_string(ict.neutral.num_vertices())), std::string::npos);
+  EXPECT_NE(msg.find(std::to_string(boy.neutral.num_vertices())), std::string::npos);
+
+  o.shapes = {"jawOpen", "noSuchShape"};
+  auto r2 = transfer::transfer_rig_with_mapping(ict, ict, m, o, &device());
+  ASSERT_FALSE(r2.ok());
+  EXPECT_NE(r2.status().message().find("noSuchShape"), std::string::npos) << r2.status().message();
+}
+
+// Transferring a rig onto its own neutral gives back its expressions: exactly without smoothing,
+// and within a small displacement error with the default smoothing (the data term keeps them).
+TEST_F(TransferKernelTest, RigOntoItsOwnNeutralReturnsItsExpressions) {
+  const Rig& ict = shared_rig(kIct);
+  const Mapping m = copy_mapping(ict.neutral, ict.landmarks, Eigen::Matrix3f::Identity());
+  transfer::TransferOptions o;
+  o.shapes = {"jawOpen", "eyeBlink_L", "mouthSmile_R", "browInnerUp_L", "mouthPucker", "cheekPuff_L"};
+  o.smooth = false;
+  auto raw = transfer::transfer_rig_with_mapping(ict, ict, m, o, &device());
+  ASSERT_TRUE(raw.ok()) << raw.status().message();
+  o.smooth = true;
+  auto smooth = transfer::transfer_rig_with_mapping(ict, ict, m, o, &device());
+  ASSERT_TRUE(smooth.ok()) << smooth.status().message();
+  ASSERT_EQ(smooth->rig.names, o.shapes);
+  for (size_t i = 0; i < o.shapes.size(); ++i) {
+    const MatrixX3f& want = ict.deltas[index_of(ict, o.shapes[i])];
+    const double raw_err = (raw->rig.deltas[i] - want).cwiseAbs().maxCoeff();
+    const double num = (smooth->rig.deltas[i] - want).rowwise().norm().sum();
+    const double den = want.rowwise().norm().sum();
+    const double e_disp = 100.0 * num / den;
+    std::cerr << o.shapes[i] << ": no smoothing max error " << raw_err << " cm; default smoothing e_disp " << e_disp
+              << " %, max error " << (smooth->rig.deltas[i] - want).rowwise().norm().maxCoeff() << " cm\n";
+    EXPECT_EQ(raw_err, 0.0);
+    EXPECT_LT(e_disp, 3.5) << o.shapes[i];  // the defaults' cost (cpu_reference/tv_smooth.h)
+    // Landmarks are fixed by the smoother.
+    for (const auto& p : ict.landmarks.points)
+      EXPECT_EQ(smooth->rig.deltas[i].row(p.vertex), want.row(p.vertex)) << "landmark vertex " << p.vertex;
+  }
+  // The target keeps its UVs and polygons.
+  EXPECT_EQ(smooth->rig.neutral.polygon_sizes, ict.neutral.polygon_sizes);
+  EXPECT_EQ(smooth->rig.neutral.UV, ict.neutral.UV);
+}
+
+TEST_F(TransferKernelTest, QualityReportMatchesTheSourceOnACopyAndFlagsACrossing) {
+  const Rig& ict = shared_rig(kIct);
+  const Eigen::Matrix3f M = rotation_scale(15.0f, 2.0f);
+  Rig target;
+  target.neutral = ict.neutral;
+  target.neutral.V = ict.neutral.V * M.transpose();
+  target.landmarks = ict.landmarks;
+  const Mapping m = copy_mapping(ict.neutral, ict.landmarks, M);
+  Rig source = ict;
+  // A shape that pushes the lower lip up through the upper one: jawOpen reversed, doubled.
+  source.names.push_back("jawClosedThrough");
+  source.deltas.push_back(-2.0f * ict.deltas[index_of(ict, "jawOpen")]);
+  transfer::TransferOptions o;
+  o.shapes = {"eyeBlink_L", "jawOpen", "jawClosedThrough"};
+  o.smooth = false;
+  auto r = transfer::transfer_rig_with_mapping(source, target, m, o, &device());
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  std::cerr << transfer::quality_table(r->quality);
+  ASSERT_EQ(r->quality.size(), 3u);
+  for (const auto& q : r->quality) {
+    EXPECT_EQ(q.flipped_triangles, q.source_flipped) << q.name;  // a similarity flips nothing new
+    EXPECT_NEAR(q.displacement_ratio, 1.0, 1e-4) << q.name;
+    ASSERT_EQ(q.gaps.size(), 7u);
+    for (const auto& g : q.gaps) EXPECT_NEAR(g.gap, g.expected_gap, 1e-4 * (1 + g.gap)) << q.name << " " << g.name;
+  }
+  const auto& blink = r->quality[0];
+  EXPECT_LT(blink.gaps[2].gap, 0.2 * blink.gaps[2].neutral_gap) << "left lid closes";
+  EXPECT_TRUE(blink.warnings.empty()) << blink.warnings.front();
+  const auto& through = r->quality[2];
+  EXPECT_TRUE(through.gaps[5].crossed);
+  EXPECT_TRUE(through.gaps[5].crossed_in_source);
+  EXPECT_FALSE(r->quality[1].gaps[5].crossed);
+  // The target crosses where the source does not: flagged.
+  auto q = transfer::compute_quality({&ict.neutral, &ict.landmarks, &target.neutral, &target.landmarks, 2.0},
+                                     "made up", ict.deltas[index_of(ict, "jawOpen")], r->rig.deltas[2]);
+  EXPECT_TRUE(q.gaps[5].crossed && !q.gaps[5].crossed_in_source);
+  ASSERT_FALSE(q.warnings.empty());
+  EXPECT_NE(transfer::quality_json(r->quality).find("\"crossed\": true"), std::string::npos);
+}
+
+TEST_F(TransferKernelTest, SavedGlbReloadsWithTheSameMorphTargets) {
+  const Rig& ict = shared_rig(kIct);
+  const Mapping m = copy_mapping(ict.neutral, ict.landmarks, rotation_scale(10.0f, 1.0f));
+  transfer::TransferOptions o;
+  o.shapes = {"jawOpen", "eyeBlink_R", "mouthFunnel"};
+  auto r = transfer::transfer_rig_with_mapping(ict, ict, m, o, &device());
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const auto path = testing::temp_dir("glb") / "out.glb";
+  ASSERT_TRUE(io::save_rig(r->rig, path).ok());
+  auto back = io::read_gltf(path);
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back->names, r->rig.names);
+  ASSERT_EQ(back->neutral.num_vertices(), r->rig.neutral.num_vertices());
+  ASSERT_EQ(back->num_shapes(), 3u);
+  for (size_t k = 0; k < 3; ++k) EXPECT_EQ((back->deltas[k] - r->rig.deltas[k]).cwiseAbs().maxCoeff(), 0.0f);
+  ASSERT_EQ(back->landmarks.points.size(), 68u);
+  EXPECT_EQ(back->landmarks.points[30].vertex, ict.landmarks.points[30].vertex);
+}
+
+}  // namespace
+}  // namespace facexfer
