@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "host/core/status.h"
+#include "host/mesh/mesh.h"  // kNumLandmarks
 
 namespace facexfer::sfm {
 
@@ -30,7 +31,7 @@ struct ImageRGB8 {
   std::vector<uint8_t> pixels;
 };
 
-using Landmarks68 = std::array<Eigen::Vector2f, 68>;
+using Landmarks68 = std::array<Eigen::Vector2f, kNumLandmarks>;
 
 // An axis-aligned box in pixels of the image given to the detector (full resolution, even when
 // detection ran on a downscaled copy). [x0, x1) x [y0, y1).
