@@ -20,7 +20,7 @@ float edge_function(const MatrixX2f& corners, int32_t i, int32_t j, float px, fl
   return i < j ? e : -e;
 }
 
-void classify(const MatrixX2f& points, const MatrixX2f& corners, const MatrixX3i& triangles,
+void classify(const MatrixX3f& points, float min_z, const MatrixX2f& corners, const MatrixX3i& triangles,
               std::vector<int32_t>& label, MatrixX3f& bary) {
   const Eigen::Index n = points.rows();
   label.assign(static_cast<size_t>(n), -1);
@@ -33,6 +33,7 @@ void classify(const MatrixX2f& points, const MatrixX2f& corners, const MatrixX3i
     sign[t] = area > 0 ? 1.0f : (area < 0 ? -1.0f : 0.0f);
   }
   for (Eigen::Index p = 0; p < n; ++p) {
+    if (!(points(p, 2) >= min_z)) continue;
     const float px = points(p, 0), py = points(p, 1);
     for (Eigen::Index t = 0; t < triangles.rows(); ++t) {
       const float s = sign[t];

@@ -17,14 +17,16 @@ namespace facexfer::ref {
 // (the shader marks them `precise`), so CPU and GPU agree bit for bit.
 float edge_function(const MatrixX2f& corners, int32_t i, int32_t j, float px, float py);
 
-// points: #N x 2 XY positions. corners: #L x 2 XY positions of the landmarks. triangles: #T x 3
+// points: #N x 3 positions in the canonical frame; only their XY is tested, and only for points
+// with z >= min_z (a depth gate: the XY projection of a whole head would otherwise put the back of
+// the head and the neck behind the jaw into the face's triangles); the others get -1. corners: #L x 2 XY positions of the landmarks. triangles: #T x 3
 // landmark indices in [0, #L). Outputs (resized): label #N, bary #N x 3.
 // A triangle (a, b, c) has sign s = sign(E_ab(c)) (s = 0: degenerate, it contains nothing) and
 // contains p when s*E_bc(p) >= 0, s*E_ca(p) >= 0 and s*E_ab(p) >= 0 (closed: edges and corners
 // belong to it). Tie rule: p takes the lowest index of the triangles containing it; -1 when
 // none does. Barycentrics of p in its triangle (weights of a, b, c):
 //   (E_bc, E_ca, E_ab) / (E_bc + E_ca + E_ab); (0, 0, 0) where label is -1.
-void classify(const MatrixX2f& points, const MatrixX2f& corners, const MatrixX3i& triangles,
+void classify(const MatrixX3f& points, float min_z, const MatrixX2f& corners, const MatrixX3i& triangles,
               std::vector<int32_t>& label, MatrixX3f& bary);
 
 }  // namespace facexfer::ref

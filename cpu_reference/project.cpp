@@ -96,9 +96,14 @@ void project(const ProjectProblem& pr, ProjectResult& out) {
   auto corner = [&](int32_t t, int k) -> Eigen::Vector3f { return pr.source_V.row(pr.source_F(t, k)); };
   for (Eigen::Index i = 0; i < n; ++i) {
     const int32_t list = pr.list[i];
-    const float* map = pr.maps.data() + static_cast<size_t>(list / 2) * kProjectMapStride;
-    const Eigen::Vector3f q = apply_rows(map, 4, pr.points.row(i).transpose(), true);
-    const Eigen::Vector3f m = apply_rows(map + 12, 3, pr.normals.row(i).transpose(), false);
+    const float* near = pr.maps.data() + static_cast<size_t>(pr.near_map[i]) * kProjectMapStride;
+    const float* far = pr.maps.data() + static_cast<size_t>(pr.far_map[i]) * kProjectMapStride;
+    const Eigen::Vector3f p = pr.points.row(i).transpose(), np = pr.normals.row(i).transpose();
+    const float w = pr.blend[i];
+    const Eigen::Vector3f q_far = apply_rows(far, 4, p, true), m_far = apply_rows(far + 12, 3, np, false);
+    const Eigen::Vector3f dq = apply_rows(near, 4, p, true) - q_far;
+    const Eigen::Vector3f dm = apply_rows(near + 12, 3, np, false) - m_far;
+    const Eigen::Vector3f q = q_far + w * dq, m = m_far + w * dm;
     const float mm = dot3(m, m);
     const int32_t begin = pr.candidates.offsets[list], end = pr.candidates.offsets[list + 1];
     auto candidate = [&](int32_t t, bool use_filter) {
@@ -115,22 +120,17 @@ void project(const ProjectProblem& pr, ProjectResult& out) {
       return dot3(d, d);
     };
     Eigen::Vector3f foot, bary;
-    auto smallest = [&](bool use_filter) {
-      float best = inf;
-      for (int32_t e = begin; e < end; ++e) {
-        const int32_t t = pr.candidates.items[e];
-        if (!candidate(t, use_filter)) continue;
-        const float d = dist2(t, &foot, &bary);
-        if (d < best) best = d;
-      }
-      return best;
-    };
-    bool filter = true;
-    float best = smallest(true);
-    if (best == inf) {
-      filter = false;
-      best = smallest(false);
+    // One scan for the nearest agreeing candidate and the nearest of all.
+    float best_agree = inf, best_all = inf;
+    for (int32_t e = begin; e < end; ++e) {
+      const int32_t t = pr.candidates.items[e];
+      if (!candidate(t, false)) continue;
+      const float d = dist2(t, &foot, &bary);
+      if (d < best_all) best_all = d;
+      if (candidate(t, true) && d < best_agree) best_agree = d;
     }
+    const bool filter = best_agree != inf && best_agree <= pr.detour_factor2 * best_all + pr.detour_add2;
+    const float best = filter ? best_agree : best_all;
     if (best == inf) continue;
     const float threshold = best + pr.tie_tolerance;
     for (int32_t e = begin; e < end; ++e) {

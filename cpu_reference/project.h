@@ -19,9 +19,14 @@ constexpr int kProjectMapStride = 24;
 struct ProjectProblem {
   MatrixX3f points;   // #N x 3 target positions (target mesh units)
   MatrixX3f normals;  // #N x 3 target vertex normals (any length; zero: no direction)
-  // #N: the candidate list of each point; list / 2 is its region (which map it takes).
+  // #N: the candidate list of each point.
   std::vector<int32_t> list;
-  // #R * kProjectMapStride: per region, q = M p + t (target mesh -> source mesh coordinates) and
+  // #N: the two maps that carry each point, blended: q = q_far + blend * (q_near - q_far) with
+  // q_near = maps[near_map] p and q_far = maps[far_map] p (the same for the normal). blend = 1
+  // uses near_map alone.
+  std::vector<int32_t> near_map, far_map;
+  std::vector<float> blend;
+  // #maps * kProjectMapStride: per map, q = M p + t (target mesh -> source mesh coordinates) and
   // the normal map (M^-T), which carries a target normal into the source.
   std::vector<float> maps;
   // The candidate lists (#lists = offsets.size() - 1): source triangle ids, ascending in each.
@@ -32,8 +37,13 @@ struct ProjectProblem {
                              // one marks a degenerate triangle, never a candidate
   // Normal agreement: a candidate t needs dot(m, n_t) > 0 and
   // dot(m, n_t)^2 >= cos2 * |m|^2 |n_t|^2 (m: the carried point normal), i.e. an angle below
-  // acos(sqrt(cos2)); when no candidate of the list agrees, all of them are used.
+  // acos(sqrt(cos2)). The agreeing candidates are used unless none agrees or the nearest of them
+  // is too far compared with the nearest of all (squared distances: best_agreeing >
+  // detour_factor2 * best_all + detour_add2), when all candidates are: a normal that is off (a
+  // sliver of a coarse target, a grazing scan) must not send a point to the far side of the head.
   float cos2 = 0;
+  float detour_factor2 = 4;
+  float detour_add2 = 0;
   // Tie rule: of the candidates whose squared distance is <= (the smallest) + tie_tolerance, the
   // first in list order (the lowest triangle id). An absolute tolerance in squared source units,
   // so that points equally near two triangles in exact arithmetic (a shared edge or vertex) pick

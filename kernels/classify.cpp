@@ -8,6 +8,7 @@ namespace {
 struct Push {
   uint32_t num_points;
   uint32_t num_triangles;
+  float min_z;
 };
 }  // namespace
 
@@ -17,12 +18,13 @@ Result<Classify> Classify::create(const vk::Device& device) {
   return Classify(std::move(p));
 }
 
-Status Classify::record(vk::Commands& commands, const Buffers& b, uint32_t num_points, uint32_t num_triangles) const {
+Status Classify::record(vk::Commands& commands, const Buffers& b, uint32_t num_points, uint32_t num_triangles,
+                        float min_z) const {
   return commands.dispatch(pipeline_, {b.points, b.corners, b.triangles, b.labels, b.bary},
-                           Push{num_points, num_triangles}, vk::group_count(num_points, kLocalSize));
+                           Push{num_points, num_triangles, min_z}, vk::group_count(num_points, kLocalSize));
 }
 
-Status classify(const vk::Device& device, const MatrixX2f& points, const MatrixX2f& corners,
+Status classify(const vk::Device& device, const MatrixX3f& points, float min_z, const MatrixX2f& corners,
                 const MatrixX3i& triangles, std::vector<int32_t>& label, MatrixX3f& bary) {
   FX_ASSIGN_OR_RETURN(Classify kernel, Classify::create(device));
   const auto n = static_cast<size_t>(points.rows());
@@ -35,7 +37,7 @@ Status classify(const vk::Device& device, const MatrixX2f& points, const MatrixX
   FX_ASSIGN_OR_RETURN(auto cmd, vk::Commands::create(device));
   FX_RETURN_IF_ERROR(cmd.begin());
   FX_RETURN_IF_ERROR(kernel.record(cmd, {&pts, &cor, &tri, &lab, &bar}, static_cast<uint32_t>(n),
-                                   static_cast<uint32_t>(triangles.rows())));
+                                   static_cast<uint32_t>(triangles.rows()), min_z));
   FX_RETURN_IF_ERROR(cmd.submit_and_wait());
   label.resize(n);
   bary.resize(static_cast<Eigen::Index>(n), 3);

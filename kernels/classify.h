@@ -14,7 +14,7 @@ class Classify {
   static constexpr uint32_t kLocalSize = 64;
   static Result<Classify> create(const vk::Device& device);
 
-  // Buffers, tightly packed: points #N*2 float, corners #L*2 float, triangles #T*3 int32,
+  // Buffers, tightly packed: points #N*3 float, corners #L*2 float, triangles #T*3 int32,
   // labels #N int32 (out), bary #N*3 float (out).
   struct Buffers {
     const vk::Buffer* points;
@@ -23,7 +23,8 @@ class Classify {
     vk::Buffer* labels;
     vk::Buffer* bary;
   };
-  Status record(vk::Commands& commands, const Buffers& buffers, uint32_t num_points, uint32_t num_triangles) const;
+  Status record(vk::Commands& commands, const Buffers& buffers, uint32_t num_points, uint32_t num_triangles,
+                float min_z) const;
 
  private:
   explicit Classify(vk::ComputePipeline p) : pipeline_(std::move(p)) {}
@@ -31,7 +32,7 @@ class Classify {
 };
 
 // One shot, same contract as ref::classify.
-Status classify(const vk::Device& device, const MatrixX2f& points, const MatrixX2f& corners,
+Status classify(const vk::Device& device, const MatrixX3f& points, float min_z, const MatrixX2f& corners,
                 const MatrixX3i& triangles, std::vector<int32_t>& label, MatrixX3f& bary);
 
 }  // namespace facexfer::kernels

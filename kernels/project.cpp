@@ -9,6 +9,8 @@ struct Push {
   uint32_t num_points;
   float cos2;
   float tie_tolerance;
+  float detour_factor2;
+  float detour_add2;
 };
 
 template <typename Matrix>
@@ -19,16 +21,16 @@ auto span_of(const Matrix& m) {
 
 Result<Project> Project::create(const vk::Device& device) {
   FX_ASSIGN_OR_RETURN(auto p, vk::ComputePipeline::create(
-                                  device, {"project", spirv::project, 11, sizeof(Push), {kLocalSize}}));
+                                  device, {"project", spirv::project, 12, sizeof(Push), {kLocalSize}}));
   return Project(std::move(p));
 }
 
-Status Project::record(vk::Commands& commands, const Buffers& b, uint32_t num_points, float cos2,
-                       float tie_tolerance) const {
+Status Project::record(vk::Commands& commands, const Buffers& b, uint32_t num_points,
+                       const ref::ProjectProblem& pr) const {
   return commands.dispatch(pipeline_,
                            {b.points, b.normals, b.lists, b.maps, b.list_offsets, b.list_items, b.source_v, b.source_f,
-                            b.source_n, b.out_triangle, b.out_floats},
-                           Push{num_points, cos2, tie_tolerance}, vk::group_count(num_points, kLocalSize));
+                            b.source_n, b.out_triangle, b.out_floats, b.blend},
+                           Push{num_points, pr.cos2, pr.tie_tolerance, pr.detour_factor2, pr.detour_add2}, vk::group_count(num_points, kLocalSize));
 }
 
 Status project(const vk::Device& device, const ref::ProjectProblem& pr, ref::ProjectResult& out) {
@@ -36,7 +38,14 @@ Status project(const vk::Device& device, const ref::ProjectProblem& pr, ref::Pro
   const auto n = static_cast<size_t>(pr.points.rows());
   FX_ASSIGN_OR_RETURN(auto points, device.create_buffer_from(span_of(pr.points)));
   FX_ASSIGN_OR_RETURN(auto normals, device.create_buffer_from(span_of(pr.normals)));
-  FX_ASSIGN_OR_RETURN(auto lists, device.create_buffer_from(std::span<const int32_t>(pr.list)));
+  std::vector<int32_t> packed(3 * n);
+  for (size_t i = 0; i < n; ++i) {
+    packed[3 * i] = pr.list[i];
+    packed[3 * i + 1] = pr.near_map[i];
+    packed[3 * i + 2] = pr.far_map[i];
+  }
+  FX_ASSIGN_OR_RETURN(auto lists, device.create_buffer_from(std::span<const int32_t>(packed)));
+  FX_ASSIGN_OR_RETURN(auto blend, device.create_buffer_from(std::span<const float>(pr.blend)));
   FX_ASSIGN_OR_RETURN(auto maps, device.create_buffer_from(std::span<const float>(pr.maps)));
   FX_ASSIGN_OR_RETURN(auto offsets, device.create_buffer_from(std::span<const int32_t>(pr.candidates.offsets)));
   FX_ASSIGN_OR_RETURN(auto items, device.create_buffer_from(std::span<const int32_t>(pr.candidates.items)));
@@ -47,8 +56,8 @@ Status project(const vk::Device& device, const ref::ProjectProblem& pr, ref::Pro
   FX_ASSIGN_OR_RETURN(auto floats, device.create_buffer(n * 5 * sizeof(float)));
   FX_ASSIGN_OR_RETURN(auto cmd, vk::Commands::create(device));
   FX_RETURN_IF_ERROR(cmd.begin());
-  FX_RETURN_IF_ERROR(kernel.record(cmd, {&points, &normals, &lists, &maps, &offsets, &items, &sv, &sf, &sn, &tri, &floats},
-                                   static_cast<uint32_t>(n), pr.cos2, pr.tie_tolerance));
+  FX_RETURN_IF_ERROR(kernel.record(cmd, {&points, &normals, &lists, &maps, &offsets, &items, &sv, &sf, &sn, &tri, &floats, &blend},
+                                   static_cast<uint32_t>(n), pr));
   FX_RETURN_IF_ERROR(cmd.submit_and_wait());
   out.triangle.resize(n);
   FX_RETURN_IF_ERROR(device.read_into(tri, std::span<int32_t>(out.triangle)));

@@ -6,7 +6,7 @@
 
 layout(local_size_x_id = 0) in;
 
-layout(std430, set = 0, binding = 0) readonly buffer Points { float points[]; };      // #N*2
+layout(std430, set = 0, binding = 0) readonly buffer Points { float points[]; };      // #N*3
 layout(std430, set = 0, binding = 1) readonly buffer Corners { float corners[]; };    // #L*2
 layout(std430, set = 0, binding = 2) readonly buffer Triangles { int triangles[]; };  // #T*3
 layout(std430, set = 0, binding = 3) writeonly buffer Labels { int labels[]; };       // #N
@@ -15,6 +15,7 @@ layout(std430, set = 0, binding = 4) writeonly buffer Bary { float bary[]; };   
 layout(push_constant) uniform Push {
   uint num_points;
   uint num_triangles;
+  float min_z;
 } pc;
 
 float edge_function(int i, int j, float px, float py) {
@@ -33,10 +34,11 @@ float edge_function(int i, int j, float px, float py) {
 void main() {
   uint p = gl_GlobalInvocationID.x;
   if (p >= pc.num_points) return;
-  float px = points[2 * p], py = points[2 * p + 1];
+  float px = points[3 * p], py = points[3 * p + 1];
   int label = -1;
   vec3 b = vec3(0.0);
-  for (uint t = 0; t < pc.num_triangles; ++t) {
+  uint num_triangles = points[3 * p + 2] >= pc.min_z ? pc.num_triangles : 0u;
+  for (uint t = 0; t < num_triangles; ++t) {
     int ia = triangles[3 * t], ib = triangles[3 * t + 1], ic = triangles[3 * t + 2];
     float area = edge_function(ia, ib, corners[2 * ic], corners[2 * ic + 1]);
     float s = area > 0.0 ? 1.0 : (area < 0.0 ? -1.0 : 0.0);

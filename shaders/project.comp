@@ -10,7 +10,7 @@ layout(local_size_x_id = 0) in;
 
 layout(std430, set = 0, binding = 0) readonly buffer Points { float points[]; };        // #N*3
 layout(std430, set = 0, binding = 1) readonly buffer Normals { float normals[]; };      // #N*3
-layout(std430, set = 0, binding = 2) readonly buffer Lists { int lists[]; };            // #N
+layout(std430, set = 0, binding = 2) readonly buffer Lists { int lists[]; };            // #N*3: list, near, far
 layout(std430, set = 0, binding = 3) readonly buffer Maps { float maps[]; };            // #R*24
 layout(std430, set = 0, binding = 4) readonly buffer ListOffsets { int list_offsets[]; };  // #lists+1
 layout(std430, set = 0, binding = 5) readonly buffer ListItems { int list_items[]; };
@@ -19,11 +19,14 @@ layout(std430, set = 0, binding = 7) readonly buffer SourceF { int source_f[]; }
 layout(std430, set = 0, binding = 8) readonly buffer SourceN { float source_n[]; };     // #Fs*3
 layout(std430, set = 0, binding = 9) writeonly buffer OutTriangle { int out_triangle[]; };  // #N
 layout(std430, set = 0, binding = 10) writeonly buffer OutFloats { float out_floats[]; };   // #N*5
+layout(std430, set = 0, binding = 11) readonly buffer Blend { float blend[]; };         // #N
 
 layout(push_constant) uniform Push {
   uint num_points;
   float cos2;
   float tie_tolerance;
+  float detour_factor2;
+  float detour_add2;
 } pc;
 
 // Larger than any squared distance of finite points in float (1e38 < FLT_MAX).
@@ -112,18 +115,6 @@ float dist2(int t, out vec3 foot, out vec3 bary) {
   return dot3(d, d);
 }
 
-float smallest(int begin, int end, bool use_filter) {
-  float best = kInf;
-  vec3 foot, bary;
-  for (int e = begin; e < end; ++e) {
-    int t = list_items[e];
-    if (!candidate(t, use_filter)) continue;
-    float d = dist2(t, foot, bary);
-    if (d < best) best = d;
-  }
-  return best;
-}
-
 vec3 apply_rows(int base, int stride, vec3 p, bool affine) {
   vec3 r;
   for (int i = 0; i < 3; ++i) {
@@ -139,22 +130,37 @@ vec3 apply_rows(int base, int stride, vec3 p, bool affine) {
 void main() {
   uint i = gl_GlobalInvocationID.x;
   if (i >= pc.num_points) return;
-  int list = lists[i];
-  int base = (list / 2) * 24;
-  q = apply_rows(base, 4, vec3(points[3 * i], points[3 * i + 1], points[3 * i + 2]), true);
-  m = apply_rows(base + 12, 3, vec3(normals[3 * i], normals[3 * i + 1], normals[3 * i + 2]), false);
+  int list = lists[3 * i];
+  int near_base = lists[3 * i + 1] * 24, far_base = lists[3 * i + 2] * 24;
+  vec3 p = vec3(points[3 * i], points[3 * i + 1], points[3 * i + 2]);
+  vec3 np = vec3(normals[3 * i], normals[3 * i + 1], normals[3 * i + 2]);
+  float w = blend[i];
+  vec3 q_far = apply_rows(far_base, 4, p, true), m_far = apply_rows(far_base + 12, 3, np, false);
+  precise vec3 dq = apply_rows(near_base, 4, p, true) - q_far;
+  precise vec3 dm = apply_rows(near_base + 12, 3, np, false) - m_far;
+  precise vec3 qq = q_far + w * dq;
+  precise vec3 mq = m_far + w * dm;
+  q = qq;
+  m = mq;
   mm = dot3(m, m);
   int begin = list_offsets[list], end = list_offsets[list + 1];
-  bool use_filter = true;
-  float best = smallest(begin, end, true);
-  if (best == kInf) {
-    use_filter = false;
-    best = smallest(begin, end, false);
+  // One scan for the nearest agreeing candidate and the nearest of all.
+  float best_agree = kInf, best_all = kInf;
+  for (int e = begin; e < end; ++e) {
+    int t = list_items[e];
+    if (!candidate(t, false)) continue;
+    vec3 foot, b;
+    float d = dist2(t, foot, b);
+    if (d < best_all) best_all = d;
+    if (candidate(t, true) && d < best_agree) best_agree = d;
   }
+  precise float detour = pc.detour_factor2 * best_all + pc.detour_add2;
+  bool use_filter = best_agree != kInf && best_agree <= detour;
+  float best = use_filter ? best_agree : best_all;
   int chosen = -1;
   vec3 bary = vec3(0.0);
   float offset = 0.0, distance = 0.0;
-  if (best != kInf) {
+  if (best < kInf) {
     precise float threshold = best + pc.tie_tolerance;
     for (int e = begin; e < end; ++e) {
       int t = list_items[e];

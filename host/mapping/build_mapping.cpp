@@ -43,6 +43,7 @@ MatrixX2f xy(const MatrixX3f& p) { return p.leftCols<2>(); }
 
 // 0 for vertices in a connected component that holds a landmark, 1 for the others (inner parts:
 // separate eyeballs, teeth, tongue...). A landmark on a triangle marks the triangle's corners.
+// A vertex on no triangle is a stray point, not an inner part: 0.
 std::vector<int32_t> vertex_classes(const Mesh& mesh, const Landmarks& landmarks) {
   int32_t count = 0;
   const std::vector<int32_t> comp = connected_components(mesh, &count);
@@ -55,7 +56,10 @@ std::vector<int32_t> vertex_classes(const Mesh& mesh, const Landmarks& landmarks
     }
   }
   std::vector<int32_t> cls(comp.size());
-  for (size_t v = 0; v < comp.size(); ++v) cls[v] = has_landmark[comp[v]] ? 0 : 1;
+  std::vector<char> on_triangle(comp.size(), 0);
+  for (Eigen::Index t = 0; t < mesh.F.rows(); ++t)
+    for (int k = 0; k < 3; ++k) on_triangle[mesh.F(t, k)] = 1;
+  for (size_t v = 0; v < comp.size(); ++v) cls[v] = has_landmark[comp[v]] || !on_triangle[v] ? 0 : 1;
   return cls;
 }
 
@@ -73,6 +77,21 @@ Eigen::Matrix3d triangle_frame(const Eigen::Vector3d& a, const Eigen::Vector3d& 
   f.col(1) = e2;
   f.col(2) = n / len * std::sqrt(0.5 * len);
   return f;
+}
+
+// Distance from p to the triangle (a, b, c) in the plane (0 inside).
+double distance_to_triangle_2d(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
+                               const Eigen::Vector2d& c) {
+  auto cross = [](const Eigen::Vector2d& u, const Eigen::Vector2d& v) { return u.x() * v.y() - u.y() * v.x(); };
+  const double s0 = cross(b - a, p - a), s1 = cross(c - b, p - b), s2 = cross(a - c, p - c);
+  if ((s0 >= 0 && s1 >= 0 && s2 >= 0) || (s0 <= 0 && s1 <= 0 && s2 <= 0)) return 0;
+  auto seg = [&](const Eigen::Vector2d& u, const Eigen::Vector2d& v) {
+    const Eigen::Vector2d e = v - u;
+    const double len2 = e.squaredNorm();
+    const double t = len2 > 0 ? std::clamp((p - u).dot(e) / len2, 0.0, 1.0) : 0.0;
+    return (u + t * e - p).norm();
+  };
+  return std::min({seg(a, b), seg(b, c), seg(c, a)});
 }
 
 int64_t count_labelled(const std::vector<int32_t>& l) {
@@ -140,13 +159,16 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   const MatrixX3i& st = super_triangles();
   std::vector<int32_t> tgt_label, src_label;
   MatrixX3f tgt_bary, src_bary;
+  const auto tgt_min_z = static_cast<float>(tgt_lm_c.col(2).minCoeff() - options.depth_margin);
+  const auto src_min_z = static_cast<float>(src_lm_c.col(2).minCoeff() - options.depth_margin);
   if (device) {
-    FX_RETURN_IF_ERROR(kernels::classify(*device, xy(tgt_c), xy(tgt_lm_c), st, tgt_label, tgt_bary));
-    FX_RETURN_IF_ERROR(kernels::classify(*device, xy(src_c), xy(src_lm_c), st, src_label, src_bary));
+    FX_RETURN_IF_ERROR(kernels::classify(*device, tgt_c, tgt_min_z, xy(tgt_lm_c), st, tgt_label, tgt_bary));
+    FX_RETURN_IF_ERROR(kernels::classify(*device, src_c, src_min_z, xy(src_lm_c), st, src_label, src_bary));
   } else {
-    ref::classify(xy(tgt_c), xy(tgt_lm_c), st, tgt_label, tgt_bary);
-    ref::classify(xy(src_c), xy(src_lm_c), st, src_label, src_bary);
+    ref::classify(tgt_c, tgt_min_z, xy(tgt_lm_c), st, tgt_label, tgt_bary);
+    ref::classify(src_c, src_min_z, xy(src_lm_c), st, src_label, src_bary);
   }
+  const std::vector<int32_t> tgt_classified = tgt_label, src_classified = src_label;
   report.target_classified = count_labelled(tgt_label);
   report.source_classified = count_labelled(src_label);
   if (report.target_classified == 0)
@@ -179,23 +201,29 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   report.source_knn_passes = sk.passes;
   timer.lap("knn relabel");
 
-  // 4. Candidate lists: source triangle t joins list (r, class) for every region r of its
-  // corners (DESIGN §3: a source triangle belongs to every region of its vertices).
+  // 4. Candidate lists. Inside list (r, class), index 2r + class: source triangle t joins it for
+  // every region r of its corners (DESIGN §3: a source triangle belongs to every region of its
+  // vertices). Outside list of a class, index 2R + class: the triangles with a corner outside
+  // every source super-triangle.
   const std::vector<int32_t> tgt_class = vertex_classes(target, target_landmarks);
   const std::vector<int32_t> src_class = vertex_classes(source, source_landmarks);
-  const int num_lists = 2 * kNumSuperTriangles;
+  const int num_lists = 2 * kNumSuperTriangles + 2;
   std::vector<std::vector<int32_t>> lists(num_lists);
   std::vector<int32_t> class_all[2];
   for (int32_t t = 0; t < source.num_faces(); ++t) {
     const int32_t c = src_class[source.F(t, 0)];
     class_all[c].push_back(t);
     int32_t seen[3] = {-1, -1, -1};
+    bool outside = false;
     for (int k = 0; k < 3; ++k) {
-      const int32_t r = src_label[source.F(t, k)];
+      const int32_t v = source.F(t, k);
+      outside = outside || src_classified[v] < 0;
+      const int32_t r = src_label[v];
       if (r < 0 || r == seen[0] || r == seen[1]) continue;
       seen[k] = r;
       lists[2 * r + c].push_back(t);
     }
+    if (outside) lists[2 * kNumSuperTriangles + c].push_back(t);
   }
   // An empty list falls back to every source triangle of that class (the nearest in the
   // canonical frame decides), and to all triangles when the source has no such class.
@@ -205,7 +233,7 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   ref::ProjectProblem pr;
   pr.candidates.offsets.assign(1, 0);
   for (int l = 0; l < num_lists; ++l) {
-    report.candidates_per_region[l / 2] += static_cast<int64_t>(lists[l].size());
+    if (l < 2 * kNumSuperTriangles) report.candidates_per_region[l / 2] += static_cast<int64_t>(lists[l].size());
     const std::vector<int32_t>& use =
         !lists[l].empty() ? lists[l] : (!class_all[l % 2].empty() ? class_all[l % 2] : all);
     pr.candidates.items.insert(pr.candidates.items.end(), use.begin(), use.end());
@@ -213,12 +241,21 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   }
   timer.lap("candidate lists");
 
-  // 5. Affine maps per region: target mesh -> canonical target -> (super-triangle r's affine map)
-  // -> canonical source -> source mesh.
+  // 5. Maps: per region r, target mesh -> canonical target -> (super-triangle r's affine map) ->
+  // canonical source -> source mesh; map R is the canonical frames' similarity alone.
   Mapping mapping;
   mapping.region_maps.resize(kNumSuperTriangles);
-  pr.maps.assign(static_cast<size_t>(kNumSuperTriangles) * ref::kProjectMapStride, 0.0f);
+  pr.maps.assign(static_cast<size_t>(kNumSuperTriangles + 1) * ref::kProjectMapStride, 0.0f);
   const Eigen::Matrix4d to_tgt_c = tgt_frame.matrix(), from_src_c = src_frame.inverse().matrix();
+  auto store = [&](int index, const Eigen::Matrix4d& full) {
+    const Eigen::Matrix3d lin = full.topLeftCorner<3, 3>();
+    const Eigen::Matrix3d normal_map = lin.inverse().transpose();
+    float* dst = pr.maps.data() + static_cast<size_t>(index) * ref::kProjectMapStride;
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 4; ++j) dst[4 * i + j] = static_cast<float>(full(i, j));
+      for (int j = 0; j < 3; ++j) dst[12 + 3 * i + j] = static_cast<float>(normal_map(i, j));
+    }
+  };
   for (int r = 0; r < kNumSuperTriangles; ++r) {
     const int a = st(r, 0), b = st(r, 1), c = st(r, 2);
     bool ok_t = false, ok_s = false;
@@ -234,27 +271,43 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
     region.topRightCorner<3, 1>() =
         src_lm_c.row(a).transpose().cast<double>() - m * tgt_lm_c.row(a).transpose().cast<double>();
     const Eigen::Matrix4d full = from_src_c * region * to_tgt_c;
-    const Eigen::Matrix3d lin = full.topLeftCorner<3, 3>();
-    const Eigen::Matrix3d normal_map = lin.inverse().transpose();
-    float* dst = pr.maps.data() + static_cast<size_t>(r) * ref::kProjectMapStride;
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 4; ++j) dst[4 * i + j] = static_cast<float>(full(i, j));
-      for (int j = 0; j < 3; ++j) dst[12 + 3 * i + j] = static_cast<float>(normal_map(i, j));
-    }
-    mapping.region_maps[r] = lin.inverse().cast<float>();
+    store(r, full);
+    mapping.region_maps[r] = full.topLeftCorner<3, 3>().inverse().cast<float>();
   }
+  store(kNumSuperTriangles, from_src_c * to_tgt_c);
   timer.lap("region maps");
 
   // 6. Projection.
   pr.points = target.V;
   pr.normals = ref::vertex_normals(target.V, target.F);
-  pr.list.resize(static_cast<size_t>(target.num_vertices()));
-  for (int32_t v = 0; v < target.num_vertices(); ++v) pr.list[v] = 2 * tgt_label[v] + tgt_class[v];
+  const auto nt = static_cast<size_t>(target.num_vertices());
+  pr.list.resize(nt);
+  pr.near_map.resize(nt);
+  pr.far_map.assign(nt, kNumSuperTriangles);
+  pr.blend.resize(nt);
+  for (int32_t v = 0; v < target.num_vertices(); ++v) {
+    pr.near_map[v] = tgt_label[v];
+    if (tgt_classified[v] >= 0) {
+      pr.list[v] = 2 * tgt_label[v] + tgt_class[v];
+      pr.blend[v] = 1;
+    } else {
+      pr.list[v] = 2 * kNumSuperTriangles + tgt_class[v];
+      const int32_t r = tgt_label[v];
+      const double d = distance_to_triangle_2d(tgt_c.row(v).head<2>().cast<double>().transpose(),
+                                               tgt_lm_c.row(st(r, 0)).head<2>().cast<double>().transpose(),
+                                               tgt_lm_c.row(st(r, 1)).head<2>().cast<double>().transpose(),
+                                               tgt_lm_c.row(st(r, 2)).head<2>().cast<double>().transpose());
+      const double x = d / std::max(options.blend_distance, 1e-9);
+      pr.blend[v] = static_cast<float>(std::exp(-x * x));
+    }
+  }
   pr.source_V = source.V;
   pr.source_F = source.F;
   pr.source_normals = ref::triangle_cross_normals(source.V, source.F);
   const double cos = std::clamp(options.normal_cos, 0.0, 1.0);
   pr.cos2 = static_cast<float>(cos * cos);
+  pr.detour_factor2 = static_cast<float>(options.detour_factor * options.detour_factor);
+  pr.detour_add2 = static_cast<float>(std::pow(options.detour_add / src_frame.scale, 2));
   const Bounds sb = bounds(source.V);
   const double diag = (sb.max - sb.min).cast<double>().norm();
   pr.tie_tolerance = static_cast<float>(std::pow(options.tie_relative * diag, 2));

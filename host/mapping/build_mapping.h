@@ -25,6 +25,24 @@ struct MappingOptions {
   // down) off the outer lip skin, and skin off them, while tolerating the normal noise of a
   // coarse or remeshed target; with no agreeing candidate the point takes the nearest of all.
   double normal_cos = 0.3;
+  // ... unless the nearest agreeing candidate is farther than detour_factor times the nearest of
+  // all plus detour_add (template units, cm), when the nearest of all wins (ref::ProjectProblem).
+  double detour_factor = 2.0;
+  double detour_add = 0.5;
+  // Depth gate of the classification: only points with canonical z >= (the lowest landmark z of
+  // that mesh) - depth_margin are classified (template units, cm; the jaw's landmarks 0 and 16
+  // are the deepest, in front of the ears). Deeper points, the back of the head, the neck behind
+  // the jaw and the inside of the skull, are labelled by KNN.
+  double depth_margin = 3.0;
+  // Points outside every super-triangle (labelled by KNN) are carried by a blend of their
+  // region's affine map and the plain similarity of the canonical frames, the affine map's weight
+  // falling as exp(-(d / blend_distance)^2) with the point's distance d from its super-triangle in
+  // the canonical XY plane (template units, cm): an affine map of a small face triangle
+  // extrapolated over the back of the head would amplify its shear tenfold. Their candidates are
+  // all source triangles outside the source's super-triangles (a triangle with a corner that
+  // classify left unlabelled), since the KNN regions of two meshes far from the face need not
+  // correspond.
+  double blend_distance = 2.0;
   // Tie tolerance of the projection in squared source units: (tie_relative * source bounding
   // box diagonal)^2. 1e-5 of a 40 cm head is 4 micrometres.
   double tie_relative = 1e-5;
