@@ -7,7 +7,7 @@
 #       ( --ict-person WEIGHTS [--ict DIR]
 #       | --source-neutral S.obj --source-shapes DIR|LIST --target T.obj --truth TRUTH_DIR )
 #       [--shapes a,b,c] [--falloff F] [--source-vertices RANGES]
-#       [--source-landmarks J --target-landmarks J] [--align similarity|rigid] [--no-align]
+#       [--source-landmarks J --target-landmarks J] [--align similarity|similarity-unscaled|rigid] [--no-align]
 #       [--vertex-set NAME=FILE ...] [--method NAME=DIR ...] [--repeat N] [--threads N]
 #       [--label TEXT] [--per-shape]
 #

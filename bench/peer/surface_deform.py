@@ -85,9 +85,13 @@ def parse_args(argv):
                          "as a user would line the two heads up")
     ap.add_argument("--target-landmarks", default="",
                     help="the target's landmarks, same forms and order as --source-landmarks")
-    ap.add_argument("--align", choices=("similarity", "rigid"), default="similarity",
-                    help="with landmarks: similarity (default; the source's displacements are "
-                         "scaled with it) or rigid (rotation + translation only)")
+    ap.add_argument("--align", choices=("similarity", "similarity-unscaled", "rigid"),
+                    default="similarity",
+                    help="with landmarks: similarity (default; Blender then scales the source's "
+                         "displacements with the head), similarity-unscaled (the same placement, "
+                         "and the modifier's strength divided by the scale so displacements keep "
+                         "the source's size: Surface Deform's strength is linear in the "
+                         "displacement), or rigid (rotation + translation only)")
     ap.add_argument("--repeat", type=int, default=1,
                     help="run the bind and all shapes N times and report every run's timings "
                          "(outputs come from the last); default 1")
@@ -379,7 +383,9 @@ def main():
         import mathutils
         ls = load_landmarks(args.source_landmarks, src_ref)
         lt = load_landmarks(args.target_landmarks, tgt_ref)
-        sc, R, tr = similarity(ls, lt, with_scale=(args.align == "similarity"))
+        sc, R, tr = similarity(ls, lt, with_scale=(args.align != "rigid"))
+        if args.align == "similarity-unscaled":
+            args.strength /= sc
         resid = np.linalg.norm(sc * ls @ R.T + tr - lt, axis=1)
         m = np.eye(4)
         m[:3, :3] = sc * R
@@ -391,7 +397,8 @@ def main():
                  "landmark_offset_before_mean": float(np.linalg.norm(ls - lt, axis=1).mean())}
         print(f"[surface_deform] source placed on the target by a {args.align} map from {len(ls)} "
               f"landmarks: scale {sc:.4f}, landmark offset {align['landmark_offset_before_mean']:.4g}"
-              f" -> {resid.mean():.4g} (mean)", file=sys.stderr)
+              f" -> {resid.mean():.4g} (mean); modifier strength {args.strength:.4f}",
+              file=sys.stderr)
 
     keep = None
     if args.source_vertices:
