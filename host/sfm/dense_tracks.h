@@ -1,0 +1,50 @@
+// Dense tracks from the reference frame (DESIGN §2.4): OpenCV's DIS optical flow from the
+// reference to each frame and back, a forward-backward consistency check, and the measurement
+// matrix W of the tracked points.
+#pragma once
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "host/core/status.h"
+#include "host/sfm/face_detector.h"
+#include "host/mesh/mesh.h"
+#include "host/sfm/factorization.h"
+
+namespace facexfer::sfm {
+
+struct DenseTrackOptions {
+  // Forward-backward check (Sundaram et al. 2010): a track is kept where
+  // |F(p) + B(p + F(p))|^2 <= fb_relative * (|F|^2 + |B|^2) + fb_threshold^2.
+  double fb_threshold = 0.75;  // px
+  double fb_relative = 0.01;
+  // cv::DISOpticalFlow preset: 0 ultrafast, 1 fast, 2 medium.
+  int preset = 2;
+};
+
+struct DenseTrackFrame {
+  const cv::Mat* gray = nullptr;  // CV_8UC1, same size as the reference
+  Landmarks68 landmarks;          // detected in this frame: they seed the flow (a landmark affine
+                                  // map), and stand in for a landmark track that fails the check
+};
+
+struct DenseTracks {
+  Eigen::MatrixXd W;  // 2f x n; frame 0 = the reference (exactly the points)
+  MatrixXb visible;   // f x n
+  std::vector<double> visible_fraction;  // per frame (frame 0: 1)
+};
+
+// Tracks `points` (n, reference image pixels) into every frame. The first `num_landmarks` points
+// are the landmarks (in order 0..67): where their flow fails the check, the frame's detected
+// landmark is used instead, so they are always visible. `flow_out` (optional) receives, per frame,
+// the forward flow (CV_32FC2) with failed pixels set to NaN, for the debug pictures.
+Result<DenseTracks> track_points_dense(const cv::Mat& reference_gray, const Landmarks68& reference_landmarks,
+                                       const std::vector<DenseTrackFrame>& frames,
+                                       const std::vector<Eigen::Vector2f>& points, int num_landmarks,
+                                       const DenseTrackOptions& options = {}, std::vector<cv::Mat>* flow_out = nullptr);
+
+// A colour picture of a flow field (hue = direction, brightness = length, black = failed check).
+cv::Mat flow_to_color(const cv::Mat& flow);
+
+}  // namespace facexfer::sfm

@@ -1,0 +1,272 @@
+// The video stage end to end: the real clip (subsampled so the suite stays fast) gives a face
+// mesh, and bad videos give clear errors with nothing written.
+#include "host/sfm/reconstruct.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <random>
+#include <sstream>
+
+#include "host/io/rig.h"
+#include "host/sfm/factorization.h"
+#include "host/sfm/landmark_model.h"
+#include "host/sfm/sample_video.h"
+#include "tests/common/test_data.h"
+
+namespace facexfer::sfm {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The sample clip; a missing clip is a broken set-up, so the test fails (it does not skip).
+fs::path sample_video_or_fail() {
+  fs::path p = default_sample_video();
+  if (!fs::exists(p)) ADD_FAILURE() << "the sample video " << p << " is missing: " << sample_video_setup_hint();
+  return p;
+}
+
+// Settings the tests share: every 3rd frame, fewer flow frames than the default (speed).
+ReconstructOptions test_options() {
+  ReconstructOptions o;
+  o.stride = 3;
+  o.flow_frames = 30;
+  return o;
+}
+
+int run_cli(const std::string& args, std::string* output = nullptr) {
+  fs::path log = testing::temp_dir("cli-log") / "out.txt";
+  std::string cmd = (testing::binary_dir() / "facexfer").string() + " " + args + " > " + log.string() + " 2>&1";
+  int rc = std::system(cmd.c_str());
+  std::ifstream in(log);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  if (output) *output = ss.str();
+  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+class RealClip : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    fs::path video = sample_video_or_fail();
+    if (!fs::exists(video)) return;
+    ReconstructOptions o = test_options();
+    debug_dir_ = testing::temp_dir("real-clip-debug");
+    o.debug_dir = debug_dir_;
+    auto r = reconstruct(video, o);
+    if (!r.ok()) {
+      error_ = r.status().message();
+      return;
+    }
+    first_ = new Reconstruction(std::move(*r));
+  }
+  static void TearDownTestSuite() {
+    delete first_;
+    first_ = nullptr;
+  }
+  void SetUp() override { ASSERT_NE(first_, nullptr) << "reconstruction failed: " << error_; }
+  static Reconstruction* first_;
+  static std::string error_;
+  static fs::path debug_dir_;
+};
+fs::path RealClip::debug_dir_;
+Reconstruction* RealClip::first_ = nullptr;
+std::string RealClip::error_;
+
+TEST_F(RealClip, FaceMeshWithLandmarks) {
+  const Rig& rig = first_->rig;
+  const auto& rep = first_->report;
+  std::printf("%d vertices, %d triangles; reference frame %d; %d tracked of %d neutral, %d overreacted, %d no face\n",
+              rep.vertices, rep.triangles, rep.reference_frame, rep.frames_tracked, rep.frames_kept,
+              rep.frames_overreacted, rep.frames_no_face);
+  for (const auto& [step, s] : rep.seconds) std::printf("  %-22s %6.2f s\n", step.c_str(), s);
+  std::printf("  %-22s %6.2f s\n", "total", rep.total_seconds);
+  EXPECT_TRUE(validate_rig(rig, "reconstruction").ok());
+  EXPECT_GE(rig.neutral.num_vertices(), 2000);
+  EXPECT_GE(rig.neutral.num_faces(), 3500);
+  EXPECT_TRUE(rig.neutral.has_colors());
+  EXPECT_EQ(rig.num_shapes(), 0u);
+  ASSERT_EQ(rig.landmarks.points.size(), static_cast<size_t>(kNumLandmarks));
+  for (int k = 0; k < kNumLandmarks; ++k) EXPECT_EQ(rig.landmarks.points[static_cast<size_t>(k)].vertex, k);
+  EXPECT_TRUE(validate_landmarks(rig.neutral, rig.landmarks, "reconstruction").ok());
+  EXPECT_EQ(rep.frames_decoded, (1337 + 2) / 3);
+  EXPECT_GT(rep.frames_overreacted, 0);  // the man talks in the first part of the clip
+  // The debug pictures were written.
+  for (const char* name : {"reference.png", "mask.png", "flow.png"})
+    EXPECT_TRUE(fs::exists(debug_dir_ / name)) << name;
+}
+
+TEST_F(RealClip, LandmarkReprojection) {
+  const auto& rep = first_->report;
+  std::printf("landmark reprojection RMS %.3f px (without the jaw line %.3f px); all tracks %.3f px; head rotation up "
+              "to %.1f deg\n",
+              rep.landmark_rms_px, rep.landmark_rms_inner_px, rep.reprojection_rms_px, rep.max_rotation_deg);
+  EXPECT_LE(rep.landmark_rms_px, 1.5);
+  EXPECT_LE(rep.reprojection_rms_px, 1.5);
+  EXPECT_GE(rep.max_rotation_deg, 8.0);
+}
+
+TEST_F(RealClip, NoseInFrontOfTheEyes) {
+  const MatrixX3f& V = first_->rig.neutral.V;
+  double eyes = 0;
+  for (int k = 36; k <= 47; ++k) eyes += V(k, 2);
+  eyes /= 12;
+  std::printf("nose tip %.2f cm in front of the eyes\n", V(30, 2) - eyes);
+  EXPECT_GT(V(30, 2) - eyes, 1.0);  // ICT's mean face: 3.9 cm; a real nose is at least 1 cm proud
+  EXPECT_GT(V(30, 2), V(8, 2) - 5.0);
+}
+
+TEST_F(RealClip, ShapeLooksLikeAFace) {
+  // The 68 landmark vertices against the mean face's, up to similarity: a flat or inside-out face
+  // would be far off. The relative error is the RMS distance over the RMS spread.
+  Eigen::MatrixXd a(kNumLandmarks, 3), b(kNumLandmarks, 3);
+  for (int k = 0; k < kNumLandmarks; ++k) {
+    a.row(k) = first_->rig.neutral.V.row(k).cast<double>();
+    b.row(k) = mean_face_landmarks_3d()[static_cast<size_t>(k)].cast<double>().transpose();
+  }
+  Eigen::MatrixXd flat = a;
+  flat.col(2).setConstant(a.col(2).mean());
+  double err = similarity_aligned_error(a, b), flat_err = similarity_aligned_error(flat, b);
+  std::printf("landmarks vs the mean face up to similarity: %.3f relative (the same landmarks flattened: %.3f)\n", err,
+              flat_err);
+  EXPECT_LT(err, 0.15);
+  EXPECT_LT(err, 0.7 * flat_err);
+}
+
+TEST_F(RealClip, StableWhenRunTwice) {
+  // The second run goes through the command line, so the GLB and the report are checked too.
+  fs::path dir = testing::temp_dir("real-clip-cli");
+  std::string log;
+  int rc = run_cli("reconstruct " + sample_video_or_fail().string() + " -o " + (dir / "face.glb").string() +
+                       " --stride 3 --flow-frames 30 --quiet",
+                   &log);
+  ASSERT_EQ(rc, 0) << log;
+  ASSERT_TRUE(fs::exists(dir / "face.report.json"));
+  auto rig = io::load_rig(dir / "face.glb");
+  ASSERT_TRUE(rig.ok()) << rig.status().message();
+  const Mesh& a = first_->rig.neutral;
+  const Mesh& b = rig->neutral;
+  ASSERT_EQ(a.num_vertices(), b.num_vertices());
+  ASSERT_EQ(a.num_faces(), b.num_faces());
+  EXPECT_TRUE((a.F.array() == b.F.array()).all());
+  double max_d = (a.V - b.V).cwiseAbs().maxCoeff();
+  std::printf("two runs: max vertex difference %.3g cm\n", max_d);
+  EXPECT_LE(max_d, 1e-5);  // float32 in the GLB; the pipeline itself is deterministic
+  ASSERT_EQ(rig->landmarks.points.size(), static_cast<size_t>(kNumLandmarks));
+  EXPECT_EQ(rig->landmarks.points[30].vertex, 30);
+}
+
+// --- bad input ---------------------------------------------------------------------------------
+
+// Writes frames as an MJPEG AVI (always available in OpenCV's FFmpeg back-end).
+void write_video(const fs::path& path, const std::vector<cv::Mat>& frames) {
+  cv::VideoWriter w(path.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 25.0, frames[0].size());
+  ASSERT_TRUE(w.isOpened()) << path;
+  for (const auto& f : frames) w.write(f);
+}
+
+std::vector<cv::Mat> sample_frames(int start, int count, int stride) {
+  cv::VideoCapture cap(sample_video_or_fail().string(), cv::CAP_FFMPEG);
+  std::vector<cv::Mat> out;
+  cv::Mat f;
+  for (int i = 0; cap.read(f) && static_cast<int>(out.size()) < count; ++i)
+    if (i >= start && (i - start) % stride == 0) out.push_back(f.clone());
+  return out;
+}
+
+// The CLI refuses with exit 1, a message containing `expect`, and no output files.
+void expect_cli_refusal(const fs::path& video, const std::string& expect) {
+  fs::path out = testing::temp_dir("refusal-" + video.stem().string()) / "face.glb";
+  std::string log;
+  int rc = run_cli("reconstruct " + video.string() + " -o " + out.string() + " --quiet --stride 1", &log);
+  EXPECT_EQ(rc, 1) << log;
+  EXPECT_NE(log.find(expect), std::string::npos) << log;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(out.parent_path() / "face.report.json"));
+  size_t entries = 0;
+  for ([[maybe_unused]] const auto& e : fs::directory_iterator(out.parent_path())) ++entries;
+  EXPECT_EQ(entries, 0u) << "something was left in " << out.parent_path();
+}
+
+TEST(ReconstructBadInput, MissingFile) {
+  auto r = reconstruct("/nonexistent/video.mp4");
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("no such file"), std::string::npos) << r.status().message();
+}
+
+TEST(ReconstructBadInput, TextFileNamedMp4) {
+  fs::path p = testing::temp_dir("text") / "notes.mp4";
+  std::ofstream(p) << "this is not a video\n";
+  auto r = reconstruct(p);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("not a video"), std::string::npos) << r.status().message();
+  expect_cli_refusal(p, "not a video");
+}
+
+TEST(ReconstructBadInput, NoFace) {
+  std::mt19937 rng(1);
+  std::vector<cv::Mat> frames;
+  for (int i = 0; i < 12; ++i) {
+    cv::Mat m(240, 320, CV_8UC3);
+    cv::randu(m, cv::Scalar::all(0), cv::Scalar::all(255));
+    frames.push_back(m);
+  }
+  fs::path p = testing::temp_dir("noise") / "noise.avi";
+  write_video(p, frames);
+  ReconstructOptions o;
+  o.stride = 1;
+  auto r = reconstruct(p, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("no face found"), std::string::npos) << r.status().message();
+  expect_cli_refusal(p, "no face found");
+}
+
+TEST(ReconstructBadInput, TooFewFrames) {
+  fs::path p = testing::temp_dir("short") / "short.avi";
+  write_video(p, sample_frames(500, 4, 10));
+  ReconstructOptions o;
+  o.stride = 1;
+  auto r = reconstruct(p, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("too few usable frames"), std::string::npos) << r.status().message();
+  expect_cli_refusal(p, "too few usable frames");
+}
+
+TEST(ReconstructBadInput, TooLittleHeadMotion) {
+  // One real frame, shifted about: a face, neutral, but never turning.
+  std::vector<cv::Mat> base = sample_frames(60, 1, 1);
+  ASSERT_EQ(base.size(), 1u);
+  std::vector<cv::Mat> frames;
+  for (int i = 0; i < 20; ++i) {
+    cv::Mat shifted;
+    cv::Matx23d T(1, 0, 3.0 * std::sin(i * 0.7), 0, 1, 2.0 * std::cos(i * 0.5));
+    cv::warpAffine(base[0], shifted, T, base[0].size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    frames.push_back(shifted);
+  }
+  fs::path p = testing::temp_dir("still") / "still.avi";
+  write_video(p, frames);
+  ReconstructOptions o;
+  o.stride = 1;
+  auto r = reconstruct(p, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("too little head motion"), std::string::npos) << r.status().message();
+  expect_cli_refusal(p, "too little head motion");
+}
+
+TEST(ReconstructCli, UsageErrors) {
+  std::string log;
+  EXPECT_EQ(run_cli("reconstruct some.mp4", &log), 2) << log;  // no -o
+  EXPECT_NE(log.find("-o"), std::string::npos);
+  EXPECT_EQ(run_cli("reconstruct some.mp4 -o face.png", &log), 2) << log;
+  EXPECT_EQ(run_cli("reconstruct some.mp4 -o face.glb --stride x", &log), 2) << log;
+  EXPECT_EQ(run_cli("reconstruct --help", &log), 0);
+  EXPECT_NE(log.find("--debug-dir"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace facexfer::sfm
