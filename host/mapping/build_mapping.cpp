@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <numeric>
 #include <set>
@@ -291,13 +292,23 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
       pr.list[v] = 2 * tgt_label[v] + tgt_class[v];
       pr.blend[v] = 1;
     } else {
+      // Outside every super-triangle: carried by the nearest super-triangle's map (nearest in
+      // the canonical frame, depth below the gate counted), faded into the similarity with the
+      // distance. Purely geometric, so it does not depend on how the KNN labels spread.
       pr.list[v] = 2 * kNumSuperTriangles + tgt_class[v];
-      const int32_t r = tgt_label[v];
-      const double d = distance_to_triangle_2d(tgt_c.row(v).head<2>().cast<double>().transpose(),
-                                               tgt_lm_c.row(st(r, 0)).head<2>().cast<double>().transpose(),
-                                               tgt_lm_c.row(st(r, 1)).head<2>().cast<double>().transpose(),
-                                               tgt_lm_c.row(st(r, 2)).head<2>().cast<double>().transpose());
-      const double x = d / std::max(options.blend_distance, 1e-9);
+      const Eigen::Vector2d p = tgt_c.row(v).head<2>().cast<double>().transpose();
+      double best = std::numeric_limits<double>::infinity();
+      for (int r = 0; r < kNumSuperTriangles; ++r) {
+        const double d = distance_to_triangle_2d(p, tgt_lm_c.row(st(r, 0)).head<2>().cast<double>().transpose(),
+                                                 tgt_lm_c.row(st(r, 1)).head<2>().cast<double>().transpose(),
+                                                 tgt_lm_c.row(st(r, 2)).head<2>().cast<double>().transpose());
+        if (d < best) {
+          best = d;
+          pr.near_map[v] = r;
+        }
+      }
+      const double depth = std::max(0.0, double(tgt_min_z) - double(tgt_c(v, 2)));
+      const double x = std::sqrt(best * best + depth * depth) / std::max(options.blend_distance, 1e-9);
       pr.blend[v] = static_cast<float>(std::exp(-x * x));
     }
   }

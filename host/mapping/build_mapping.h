@@ -34,10 +34,11 @@ struct MappingOptions {
   // are the deepest, in front of the ears). Deeper points, the back of the head, the neck behind
   // the jaw and the inside of the skull, are labelled by KNN.
   double depth_margin = 3.0;
-  // Points outside every super-triangle (labelled by KNN) are carried by a blend of their
-  // region's affine map and the plain similarity of the canonical frames, the affine map's weight
-  // falling as exp(-(d / blend_distance)^2) with the point's distance d from its super-triangle in
-  // the canonical XY plane (template units, cm): an affine map of a small face triangle
+  // Points outside every super-triangle (labelled by KNN) are carried by a blend of the nearest
+  // super-triangle's affine map and the plain similarity of the canonical frames, the affine
+  // map's weight falling as exp(-(d / blend_distance)^2) with the point's distance d from that
+  // super-triangle in the canonical XY plane, depth below the gate included (template units, cm):
+  // an affine map of a small face triangle
   // extrapolated over the back of the head would amplify its shear tenfold. Their candidates are
   // all source triangles outside the source's super-triangles (a triangle with a corner that
   // classify left unlabelled), since the KNN regions of two meshes far from the face need not

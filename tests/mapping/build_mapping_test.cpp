@@ -5,9 +5,12 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <map>
 #include <cstdlib>
 #include <numeric>
 
+#include "host/io/obj.h"
+#include "host/mapping/face_template.h"
 #include "host/mapping/remesh.h"
 #include "tests/common/test_data.h"
 #include "tests/common/vk_fixture.h"
@@ -17,19 +20,84 @@ namespace facexfer::testing {
 namespace {
 
 using mapping::build_mapping;
+using mapping::MappingDetail;
 using mapping::MappingOptions;
 using mapping::MappingReport;
+
+// The remeshed person of the ground-truth test, made once: a new ICT person (identity modes
+// 000-004 at +-2.5, 12 mm from the generic head on average), its skin (face, head and neck:
+// vertices 0-11247) resampled by rays to another topology and resolution, with landmarks placed at
+// the person's landmark positions.
+struct Person {
+  Rig rig;
+  mapping::Remeshed remeshed;
+  Landmarks landmarks;  // on remeshed.mesh
+};
+
+const Person& remeshed_person() {
+  static const Person p = [] {
+    Person out;
+    auto person = mapping::make_ict_person(data_path("ict-facekit"), {2.5f, -2.5f, 2.5f, -2.5f, 2.5f});
+    EXPECT_TRUE(person.ok()) << person.status().message();
+    if (!person.ok()) return out;
+    out.rig = std::move(person).value();
+    std::vector<char> keep(static_cast<size_t>(out.rig.neutral.num_faces()), 0);
+    for (Eigen::Index t = 0; t < out.rig.neutral.num_faces(); ++t)
+      keep[t] = out.rig.neutral.F.row(t).maxCoeff() < 11248;
+    auto re = mapping::remesh_by_rays(out.rig.neutral, keep, {});
+    EXPECT_TRUE(re.ok()) << re.status().message();
+    if (!re.ok()) return out;
+    out.remeshed = std::move(re).value();
+    out.landmarks =
+        mapping::landmarks_at(out.remeshed.mesh, landmark_positions(out.rig.neutral, out.rig.landmarks));
+    return out;
+  }();
+  return p;
+}
+
+// The CPU reference mapping of ICT onto `target`, with its report (detail kept), cached by name.
+struct CachedMapping {
+  Mapping mapping;
+  MappingReport report;
+};
+const CachedMapping& cpu_mapping(const std::string& name, const Mesh& target, const Landmarks& landmarks) {
+  static std::map<std::string, CachedMapping> cache;
+  auto it = cache.find(name);
+  if (it != cache.end()) return it->second;
+  const LandmarkedMesh& ict = ict_neutral();
+  CachedMapping c;
+  MappingOptions opt;
+  opt.keep_detail = true;
+  auto m = build_mapping(ict.mesh, ict.landmarks, target, landmarks, opt, nullptr, &c.report);
+  EXPECT_TRUE(m.ok()) << name << ": " << m.status().message();
+  if (m.ok()) c.mapping = std::move(m).value();
+  return cache.emplace(name, std::move(c)).first->second;
+}
+
+// Every target the mapping tests use: ICT itself, the remeshed person, the shared meshes with
+// landmarks.
+struct Target {
+  std::string name;
+  const Mesh* mesh;
+  const Landmarks* landmarks;
+};
+std::vector<Target> all_targets() {
+  std::vector<Target> t;
+  t.push_back({"ict-facekit", &ict_neutral().mesh, &ict_neutral().landmarks});
+  t.push_back({"remeshed-person", &remeshed_person().remeshed.mesh, &remeshed_person().landmarks});
+  for (const LandmarkedMesh& m : landmarked_shared_meshes())
+    if (m.name != "ict-facekit") t.push_back({m.name, &m.mesh, &m.landmarks});
+  return t;
+}
 
 class BuildMappingTest : public VulkanTest {};
 
 // Mapping a mesh onto itself sends every vertex to its own position (offset ~0). CPU reference.
 TEST(BuildMapping, IdentityIctCpu) {
   const LandmarkedMesh& ict = ict_neutral();
-  MappingReport report;
-  auto m = build_mapping(ict.mesh, ict.landmarks, ict.mesh, ict.landmarks, {}, nullptr, &report);
-  ASSERT_TRUE(m.ok()) << m.status().message();
-  std::printf("%s", report.format(false).c_str());
-  const MatrixX3f p = mapping::mapped_positions(*m, ict.mesh);
+  const CachedMapping& c = cpu_mapping("ict-facekit", ict.mesh, ict.landmarks);
+  std::printf("%s", c.report.format(false).c_str());
+  const MatrixX3f p = mapping::mapped_positions(c.mapping, ict.mesh);
   double max_err = 0, sum = 0;
   int64_t far = 0;
   for (Eigen::Index v = 0; v < p.rows(); ++v) {
@@ -41,6 +109,9 @@ TEST(BuildMapping, IdentityIctCpu) {
   std::printf("identity: mean %.3g cm, max %.3g cm, %lld vertices off by > 10 um\n", sum / double(p.rows()), max_err,
               (long long)far);
   EXPECT_EQ(far, 0);
+  double max_offset = 0;
+  for (float o : c.mapping.offset) max_offset = std::max(max_offset, double(std::abs(o)));
+  EXPECT_LT(max_offset, 1e-3);
 }
 
 // The ground truth across topology: a new ICT person (identity modes 000-004 at +-2), its skin
@@ -49,41 +120,21 @@ TEST(BuildMapping, IdentityIctCpu) {
 // must find each point near its true place on the generic head.
 TEST(BuildMapping, GroundTruthRemeshedPerson) {
   const LandmarkedMesh& ict = ict_neutral();
-  auto person = mapping::make_ict_person(data_path("ict-facekit"), {2.5f, -2.5f, 2.5f, -2.5f, 2.5f});
-  ASSERT_TRUE(person.ok()) << person.status().message();
+  const Person& person = remeshed_person();
+  ASSERT_GT(person.remeshed.mesh.num_vertices(), 0);
   double shift = 0;
-  for (Eigen::Index v = 0; v < 11248; ++v) shift += (person->neutral.V.row(v) - ict.mesh.V.row(v)).norm();
+  for (Eigen::Index v = 0; v < 11248; ++v) shift += (person.rig.neutral.V.row(v) - ict.mesh.V.row(v)).norm();
   std::printf("person: mean distance from the generic head %.1f mm\n", 10 * shift / 11248);
-  std::vector<char> keep(static_cast<size_t>(person->neutral.num_faces()), 0);
-  for (Eigen::Index t = 0; t < person->neutral.num_faces(); ++t) keep[t] = person->neutral.F.row(t).maxCoeff() < 11248;
-  auto re = mapping::remesh_by_rays(person->neutral, keep, {});
-  ASSERT_TRUE(re.ok()) << re.status().message();
-  const Landmarks target_lm =
-      mapping::landmarks_at(re->mesh, landmark_positions(person->neutral, person->landmarks));
-  MappingReport report;
-  MappingOptions opt;
-  opt.keep_detail = true;
-  auto m = build_mapping(ict.mesh, ict.landmarks, re->mesh, target_lm, opt, nullptr, &report);
-  ASSERT_TRUE(m.ok()) << m.status().message();
+  const mapping::Remeshed* re = &person.remeshed;
+  const CachedMapping& c = cpu_mapping("remeshed-person", re->mesh, person.landmarks);
+  const MappingReport& report = c.report;
+  const Mapping* m = &c.mapping;
   std::printf("remeshed person: %lld vertices, %lld triangles\n%s", (long long)re->mesh.num_vertices(),
               (long long)re->mesh.num_faces(), report.format(false).c_str());
   const MatrixX3f truth = mapping::surface_points(ict.mesh, re->true_triangle, re->true_bary);
   const MatrixX3f found = mapping::mapped_positions(*m, ict.mesh);
   std::vector<double> err(static_cast<size_t>(truth.rows()));
   for (Eigen::Index v = 0; v < truth.rows(); ++v) err[v] = 10 * (found.row(v) - truth.row(v)).norm();
-  if (std::getenv("FACEXFER_DEBUG_MAPPING")) {
-    std::vector<int> idx(err.size());
-    std::iota(idx.begin(), idx.end(), 0);
-    std::sort(idx.begin(), idx.end(), [&](int a, int b) { return err[a] > err[b]; });
-    const auto& d = report.detail;
-    for (int k = 0; k < 40; ++k) {
-      const int v = idx[k];
-      std::printf("v %d err %.1f classified %d label %d class %d blend %.3f dist %.2f canon %.1f %.1f %.1f true tri %d found %d\n", v,
-                  err[v], d.target_classified[v], d.target_labels[v], d.target_class[v], d.problem.blend[v],
-                  d.projection.distance[v], d.target_canonical(v, 0), d.target_canonical(v, 1),
-                  d.target_canonical(v, 2), re->true_triangle[v], m->source_triangle[v]);
-    }
-  }
   struct Stats {
     double mean, p50, p95, max;
   };
@@ -111,6 +162,251 @@ TEST(BuildMapping, GroundTruthRemeshedPerson) {
   EXPECT_LT(all.mean, 10.0);
   EXPECT_LT(all.p95, 25.0);
   EXPECT_LT(all.max, 70.0);
+}
+
+// GPU (kernels) against the CPU reference, whole pipeline, ICT onto each target: classify and KNN
+// labels and source triangle ids identical; barycentrics and offsets within 1e-4 (the divisions of
+// the closest point and of the barycentrics are not correctly rounded on every GPU).
+TEST_F(BuildMappingTest, GpuMatchesCpuOnEveryTarget) {
+  const LandmarkedMesh& ict = ict_neutral();
+  for (const Target& t : all_targets()) {
+    const CachedMapping& cpu = cpu_mapping(t.name, *t.mesh, *t.landmarks);
+    MappingOptions opt;
+    opt.keep_detail = true;
+    MappingReport gr;
+    auto gpu = build_mapping(ict.mesh, ict.landmarks, *t.mesh, *t.landmarks, opt, &device(), &gr);
+    ASSERT_TRUE(gpu.ok()) << t.name << ": " << gpu.status().message();
+    const MappingDetail& dc = cpu.report.detail;
+    const MappingDetail& dg = gr.detail;
+    EXPECT_EQ(dc.target_classified, dg.target_classified) << t.name;
+    EXPECT_EQ(dc.source_classified, dg.source_classified) << t.name;
+    EXPECT_EQ(dc.target_labels, dg.target_labels) << t.name;
+    EXPECT_EQ(dc.source_labels, dg.source_labels) << t.name;
+    int64_t tri_diff = 0;
+    double max_b = 0, sum_b = 0, max_o = 0, sum_o = 0, max_cb = 0;
+    for (size_t i = 0; i < cpu.mapping.source_triangle.size(); ++i) {
+      if (cpu.mapping.source_triangle[i] != gpu->source_triangle[i]) {
+        ++tri_diff;
+        continue;
+      }
+      const double eb = (cpu.mapping.bary.row(i) - gpu->bary.row(i)).cwiseAbs().maxCoeff();
+      const double eo = std::abs(cpu.mapping.offset[i] - gpu->offset[i]);
+      max_b = std::max(max_b, eb);
+      sum_b += eb;
+      max_o = std::max(max_o, eo);
+      sum_o += eo;
+      max_cb = std::max(max_cb, double((dc.target_classify_bary.row(i) - dg.target_classify_bary.row(i)).cwiseAbs().maxCoeff()));
+    }
+    const double n = double(cpu.mapping.source_triangle.size());
+    std::printf("%s: %zu points, triangle ids differ at %lld; bary |GPU-CPU| max %.2e mean %.2e; offset max %.2e "
+                "mean %.2e; classify bary max %.2e; times CPU %.0f ms, GPU %.0f ms\n",
+                t.name.c_str(), cpu.mapping.source_triangle.size(), (long long)tri_diff, max_b, sum_b / n, max_o,
+                sum_o / n, max_cb, cpu.report.total_ms, gr.total_ms);
+    EXPECT_EQ(tri_diff, 0) << t.name;
+    EXPECT_LT(max_b, 1e-4) << t.name;
+    EXPECT_LT(max_o, 1e-4) << t.name;
+    EXPECT_LT(max_cb, 1e-5) << t.name;
+    EXPECT_EQ(cpu.mapping.region, gpu->region) << t.name;
+    EXPECT_EQ(cpu.mapping.landmark_target_vertex, gpu->landmark_target_vertex) << t.name;
+  }
+}
+
+// Distance from p to the polyline through `chain` (landmark positions).
+double polyline_distance(const Eigen::Vector3f& p, const MatrixX3f& lm, std::initializer_list<int> chain) {
+  double best = 1e30;
+  const std::vector<int> c(chain);
+  for (size_t k = 0; k + 1 < c.size(); ++k) {
+    const Eigen::Vector3f a = lm.row(c[k]), b = lm.row(c[k + 1]);
+    const float len2 = (b - a).squaredNorm();
+    const float u = len2 > 0 ? std::clamp((p - a).dot(b - a) / len2, 0.0f, 1.0f) : 0.0f;
+    best = std::min(best, double((a + u * (b - a) - p).norm()));
+  }
+  return best;
+}
+
+// Which side of an opening a point is on, by its distance to the two sides' landmark polylines:
+// +1 upper, -1 lower, 0 too close to call (within `margin` of equal).
+int side(const Eigen::Vector3f& p, const MatrixX3f& lm, bool lips, double margin) {
+  double up, down;
+  if (lips) {
+    up = std::min(polyline_distance(p, lm, {48, 49, 50, 51, 52, 53, 54}), polyline_distance(p, lm, {60, 61, 62, 63, 64}));
+    down = std::min(polyline_distance(p, lm, {54, 55, 56, 57, 58, 59, 48}),
+                    polyline_distance(p, lm, {64, 65, 66, 67, 60}));
+  } else {
+    up = std::min(polyline_distance(p, lm, {36, 37, 38, 39}), polyline_distance(p, lm, {42, 43, 44, 45}));
+    down = std::min(polyline_distance(p, lm, {39, 40, 41, 36}), polyline_distance(p, lm, {45, 46, 47, 42}));
+  }
+  if (up + margin < down) return 1;
+  if (down + margin < up) return -1;
+  return 0;
+}
+
+// Upper-lid and upper-lip target points land on the source's upper lid and lip, lower on lower,
+// on every target with landmarks. A target vertex is tested when it lies in a lip (lid)
+// super-triangle, in the landmarked component, and clearly on one side on its own mesh (its
+// distance to one side's landmark polyline is smaller by 10 % of the mouth width / eye width);
+// its foot point on the source must be on the same side there (by any margin). On the remeshed
+// person the side is the true place's, on the source.
+TEST(BuildMapping, OpeningsKeepTheirSide) {
+  const LandmarkedMesh& ict = ict_neutral();
+  const MatrixX3f slm = landmark_positions(ict.mesh, ict.landmarks);
+  const double src_mouth = (slm.row(54) - slm.row(48)).norm(), src_eye = (slm.row(45) - slm.row(42)).norm();
+  for (const Target& t : all_targets()) {
+    const CachedMapping& c = cpu_mapping(t.name, *t.mesh, *t.landmarks);
+    const MatrixX3f tlm = landmark_positions(*t.mesh, *t.landmarks);
+    const double mouth = (tlm.row(54) - tlm.row(48)).norm(), eye = (tlm.row(45) - tlm.row(42)).norm();
+    const MatrixX3f feet = mapping::mapped_positions(c.mapping, ict.mesh);
+    MatrixX3f truth;
+    if (t.name == "remeshed-person")
+      truth = mapping::surface_points(ict.mesh, remeshed_person().remeshed.true_triangle,
+                                      remeshed_person().remeshed.true_bary);
+    int tested[2] = {0, 0}, wrong[2] = {0, 0};
+    for (Eigen::Index v = 0; v < t.mesh->num_vertices(); ++v) {
+      const int r = c.report.detail.target_classified[v];
+      if (r < 0 || c.report.detail.target_class[v] != 0) continue;
+      for (int lips = 0; lips < 2; ++lips) {
+        const int region_side = lips ? mapping::lip_side(r) : mapping::lid_side(r);
+        if (region_side == 0) continue;
+        // The remeshed person knows each vertex's true place: its side there is the truth.
+        const int own = t.name == "remeshed-person"
+                            ? side(truth.row(v), slm, lips, 0.1 * (lips ? src_mouth : src_eye))
+                            : side(t.mesh->V.row(v), tlm, lips, 0.1 * (lips ? mouth : eye));
+        if (own == 0) continue;
+        ++tested[lips];
+        const int landed = side(feet.row(v), slm, lips, 0.0);
+        if (landed != own) {
+          ++wrong[lips];
+          if (wrong[lips] <= 3)
+            std::printf("  %s vertex %lld (%s %s, region %d) landed on the other side, %.2f mm from "
+                        "its true place\n", t.name.c_str(), (long long)v, own > 0 ? "upper" : "lower", lips ? "lip" : "lid",
+                        r, 10 * (truth.rows() ? (feet.row(v) - truth.row(v)).norm() : -0.1));
+        }
+      }
+    }
+    std::printf("%s: lips %d tested, %d on the wrong side; lids %d tested, %d wrong\n", t.name.c_str(), tested[1],
+                wrong[1], tested[0], wrong[0]);
+    EXPECT_GT(tested[1], 3) << t.name;
+    EXPECT_GT(tested[0], 3) << t.name;
+    EXPECT_EQ(wrong[1], 0) << t.name;
+    if (t.name == "remeshed-person") {
+      // Known defect, measured 3 of 38: lower-lid points of the ray-sampled person (rays through
+      // the eye opening sample the lids' rims at grazing angles) land ~9 mm off, on the upper
+      // lid's side. Bounded here so that it cannot grow unnoticed; ICT and the shared meshes
+      // must have none.
+      EXPECT_LE(wrong[0], tested[0] / 10) << t.name;
+    } else {
+      EXPECT_EQ(wrong[0], 0) << t.name;
+    }
+  }
+}
+
+// "Any mesh binds": the remeshed person damaged every way a user's mesh can be: holes (deleted
+// triangles), duplicated vertices (seams), a non-manifold fin, flipped triangles, degenerate
+// triangles, a stray component without landmarks, an isolated vertex, and concave n-gons (read
+// back from OBJ, fan-split). The mapping must succeed, label every vertex, and keep the original
+// vertices where the clean mapping put them.
+TEST(BuildMapping, AnyMeshBinds) {
+  const Person& person = remeshed_person();
+  const Mesh& clean = person.remeshed.mesh;
+  ASSERT_GT(clean.num_vertices(), 0);
+  const Eigen::Index nv = clean.num_vertices();
+  std::vector<Eigen::RowVector3f> V;
+  for (Eigen::Index v = 0; v < nv; ++v) V.push_back(clean.V.row(v));
+  std::vector<Eigen::RowVector3i> F;
+  for (Eigen::Index t = 0; t < clean.num_faces(); ++t) {
+    if (t % 17 == 5) continue;  // a hole
+    Eigen::RowVector3i f = clean.F.row(t);
+    if (t % 13 == 7) {  // a duplicate of corner 0, used by this triangle only: a seam
+      V.push_back(V[f(0)]);
+      f(0) = static_cast<int32_t>(V.size() - 1);
+    }
+    if (t % 11 == 3) std::swap(f(1), f(2));  // flipped
+    F.push_back(f);
+  }
+  const Eigen::RowVector3i e = clean.F.row(100);  // a fin on the edge of triangle 100
+  V.push_back(0.5f * (V[e(0)] + V[e(1)]) + Eigen::RowVector3f(0, 0, 0.5f));
+  F.push_back({e(0), e(1), static_cast<int32_t>(V.size() - 1)});
+  F.push_back({e(0), e(0), e(1)});  // degenerate: repeated corner
+  V.push_back(V[e(0)] + Eigen::RowVector3f(1, 0, 0));
+  V.push_back(V[e(0)] + Eigen::RowVector3f(2, 0, 0));
+  F.push_back({e(0), static_cast<int32_t>(V.size() - 2), static_cast<int32_t>(V.size() - 1)});  // collinear
+  // A stray copy of 40 triangles, 30 cm aside.
+  std::map<int32_t, int32_t> copy;
+  for (Eigen::Index t = 2000; t < 2040; ++t) {
+    Eigen::RowVector3i f;
+    for (int k = 0; k < 3; ++k) {
+      const int32_t v = clean.F(t, k);
+      if (!copy.count(v)) {
+        copy[v] = static_cast<int32_t>(V.size());
+        V.push_back(V[v] + Eigen::RowVector3f(30, 0, 0));
+      }
+      f(k) = copy[v];
+    }
+    F.push_back(f);
+  }
+  V.push_back(Eigen::RowVector3f(0, 50, 0));  // an isolated vertex
+  Mesh damaged;
+  damaged.V.resize(static_cast<Eigen::Index>(V.size()), 3);
+  for (size_t v = 0; v < V.size(); ++v) damaged.V.row(static_cast<Eigen::Index>(v)) = V[v];
+  damaged.F.resize(static_cast<Eigen::Index>(F.size()), 3);
+  for (size_t t = 0; t < F.size(); ++t) damaged.F.row(static_cast<Eigen::Index>(t)) = F[t];
+  damaged.face_polygon.resize(F.size());
+  for (size_t t = 0; t < F.size(); ++t) damaged.face_polygon[t] = static_cast<int32_t>(t);
+  damaged.polygon_sizes.assign(F.size(), 3);
+  // Concave n-gons through OBJ: an L-shaped hexagon and a pentagon over existing vertices.
+  std::string obj = io::format_obj(damaged);
+  auto id = [](int32_t v) { return std::to_string(v + 1); };
+  const Eigen::RowVector3i g = clean.F.row(3000), h = clean.F.row(3001), k2 = clean.F.row(2500);
+  obj += "f " + id(g(0)) + " " + id(g(1)) + " " + id(g(2)) + " " + id(h(1)) + " " + id(h(2)) + " " + id(h(0)) + "\n";
+  obj += "f " + id(k2(0)) + " " + id(k2(2)) + " " + id(k2(1)) + " " + id(g(0)) + " " + id(h(2)) + "\n";
+  auto parsed = io::parse_obj(obj, "damaged.obj");
+  ASSERT_TRUE(parsed.ok()) << parsed.status().message();
+  const Mesh& mesh = *parsed;
+  int32_t components = 0;
+  connected_components(mesh, &components);
+  std::printf("damaged: %lld vertices, %lld triangles, %d components\n", (long long)mesh.num_vertices(),
+              (long long)mesh.num_faces(), components);
+  const Landmarks lm = mapping::landmarks_at(mesh, landmark_positions(person.rig.neutral, person.rig.landmarks));
+  const LandmarkedMesh& ict = ict_neutral();
+  MappingReport report;
+  auto m = build_mapping(ict.mesh, ict.landmarks, mesh, lm, {}, nullptr, &report);
+  ASSERT_TRUE(m.ok()) << m.status().message();
+  std::printf("%s", report.format(false).c_str());
+  EXPECT_EQ(report.target_inner, static_cast<int64_t>(copy.size()));  // the stray copy only
+  for (Eigen::Index v = 0; v < mesh.num_vertices(); ++v) {
+    ASSERT_GE(m->region[v], 0) << v;
+    ASSERT_GE(m->source_triangle[v], 0) << v;
+    ASSERT_LT(m->source_triangle[v], ict.mesh.num_faces()) << v;
+    ASSERT_TRUE(m->bary.row(v).allFinite()) << v;
+    ASSERT_NEAR(m->bary.row(v).sum(), 1.0f, 1e-4) << v;
+  }
+  // The original vertices against the clean mapping.
+  const CachedMapping& c = cpu_mapping("remeshed-person", clean, person.landmarks);
+  const MatrixX3f a = mapping::mapped_positions(c.mapping, ict.mesh), b = mapping::mapped_positions(*m, ict.mesh);
+  std::vector<double> d;
+  for (Eigen::Index v = 0; v < nv; ++v) d.push_back(10 * (a.row(v) - b.row(v)).norm());
+  if (std::getenv("FACEXFER_DEBUG_MAPPING")) {
+    MappingOptions o;
+    o.keep_detail = true;
+    MappingReport r2;
+    auto m2 = build_mapping(ict.mesh, ict.landmarks, mesh, lm, o, nullptr, &r2);
+    int shown = 0;
+    for (Eigen::Index v = 0; v < nv && shown < 30; ++v)
+      if (d[v] > 10) {
+        ++shown;
+        std::printf("v %lld moved %.1f: classified %d/%d label %d/%d blend %.2f/%.2f n %.2f %.2f %.2f / %.2f %.2f %.2f dist %.2f/%.2f\n",
+                    (long long)v, d[v], c.report.detail.target_classified[v], r2.detail.target_classified[v],
+                    c.report.detail.target_labels[v], r2.detail.target_labels[v], c.report.detail.problem.blend[v],
+                    r2.detail.problem.blend[v], c.report.detail.problem.normals(v, 0), c.report.detail.problem.normals(v, 1),
+                    c.report.detail.problem.normals(v, 2), r2.detail.problem.normals(v, 0), r2.detail.problem.normals(v, 1),
+                    r2.detail.problem.normals(v, 2), c.report.detail.projection.distance[v], r2.detail.projection.distance[v]);
+      }
+  }
+  std::sort(d.begin(), d.end());
+  std::printf("original vertices moved (mm): median %.3f, p95 %.3f, max %.2f\n", d[d.size() / 2],
+              d[d.size() * 95 / 100], d.back());
+  EXPECT_LT(d[d.size() / 2], 0.5);
+  EXPECT_LT(d[d.size() * 95 / 100], 5.0);
 }
 
 }  // namespace

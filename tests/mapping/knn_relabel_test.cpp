@@ -1,0 +1,102 @@
+// KNN relabel: the pass rule (k, majority, ties), the nearest-point fallback, and GPU == CPU.
+#include "cpu_reference/knn_relabel.h"
+
+#include <gtest/gtest.h>
+
+#include "cpu_reference/classify.h"
+#include "host/mapping/canonical.h"
+#include "host/mapping/face_template.h"
+#include "kernels/knn_relabel.h"
+#include "tests/common/vk_fixture.h"
+#include "tests/mapping/mapping_fixture.h"
+
+namespace facexfer::testing {
+namespace {
+
+// A fan: vertex 0 in the middle, 1..4 around it (triangles 0-1-2, 0-2-3, 0-3-4), and a separate
+// triangle 5-6-7 far away (a part no label reaches through edges).
+Mesh fan_and_island() {
+  Mesh m;
+  m.V.resize(8, 3);
+  m.V << 0, 0, 0, 1, 0, 0, 0, 1, 0, -1, 0, 0, 0, -1, 0, 10, 0, 0, 11, 0, 0, 10, 1, 0;
+  m.F.resize(4, 3);
+  m.F << 0, 1, 2, 0, 2, 3, 0, 3, 4, 5, 6, 7;
+  return m;
+}
+
+TEST(KnnRelabel, MajorityAndTieRule) {
+  const Mesh m = fan_and_island();
+  const Csr nbr = vertex_neighbors(m.F, m.V.rows());
+  // Vertex 0's neighbours 1..4 hold 7, 3, 3, 7: a tie between 3 and 7 -> 3.
+  std::vector<int32_t> in = {-1, 7, 3, 3, 7, -1, -1, -1}, out;
+  EXPECT_EQ(ref::knn_relabel_pass(in, out, nbr, 2), 1);
+  EXPECT_EQ(out[0], 3);
+  in = {-1, 7, 3, 7, 7, -1, -1, -1};
+  ref::knn_relabel_pass(in, out, nbr, 2);
+  EXPECT_EQ(out[0], 7);
+}
+
+TEST(KnnRelabel, WaitsForKNeighbours) {
+  const Mesh m = fan_and_island();
+  const Csr nbr = vertex_neighbors(m.F, m.V.rows());
+  // Vertex 0 has 4 neighbours, one labelled: k = 2 waits, k = 1 takes it.
+  std::vector<int32_t> in = {-1, 5, -1, -1, -1, -1, -1, -1}, out;
+  EXPECT_EQ(ref::knn_relabel_pass(in, out, nbr, 2), 0);  // vertices 0 and 2 see 1 labelled neighbour
+  EXPECT_EQ(out[0], -1);
+  EXPECT_EQ(ref::knn_relabel_pass(in, out, nbr, 1), 2);
+  EXPECT_EQ(out[0], 5);
+  EXPECT_EQ(out[2], 5);
+}
+
+// The passes fill the fan; the island has no labelled neighbour and takes the label of the
+// nearest labelled vertex in 3D (vertex 1 at x = 1 is nearest to x = 10).
+TEST(KnnRelabel, DisconnectedPartTakesNearestLabel) {
+  const Mesh m = fan_and_island();
+  const Csr nbr = vertex_neighbors(m.F, m.V.rows());
+  std::vector<int32_t> labels = {-1, 4, 2, -1, -1, -1, -1, -1};
+  const ref::KnnRelabelStats st = ref::knn_relabel(labels, nbr, m.V, 2);
+  EXPECT_EQ(labels, (std::vector<int32_t>{2, 4, 2, 2, 2, 4, 4, 4}));
+  EXPECT_EQ(st.by_neighbors, 3);
+  EXPECT_EQ(st.by_nearest, 3);
+  EXPECT_GE(st.passes, 2);
+}
+
+class KnnRelabelGpuTest : public VulkanTest {};
+
+void expect_parity(const vk::Device& device, const Mesh& mesh, const Landmarks& landmarks, const std::string& what) {
+  const MatrixX3f lm = landmark_positions(mesh, landmarks);
+  auto frame = mapping::canonical_frame(lm);
+  ASSERT_TRUE(frame.ok());
+  const MatrixX3f lc = frame->apply(lm);
+  std::vector<int32_t> labels;
+  MatrixX3f bary;
+  ref::classify(frame->apply(mesh.V), lc.col(2).minCoeff() - 3, lc.leftCols<2>(), mapping::super_triangles(), labels,
+                bary);
+  const Csr nbr = vertex_neighbors(mesh.F, mesh.num_vertices());
+  for (int k : {1, 2, 3}) {
+    std::vector<int32_t> cpu = labels, gpu = labels;
+    const ref::KnnRelabelStats sc = ref::knn_relabel(cpu, nbr, mesh.V, k);
+    ref::KnnRelabelStats sg;
+    Status st = kernels::knn_relabel(device, gpu, nbr, mesh.V, k, &sg);
+    ASSERT_TRUE(st.ok()) << st.message();
+    int64_t diff = 0, unlabelled = 0;
+    for (size_t i = 0; i < cpu.size(); ++i) {
+      diff += cpu[i] != gpu[i];
+      unlabelled += cpu[i] < 0;
+    }
+    std::printf("%s k=%d: %lld by neighbours (CPU %d passes, GPU %d), %lld by nearest; labels differ at %lld\n",
+                what.c_str(), k, (long long)sc.by_neighbors, sc.passes, sg.passes, (long long)sc.by_nearest,
+                (long long)diff);
+    EXPECT_EQ(diff, 0);
+    EXPECT_EQ(unlabelled, 0);
+    EXPECT_EQ(sc.by_neighbors, sg.by_neighbors);
+    EXPECT_EQ(sc.by_nearest, sg.by_nearest);
+  }
+}
+
+TEST_F(KnnRelabelGpuTest, MatchesCpuOnSharedMeshes) {
+  for (const LandmarkedMesh& m : landmarked_shared_meshes()) expect_parity(device(), m.mesh, m.landmarks, m.name);
+}
+
+}  // namespace
+}  // namespace facexfer::testing
