@@ -6,8 +6,5 @@ find_package(TinyGLTF REQUIRED)
 file(GLOB FACEXFER_TRANSFER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(facexfer_transfer STATIC ${FACEXFER_TRANSFER_SOURCES})
 target_link_libraries(facexfer_transfer
-  PUBLIC facexfer_core facexfer_io
+  PUBLIC facexfer_core facexfer_io facexfer_mapping
   PRIVATE nlohmann_json::nlohmann_json TinyGLTF::TinyGLTF facexfer_warnings)
-if(TARGET facexfer_mapping)
-  target_link_libraries(facexfer_transfer PUBLIC facexfer_mapping)
-endif()

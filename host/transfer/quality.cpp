@@ -47,6 +47,10 @@ int64_t count_flips(const MatrixX3f& V, const MatrixX3f& D, const MatrixX3i& F) 
   return flips;
 }
 
+// Flips beyond the source's that are worth a look: a mapping onto another topology moves a few
+// triangles across a fold that the source already folds, so 10 % + 2 more are let pass.
+int64_t flip_allowance(int64_t source_flips) { return source_flips + source_flips / 10 + 2; }
+
 double max_norm(const MatrixX3f& D) { return D.rows() ? double(D.rowwise().norm().maxCoeff()) : 0.0; }
 
 }  // namespace
@@ -74,7 +78,7 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
   q.source_max_displacement = max_norm(sd);
   q.displacement_ratio = q.source_max_displacement > 0 ? q.max_displacement / (q.source_max_displacement * in.scale) : 0;
   char buf[200];
-  if (q.flipped_triangles > q.source_flipped) {
+  if (q.flipped_triangles > flip_allowance(q.source_flipped)) {
     std::snprintf(buf, sizeof buf, "%lld triangles flipped (source: %lld)", (long long)q.flipped_triangles,
                   (long long)q.source_flipped);
     q.warnings.push_back(buf);

@@ -56,7 +56,8 @@ struct QualityInputs {
 // The report of one shape: `source_delta` #Vs x 3 and `target_delta` #Vt x 3.
 // Up axis of each face: from the chin (8) to the middle of the eyes (36-47), made orthogonal to
 // the eye line (36 -> 45). A gap "crosses" when the signed gap is below -1 % of the eye line's
-// length (so touching lips are not counted). Warnings: flipped triangles beyond the source's;
+// length (so touching lips are not counted). Warnings: flipped triangles beyond the source's
+// (more than source + 10 % + 2);
 // a displacement ratio outside [0.5, 2]; a crossing that the source does not have; a gap that
 // closes in the source (below 10 % of the source neutral's, or 2 % of the eye line) but stays
 // above 25 % of the target neutral's.

@@ -168,4 +168,28 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
   return r;
 }
 
+Result<TransferResult> transfer_rig(const Rig& source, const Rig& target, const TransferOptions& options,
+                                    const vk::Device* device, const Mapping* precomputed, const ProgressFn& progress) {
+  if (precomputed) return transfer_rig_with_mapping(source, target, *precomputed, options, device, progress);
+  FX_RETURN_IF_ERROR(validate_rig(source, "the source rig"));
+  // Unknown shape names fail before the (longer) mapping.
+  FX_RETURN_IF_ERROR(select_shapes(source, options.shapes).status());
+  if (source.landmarks.empty()) return error("the source rig has no landmarks: the mapping needs its 68 landmarks");
+  if (target.landmarks.empty()) return error("the target mesh has no landmarks: the mapping needs its 68 landmarks");
+  const auto t0 = Clock::now();
+  if (progress) progress("mapping", 0, 1);
+  mapping::MappingReport report;
+  FX_ASSIGN_OR_RETURN(Mapping m, mapping::build_mapping(source.neutral, source.landmarks, target.neutral, target.landmarks,
+                                                        options.mapping, device, &report));
+  const double mapping_ms = ms_since(t0);
+  if (progress) progress("mapping", 1, 1);
+  FX_ASSIGN_OR_RETURN(TransferResult r,
+                      transfer_rig_with_mapping(source, target, std::move(m), options, device, progress));
+  r.timings.mapping_ms = mapping_ms;
+  r.timings.total_ms += mapping_ms;
+  r.mapping_report = std::move(report);
+  r.mapping_built = true;
+  return r;
+}
+
 }  // namespace facexfer::transfer

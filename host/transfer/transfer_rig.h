@@ -9,6 +9,7 @@
 
 #include "cpu_reference/tv_smooth.h"
 #include "host/core/device.h"
+#include "host/mapping/build_mapping.h"
 #include "host/mapping/mapping.h"
 #include "host/mesh/mesh.h"
 #include "host/transfer/quality.h"
@@ -21,6 +22,7 @@ struct TransferOptions {
   ref::TvSmoothOptions smoothing;   // its options; smoothing.iterations steps are run
   bool quality = true;              // compute the per-shape quality report
   bool keep_unsmoothed = false;     // also return the fields before smoothing
+  mapping::MappingOptions mapping;  // used when no mapping is given
 };
 
 struct TransferTimings {  // wall-clock milliseconds of each stage (uploads and downloads included)
@@ -35,6 +37,8 @@ struct TransferResult {
   std::vector<ShapeQuality> quality;  // per shape, when options.quality
   TransferTimings timings;
   std::string device;  // what ran the kernels: the Vulkan device's name or "CPU reference"
+  mapping::MappingReport mapping_report;  // when the mapping was built here
+  bool mapping_built = false;
 };
 
 // Called between steps: stage ("mapping", "transfer", "smoothing", "quality"), done, total.
@@ -69,5 +73,13 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
                                                  const TransferOptions& options, const vk::Device* device,
                                                  const ProgressFn& progress = {},
                                                  const std::string& mapping_name = "the mapping");
+
+// The whole stage: builds the mapping (mapping::build_mapping; both faces need their 68
+// landmarks, source.landmarks and target.landmarks) unless `precomputed` is given, then
+// transfer_rig_with_mapping. `device` null runs every kernel's CPU reference. The target's own
+// blendshapes, if any, are not carried over: the result holds the transferred shapes only.
+Result<TransferResult> transfer_rig(const Rig& source, const Rig& target, const TransferOptions& options,
+                                    const vk::Device* device, const Mapping* precomputed = nullptr,
+                                    const ProgressFn& progress = {});
 
 }  // namespace facexfer::transfer

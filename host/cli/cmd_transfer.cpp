@@ -1,0 +1,230 @@
+// facexfer transfer: every expression of a source rig onto a target face (DESIGN §4), as a GLB
+// with named morph targets and the landmarks, with a per-shape quality report; optionally a
+// source performance carried over as a glTF animation or an OBJ sequence.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "host/cli/cli.h"
+#include "host/core/context.h"
+#include "host/io/file_util.h"
+#include "host/io/rig.h"
+#include "host/mapping/mapping_io.h"
+#include "host/transfer/gltf_animation.h"
+#include "host/transfer/quality.h"
+#include "host/transfer/sequence.h"
+#include "host/transfer/transfer_rig.h"
+
+namespace facexfer::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::vector<std::string> split_commas(const std::string& s) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char c : s) {
+    if (c == ',') {
+      if (!cur.empty()) out.push_back(cur);
+      cur.clear();
+    } else if (c != ' ') {
+      cur += c;
+    }
+  }
+  if (!cur.empty()) out.push_back(cur);
+  return out;
+}
+
+// The source performance, as weights per frame over the transferred shapes.
+struct Performance {
+  std::vector<float> times;
+  Eigen::MatrixXf weights;                 // #frames x #transferred shapes
+  std::vector<MatrixX3f> source_frames;    // mesh frames only: positions, for the direct OBJ path
+  std::string summary;
+};
+
+Result<Performance> load_performance(const fs::path& path, const Rig& source, const std::vector<size_t>& picked,
+                                     double fps) {
+  Performance p;
+  std::vector<std::string> names;
+  for (size_t k : picked) names.push_back(source.names[k]);
+  if (fs::is_directory(path)) {
+    FX_ASSIGN_OR_RETURN(p.source_frames, transfer::read_mesh_frames(path, source.neutral.num_vertices()));
+    std::vector<MatrixX3f> deltas;
+    for (size_t k : picked) deltas.push_back(source.deltas[k]);
+    std::vector<double> residual;
+    p.weights = transfer::solve_frame_weights(source.neutral.V, deltas, p.source_frames, &residual);
+    for (size_t f = 0; f < p.source_frames.size(); ++f) p.times.push_back(static_cast<float>(f / fps));
+    double worst = 0;
+    for (double r : residual) worst = std::max(worst, r);
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "%zu mesh frames, weights by least squares (worst RMS fit error %.3g source units)",
+                  p.source_frames.size(), worst);
+    p.summary = buf;
+    return p;
+  }
+  const std::string ext = io::lower_extension(path);
+  if (ext != ".csv" && ext != ".txt" && ext != ".tsv")
+    return error(path.string() + ": --frames takes a CSV of weights or a folder of OBJ meshes");
+  FX_ASSIGN_OR_RETURN(transfer::WeightFrames w, transfer::read_weights_csv(path, fps));
+  FX_ASSIGN_OR_RETURN(p.weights, transfer::weights_for(w, names, path.string()));
+  p.times = w.times;
+  p.summary = std::to_string(w.times.size()) + " frames of " + std::to_string(w.names.size()) + " weights from " +
+              path.filename().string();
+  return p;
+}
+
+int run_transfer(const Args& args) {
+  const Command& self = commands().at("transfer");
+  if (!args.positional().empty()) return usage_error(self, "unexpected argument '" + args.positional()[0] + "'");
+  const auto source_path = args.get("source"), target_path = args.get("target"), out = args.get("output");
+  if (!source_path) return usage_error(self, "missing --source RIG");
+  if (!target_path) return usage_error(self, "missing --target MESH");
+  if (!out) return usage_error(self, "missing -o OUT.glb");
+  const std::string ext = io::lower_extension(*out);
+  if (ext != ".glb" && ext != ".gltf") return usage_error(self, "-o " + *out + ": the output must be .glb or .gltf");
+
+  transfer::TransferOptions options;
+  options.smooth = !args.flag("no-smooth");
+  auto levels = args.get_int("smooth-levels", options.smoothing.levels);
+  auto iterations = args.get_int("smooth-iterations", options.smoothing.iterations);
+  auto sigma = args.get_double("smooth-sigma", options.smoothing.sigma);
+  auto lambda = args.get_double("smooth-lambda", options.smoothing.lambda);
+  auto fps = args.get_double("fps", 30.0);
+  for (const Status* s : {&levels.status(), &iterations.status(), &sigma.status(), &lambda.status(), &fps.status()})
+    if (!s->ok()) return usage_error(self, s->message());
+  options.smoothing.levels = static_cast<int>(*levels);
+  options.smoothing.iterations = static_cast<int>(*iterations);
+  options.smoothing.sigma = static_cast<float>(*sigma);
+  options.smoothing.lambda = static_cast<float>(*lambda);
+  if (Status s = ref::validate_tv_options(options.smoothing); !s.ok()) return usage_error(self, "--smooth-*: " + s.message());
+  if (!(*fps > 0)) return usage_error(self, "--fps must be > 0");
+  if (auto shapes = args.get("shapes")) {
+    options.shapes = split_commas(*shapes);
+    if (options.shapes.empty()) return usage_error(self, "--shapes names no shape");
+  }
+  if (args.get("sequence-obj") && !args.get("frames")) return usage_error(self, "--sequence-obj needs --frames");
+
+  // Inputs.
+  io::LoadRigOptions sl, tl;
+  sl.landmarks = args.get_or("source-landmarks", "");
+  tl.landmarks = args.get_or("target-landmarks", "");
+  std::cerr << "[transfer] loading source " << *source_path << "\n";
+  auto source = io::load_rig(*source_path, sl);
+  if (!source.ok()) return fail("transfer", source.status().with_context("--source " + *source_path));
+  if (source->num_shapes() == 0)
+    return fail("transfer", error("--source " + *source_path + ": the rig has no blendshapes to transfer"));
+  std::cerr << "[transfer] loading target " << *target_path << "\n";
+  auto target = io::load_rig(*target_path, tl);
+  if (!target.ok()) return fail("transfer", target.status().with_context("--target " + *target_path));
+  auto picked = transfer::select_shapes(*source, options.shapes);
+  if (!picked.ok()) return fail("transfer", picked.status().with_context("--shapes"));
+
+  std::optional<Mapping> given;
+  if (auto mp = args.get("mapping")) {
+    auto m = mapping::read_mapping(*mp);
+    if (!m.ok()) return fail("transfer", m.status().with_context("--mapping"));
+    if (Status s = mapping::check_mapping_matches(*m, source->neutral, target->neutral); !s.ok())
+      return fail("transfer", s.with_context("--mapping " + *mp + " does not fit these meshes"));
+    given = std::move(m).value();
+  }
+  std::optional<Performance> perf;
+  if (auto frames = args.get("frames")) {
+    auto p = load_performance(*frames, *source, *picked, *fps);
+    if (!p.ok()) return fail("transfer", p.status().with_context("--frames"));
+    perf = std::move(p).value();
+    std::cerr << "[transfer] performance: " << perf->summary << "\n";
+  }
+
+  auto ctx = open_device(args);
+  if (!ctx.ok()) return fail("transfer", ctx.status());
+  const vk::Device* device = *ctx ? (*ctx)->device.get() : nullptr;
+  auto progress = [](const std::string& stage, size_t done, size_t total) {
+    if (done == total || done == 0) std::cerr << "[transfer] " << stage << " " << done << "/" << total << "\n";
+  };
+  auto r = transfer::transfer_rig(*source, *target, options, device, given ? &*given : nullptr, progress);
+  if (!r.ok()) return fail("transfer", r.status());
+
+  // Outputs.
+  Status written = perf ? transfer::write_gltf_animation(r->rig, perf->times, perf->weights, *out)
+                        : io::save_rig(r->rig, *out);
+  if (!written.ok()) return fail("transfer", written.with_context("-o"));
+  std::cerr << "[transfer] wrote " << *out << " (" << r->rig.num_shapes() << " morph targets"
+            << (r->rig.landmarks.empty() ? "" : ", 68 landmarks") << (perf ? ", 1 animation" : "") << ")\n";
+  if (auto dir = args.get("sequence-obj")) {
+    std::vector<MatrixX3f> frame_deltas;
+    if (!perf->source_frames.empty()) {
+      // Mesh frames: each frame's displacement goes through the mapping itself (on-line transfer).
+      std::vector<MatrixX3f> fields;
+      for (const auto& f : perf->source_frames) fields.push_back(f - source->neutral.V);
+      auto fr = transfer::transfer_fields(source->neutral, source->landmarks, r->rig.neutral, r->mapping, fields,
+                                          options, device);
+      if (!fr.ok()) return fail("transfer", fr.status().with_context("--frames"));
+      frame_deltas = std::move(fr->fields);
+    } else {
+      for (Eigen::Index f = 0; f < perf->weights.rows(); ++f) {
+        MatrixX3f d = MatrixX3f::Zero(r->rig.neutral.num_vertices(), 3);
+        for (size_t k = 0; k < r->rig.num_shapes(); ++k) d += perf->weights(f, k) * r->rig.deltas[k];
+        frame_deltas.push_back(std::move(d));
+      }
+    }
+    if (Status s = transfer::write_obj_sequence(r->rig.neutral, frame_deltas, *dir); !s.ok())
+      return fail("transfer", s.with_context("--sequence-obj"));
+    std::cerr << "[transfer] wrote " << frame_deltas.size() << " OBJ frames to " << *dir << "\n";
+  }
+  if (auto report = args.get("report")) {
+    if (Status s = io::write_file_atomically(*report, transfer::quality_json(r->quality)); !s.ok())
+      return fail("transfer", s.with_context("--report"));
+    std::cerr << "[transfer] wrote the quality report " << *report << "\n";
+  }
+  std::cerr << transfer::quality_table(r->quality);
+  size_t flagged = 0;
+  for (const auto& q : r->quality) flagged += !q.warnings.empty();
+  const auto& t = r->timings;
+  std::fprintf(stderr,
+               "[transfer] %zu shapes on %s, %zu flagged for a look; ms: mapping %.1f%s, transfer %.1f, smoothing "
+               "%.1f, report %.1f, total %.1f\n",
+               r->rig.num_shapes(), r->device.c_str(), flagged, t.mapping_ms, r->mapping_built ? "" : " (given)",
+               t.transfer_ms, t.smooth_ms, t.quality_ms, t.total_ms);
+  return kExitOk;
+}
+
+const Register reg(
+    {"transfer", "transfer every expression of a source rig onto a target face",
+     std::string("usage: facexfer transfer --source RIG --target MESH -o OUT.glb [options]\n\n"
+                 "Carries every blendshape of RIG (or those named by --shapes) onto MESH through the mapping\n"
+                 "(built here, or read with --mapping), smooths the displacements (Gaussian-weighted TV,\n"
+                 "landmarks fixed) and writes OUT.glb: MESH with its UVs, colours and polygons, one named morph\n"
+                 "target per shape, and the 68 landmarks. RIG: an ICT FaceKit or Jeeliz folder, a folder of\n"
+                 "OBJs, or a .glb with morph targets; MESH: an OBJ, a rig folder or a .glb (its own morphs are\n"
+                 "not carried over). Both need 68 landmarks (a sidecar, the folder's own, or the options).\n"
+                 "Prints a quality report per shape (flipped triangles, largest displacement against the\n"
+                 "source's, lid and lip gaps, lips or lids passing through each other).\n\n"
+                 "options:\n"
+                 "  -o, --output OUT.glb       the rig to write (.glb or .gltf)\n"
+                 "  --mapping FILE             reuse a mapping written by `facexfer map` (checked against both meshes)\n"
+                 "  --shapes a,b,c             transfer only these shapes\n"
+                 "  --source-landmarks FILE    landmark JSON for RIG;  --target-landmarks FILE  for MESH\n"
+                 "  --report FILE.json         write the quality report as JSON\n"
+                 "  --no-smooth                skip the smoothing\n"
+                 "  --smooth-levels L          neighbour rings (default 2)\n"
+                 "  --smooth-sigma S           Gaussian width over rings (default 1)\n"
+                 "  --smooth-lambda X          strength, relative to each shape's largest displacement (default 0.002)\n"
+                 "  --smooth-iterations N      iterations (default 20)\n"
+                 "  --frames FILE|DIR          a source performance: a CSV of weights (header of shape names,\n"
+                 "                             ARKit-style names match ICT's: eyeBlinkLeft = eyeBlink_L; optional\n"
+                 "                             first column time [s] or frame), or a folder of OBJ meshes of RIG's\n"
+                 "                             topology (weights fitted by least squares); OUT.glb then carries\n"
+                 "                             it as an animation of the morph weights\n"
+                 "  --fps F                    frame rate of --frames without times (default 30)\n"
+                 "  --sequence-obj DIR         also write the target's performance as OBJ frames (mesh frames are\n"
+                 "                             transferred frame by frame, CSV frames mixed from the morphs)\n") +
+         kDeviceHelp,
+     {"cpu", "no-smooth"},
+     {"source", "target", "output", "mapping", "shapes", "source-landmarks", "target-landmarks", "report",
+      "smooth-levels", "smooth-sigma", "smooth-lambda", "smooth-iterations", "frames", "fps", "sequence-obj", "device"},
+     run_transfer});
+
+}  // namespace
+}  // namespace facexfer::cli

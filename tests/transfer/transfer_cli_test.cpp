@@ -1,0 +1,167 @@
+// `facexfer transfer` as a user runs it: the built binary, its exit codes, its messages, and
+// that a failed run leaves no output file.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "host/io/gltf.h"
+#include "host/io/obj.h"
+#include "host/mapping/mapping_io.h"
+#include "tests/transfer/assets.h"
+#include "tests/transfer/test_mappings.h"
+
+namespace facexfer {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::data_path;
+
+struct CliRun {
+  int code = -1;
+  std::string output;  // stdout and stderr
+};
+
+CliRun run(const std::string& arguments) {
+  static int counter = 0;
+  const fs::path log = testing::temp_dir("cli-log-" + std::to_string(counter++)) / "out.txt";
+  const std::string cmd = (testing::binary_dir() / "facexfer").string() + " transfer " + arguments + " > " +
+                          log.string() + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  CliRun r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(log);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  r.output = ss.str();
+  return r;
+}
+
+std::string ict() { return data_path("ict-facekit").string(); }
+std::string ict_neutral() {
+  return data_path("ict-facekit/generic_neutral_mesh.obj").string() + " --target-landmarks " +
+         data_path("ict-facekit/vertex_indices.json").string();
+}
+
+// A mapping file of `mesh` onto itself (tests/transfer/test_mappings.h), with the fields the
+// mapping file checks.
+fs::path write_copy_mapping(const Mesh& mesh, const Landmarks& landmarks, const std::string& name) {
+  Mapping m = testing::copy_mapping(mesh, landmarks, Eigen::Matrix3f::Identity());
+  m.num_source_triangles = mesh.num_faces();
+  m.source_topology_hash = m.target_topology_hash = mapping::topology_hash(mesh);
+  const fs::path p = testing::temp_dir("mapping-" + name) / (name + ".fxmap");
+  const Status s = mapping::write_mapping(m, p);
+  EXPECT_TRUE(s.ok()) << s.message();
+  return p;
+}
+
+TEST(TransferCli, MissingTargetIsAUsageError) {
+  const fs::path out = testing::temp_dir("missing-target") / "out.glb";
+  const CliRun r = run("--source " + ict() + " -o " + out.string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--target"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(TransferCli, BadOptionsAreUsageErrorsNamingTheOption) {
+  const fs::path out = testing::temp_dir("bad-options") / "out.glb";
+  CliRun r = run("--source " + ict() + " --target " + ict_neutral() + " --smooth-levels 0 -o " + out.string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("levels"), std::string::npos) << r.output;
+  r = run("--source " + ict() + " --target " + ict_neutral() + " --smooth-lambda much -o " + out.string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--smooth-lambda"), std::string::npos) << r.output;
+  r = run("--source " + ict() + " --target " + ict_neutral() + " -o " + (out.parent_path() / "out.obj").string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find(".glb"), std::string::npos) << r.output;
+  r = run("--source " + ict() + " --target " + ict_neutral() + " --frobnicate -o " + out.string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--frobnicate"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(out.parent_path() / "out.obj"));
+}
+
+TEST(TransferCli, MissingSourceNamesTheFile) {
+  const fs::path out = testing::temp_dir("missing-source") / "out.glb";
+  const CliRun r = run("--source /no/such/rig.glb --target " + ict_neutral() + " -o " + out.string());
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("/no/such/rig.glb"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(TransferCli, UnknownShapeIsNamed) {
+  const fs::path out = testing::temp_dir("unknown-shape") / "out.glb";
+  const CliRun r = run("--source " + ict() + " --target " + ict_neutral() + " --shapes jawOpen,smirkOfDoom -o " +
+                    out.string());
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("smirkOfDoom"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(TransferCli, MappingOfAnotherMeshIsRefused) {
+  auto mp = io::read_obj(data_path("mediapipe/canonical_face_model.obj"));
+  ASSERT_TRUE(mp.ok()) << mp.status().message();
+  const fs::path map = write_copy_mapping(*mp, {}, "mediapipe");
+  const fs::path out = testing::temp_dir("wrong-mapping") / "out.glb";
+  const CliRun r = run("--source " + ict() + " --target " + ict_neutral() + " --mapping " + map.string() + " -o " +
+                    out.string());
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("--mapping " + map.string()), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("468"), std::string::npos) << r.output;  // the mapping's vertex count
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(TransferCli, BadFramesFileNamesTheColumn) {
+  const fs::path dir = testing::temp_dir("bad-frames");
+  std::ofstream(dir / "perf.csv") << "time,jawOpen,tongueOut\n0,0.5,1\n";
+  const CliRun r = run("--source " + ict() + " --target " + ict_neutral() + " --shapes jawOpen --frames " +
+                    (dir / "perf.csv").string() + " -o " + (dir / "out.glb").string());
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("tongueOut"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("perf.csv"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "out.glb"));
+}
+
+// A given mapping, the CPU reference, mesh frames of the source's topology: the GLB, the report
+// and the OBJ sequence, each frame the source frame's displacement carried over.
+TEST(TransferCli, MeshFramesBecomeAnObjSequenceAndAnAnimatedGlb) {
+  const Rig& ict_rig = testing::shared_rig("ict-facekit");
+  const fs::path dir = testing::temp_dir("frames");
+  const fs::path map = write_copy_mapping(ict_rig.neutral, ict_rig.landmarks, "ict");
+  const auto jaw = std::find(ict_rig.names.begin(), ict_rig.names.end(), "jawOpen") - ict_rig.names.begin();
+  const auto blink = std::find(ict_rig.names.begin(), ict_rig.names.end(), "eyeBlink_L") - ict_rig.names.begin();
+  fs::create_directories(dir / "frames");
+  Mesh f = ict_rig.neutral;
+  f.V = ict_rig.neutral.V + 0.5f * ict_rig.deltas[jaw];
+  ASSERT_TRUE(io::write_obj(f, dir / "frames" / "a.obj").ok());
+  f.V = ict_rig.neutral.V + ict_rig.deltas[blink] + 0.25f * ict_rig.deltas[jaw];
+  ASSERT_TRUE(io::write_obj(f, dir / "frames" / "b.obj").ok());
+  const CliRun r = run("--cpu --source " + ict() + " --target " + ict_neutral() + " --mapping " + map.string() +
+                    " --shapes jawOpen,eyeBlink_L --frames " + (dir / "frames").string() + " --sequence-obj " +
+                    (dir / "seq").string() + " --report " + (dir / "q.json").string() + " -o " +
+                    (dir / "out.glb").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::cerr << r.output;
+  auto back = io::read_gltf(dir / "out.glb");
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back->names, (std::vector<std::string>{"jawOpen", "eyeBlink_L"}));
+  EXPECT_TRUE(fs::exists(dir / "q.json"));
+  EXPECT_NE(r.output.find("mapping 0.0 (given)"), std::string::npos) << r.output;
+  for (int k = 0; k < 2; ++k) {
+    const fs::path frame = dir / "seq" / (k == 0 ? "frame_00000.obj" : "frame_00001.obj");
+    auto V = io::read_obj_positions(frame);
+    ASSERT_TRUE(V.ok()) << V.status().message();
+    const MatrixX3f want = k == 0 ? MatrixX3f(0.5f * ict_rig.deltas[jaw])
+                                  : MatrixX3f(ict_rig.deltas[blink] + 0.25f * ict_rig.deltas[jaw]);
+    const MatrixX3f got = *V - ict_rig.neutral.V;
+    const double e_disp = 100 * (got - want).rowwise().norm().sum() / want.rowwise().norm().sum();
+    std::cerr << frame.filename() << ": e_disp against the source frame " << e_disp << " %\n";
+    EXPECT_LT(e_disp, 3.5);
+  }
+  EXPECT_FALSE(fs::exists(dir / "seq" / "frame_00002.obj"));
+}
+
+}  // namespace
+}  // namespace facexfer
