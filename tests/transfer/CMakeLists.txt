@@ -32,3 +32,6 @@ else()
 endif()
 set_tests_properties(transfer.gltf_validator transfer.three_morph_targets PROPERTIES
   FIXTURES_REQUIRED transfer_ict_glb TIMEOUT 120)
+find_package(TinyGLTF REQUIRED)
+facexfer_add_test(sequence_test SOURCES sequence_test.cpp LIBS facexfer_transfer facexfer_io TinyGLTF::TinyGLTF
+  TIMEOUT 120)
