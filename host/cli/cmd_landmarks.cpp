@@ -1,0 +1,324 @@
+// facexfer landmarks: automatic 68 landmarks for a mesh that has none (issue 3, item 6). Renders
+// the mesh frontally offscreen, finds the face and its 68 points with dlib, and lifts each point
+// onto the surface through the render's triangle-id / barycentric targets.
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "host/cli/cli.h"
+#include "host/core/context.h"
+#include "host/io/file_util.h"
+#include "host/io/landmarks_json.h"
+#include "host/io/obj.h"
+#include "host/io/rig.h"
+#include "host/render/camera.h"
+#include "host/render/image_io.h"
+#include "host/render/lift.h"
+#include "host/render/renderer.h"
+#include "host/sfm/face_detector.h"
+
+namespace facexfer::cli {
+namespace {
+
+constexpr const char* kName = "landmarks";
+
+using Clock = std::chrono::steady_clock;
+double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
+
+Result<Eigen::Vector3f> parse_vec3(const std::string& text, const std::string& what) {
+  std::stringstream ss(text);
+  Eigen::Vector3f v;
+  char c1 = 0, c2 = 0;
+  if (!(ss >> v.x() >> c1 >> v.y() >> c2 >> v.z()) || c1 != ',' || c2 != ',' || !(ss >> std::ws).eof() ||
+      !v.allFinite() || v.norm() == 0.f) {
+    return error("--" + what + " expects a non-zero X,Y,Z vector, got '" + text + "'");
+  }
+  return v;
+}
+
+// The landmark groups of the 68-point convention, for the --compare report.
+struct Group {
+  const char* name;
+  int first, last;  // inclusive
+};
+constexpr Group kGroups[] = {{"jaw", 0, 16}, {"brows", 17, 26}, {"nose", 27, 35}, {"eyes", 36, 47}, {"lips", 48, 67}};
+
+// Prints the 3D error per group, split into its part in the image plane (what dlib decided) and
+// along the view axis (where the lifted pixel met the surface).
+void print_comparison(const Mesh& mesh, const render::Camera& cam, const Landmarks& found, const Landmarks& truth,
+                      double mm_per_unit) {
+  const MatrixX3f a = landmark_positions(mesh, found), b = landmark_positions(mesh, truth);
+  std::vector<double> err(kNumLandmarks), plane(kNumLandmarks), depth(kNumLandmarks);
+  for (int i = 0; i < kNumLandmarks; ++i) {
+    const Eigen::Vector3f d = cam.camera_from_world.linear() * Eigen::Vector3f(a.row(i) - b.row(i));
+    err[i] = d.cast<double>().norm() * mm_per_unit;
+    plane[i] = d.head<2>().cast<double>().norm() * mm_per_unit;
+    depth[i] = std::abs(d.z()) * mm_per_unit;
+  }
+  auto stats = [&](int first, int last, double* mean, double* max, double* mean_plane = nullptr,
+                   double* mean_depth = nullptr) {
+    double s = 0, m = 0, sp = 0, sd = 0;
+    for (int i = first; i <= last; ++i) {
+      s += err[i];
+      sp += plane[i];
+      sd += depth[i];
+      m = std::max(m, err[i]);
+    }
+    *mean = s / (last - first + 1);
+    *max = m;
+    if (mean_plane) *mean_plane = sp / (last - first + 1);
+    if (mean_depth) *mean_depth = sd / (last - first + 1);
+  };
+  std::cerr << "landmarks: error against the given landmarks (mm, at " << mm_per_unit << " mm per mesh unit):\n";
+  std::cerr << std::fixed << std::setprecision(2);
+  for (const Group& g : kGroups) {
+    double mean, max, mp, md;
+    stats(g.first, g.last, &mean, &max, &mp, &md);
+    std::cerr << "  " << std::left << std::setw(8) << g.name << " mean " << std::setw(6) << mean << " max "
+              << std::setw(6) << max << " (mean in the image plane " << std::setw(5) << mp << ", in depth " << md
+              << ")\n";
+  }
+  if (std::getenv("FACEXFER_LANDMARKS_VERBOSE")) {
+    for (int i = 0; i < kNumLandmarks; ++i)
+      std::cerr << "  " << i << " " << io::landmark_region(i) << ": " << err[i] << " (plane " << plane[i]
+                << ", depth " << depth[i] << "; found on triangle " << found.points[i].triangle << " of vertex "
+                << (found.points[i].triangle >= 0 ? mesh.F(found.points[i].triangle, 0) : found.points[i].vertex)
+                << ", truth vertex " << truth.points[i].vertex << ")\n";
+  }
+  double mean, max;
+  stats(17, 67, &mean, &max);
+  std::cerr << "  non-jaw  mean " << std::setw(6) << mean << " max " << max << "\n";
+  stats(0, 67, &mean, &max);
+  std::cerr << "  all      mean " << std::setw(6) << mean << " max " << max << "\n";
+}
+
+int run_landmarks(const Args& args) {
+  const Command& self = commands().at(kName);
+  if (args.positional().size() != 1)
+    return usage_error(self, "expected one MESH, got " + std::to_string(args.positional().size()));
+  auto output = args.get("output");
+  if (!output) return usage_error(self, "missing -o MESH.landmarks.json");
+  auto front = parse_vec3(args.get_or("front", "0,0,1"), "front");
+  if (!front.ok()) return usage_error(self, front.status().message());
+  auto up = parse_vec3(args.get_or("up", "0,1,0"), "up");
+  if (!up.ok()) return usage_error(self, up.status().message());
+  auto size = args.get_int("size", 1024);
+  if (!size.ok() || *size < 64 || *size > 8192) return usage_error(self, "--size must be 64..8192");
+  auto mm_per_unit = args.get_double("mm-per-unit", 10.0);
+  if (!mm_per_unit.ok() || !(*mm_per_unit > 0)) return usage_error(self, "--mm-per-unit must be > 0");
+  const std::filesystem::path mesh_path = args.positional()[0];
+
+  const auto t0 = Clock::now();
+  // An OBJ is read alone (a rig folder would also read every expression, which is not needed).
+  Result<Mesh> mesh_or = io::lower_extension(mesh_path) == ".obj"
+                             ? io::read_obj(mesh_path)
+                             : [&]() -> Result<Mesh> {
+                                 FX_ASSIGN_OR_RETURN(Rig rig, io::load_rig(mesh_path));
+                                 return std::move(rig.neutral);
+                               }();
+  if (!mesh_or.ok()) return fail(kName, mesh_or.status());
+  const Mesh& mesh = *mesh_or;
+  if (mesh.num_faces() == 0) return fail(kName, error(mesh_path.string() + " has no faces to render"));
+  std::optional<render::ImageRGBA8> texture;
+  if (auto t = args.get("texture")) {
+    auto tex = render::read_image(*t);
+    if (!tex.ok()) return fail(kName, tex.status());
+    texture = std::move(*tex);
+  }
+  std::optional<Landmarks> truth;
+  if (auto c = args.get("compare")) {
+    auto lm = io::read_landmarks_json(*c, mesh);
+    if (!lm.ok()) return fail(kName, lm.status());
+    truth = std::move(*lm);
+  }
+  const auto t_load = Clock::now();
+
+  // Render the front view.
+  auto ctx = vk::Context::create(args.get_or("device", ""));
+  if (!ctx.ok()) return fail(kName, ctx.status());
+  auto renderer = render::Renderer::create(*ctx->device);
+  if (!renderer.ok()) return fail(kName, renderer.status());
+  render::FramingOptions fo;
+  fo.width = fo.height = static_cast<int>(*size);
+  fo.projection = args.flag("perspective") ? render::Projection::kPerspective : render::Projection::kOrthographic;
+  auto cam = render::frame_mesh(mesh.V, *front, *up, fo);
+  if (!cam.ok()) return usage_error(self, cam.status().message());
+  auto images = renderer->render(mesh, *cam, {}, texture ? &*texture : nullptr);
+  if (!images.ok()) return fail(kName, images.status());
+  const auto t_render = Clock::now();
+
+  // Find the face.
+  sfm::FaceDetectorOptions dopt;
+  auto detector = sfm::FaceDetector::create(args.get_or("model", sfm::kDefaultShapePredictorPath), dopt);
+  if (!detector.ok()) return fail(kName, detector.status());
+  const auto t_model = Clock::now();
+  sfm::ImageRGB8 rgb{images->width, images->height, render::rgb_bytes(*images)};
+  auto faces = detector->detect_all(rgb);
+  if (!faces.ok()) return fail(kName, faces.status());
+  const auto t_detect = Clock::now();
+
+  const auto write_debug = [&](const std::vector<Eigen::Vector2f>& detected,
+                               const std::vector<Eigen::Vector2f>& lifted) -> Status {
+    auto path = args.get("debug-png");
+    if (!path) return ok_status();
+    render::ImageRGBA8 img = render::color_image(*images);
+    for (size_t i = 3; i < img.pixels.size(); i += 4) img.pixels[i] = 255;
+    const float radius = std::max(1.5f, static_cast<float>(*size) / 250.f);
+    render::draw_points(img, lifted, radius, {0.1f, 0.9f, 0.2f});
+    render::draw_points(img, detected, 0.5f * radius, {1.f, 0.1f, 0.1f});
+    return render::write_png(img, *path);
+  };
+
+  if (faces->empty()) {
+    if (Status s = write_debug({}, {}); !s.ok()) return fail(kName, s);
+    std::ostringstream msg;
+    msg << "no face found in the frontal render of " << mesh_path.string() << " (" << *size << "x" << *size
+        << " px, looking along -front with front " << args.get_or("front", "0,0,1") << ", up "
+        << args.get_or("up", "0,1,0")
+        << "). dlib's detector finds human faces seen from the front; if the mesh faces another way, give "
+           "--front/--up (check with `facexfer render`); an animal or strongly stylised face (e.g. the "
+           "Jeeliz fox) has no dlib face: give its 68 landmarks by hand in a landmarks JSON (format in "
+           "host/io/landmarks_json.h, vertex indices or triangle + barycentrics)";
+    return fail(kName, error(msg.str()));
+  }
+  if (faces->size() > 1) {
+    std::cerr << "landmarks: " << faces->size() << " faces found in the render; using the largest\n";
+  }
+  const sfm::DetectedFace& face = faces->front();
+
+  // Lift onto the skin only. Inner parts and small separate pieces (eyeballs, eyelashes, the
+  // "eye occlusion" shells, teeth, tongue of ICT FaceKit) are seen through the eye and mouth
+  // openings, but a landmark belongs on the lid or lip. Skin = every connected component that
+  // covers at least 10 % of the mesh pixels inside the face box; the others are dropped and the
+  // view rendered again, so a point over an opening falls on background and moves to the
+  // nearest skin pixel (the lid or lip margin).
+  int32_t num_components = 0;
+  const std::vector<int32_t> component = connected_components(mesh, &num_components);
+  std::vector<int64_t> pixels_of(num_components, 0);
+  int64_t face_pixels = 0;
+  for (int y = std::max(0, static_cast<int>(face.box.y0)); y < std::min(images->height, static_cast<int>(face.box.y1)); ++y)
+    for (int x = std::max(0, static_cast<int>(face.box.x0)); x < std::min(images->width, static_cast<int>(face.box.x1)); ++x)
+      if (const int32_t t = images->triangle_at(x, y); t >= 0) {
+        ++pixels_of[component[mesh.F(t, 0)]];
+        ++face_pixels;
+      }
+  std::vector<bool> skin(num_components);
+  int skin_components = 0;
+  for (int32_t c = 0; c < num_components; ++c) {
+    skin[c] = pixels_of[c] >= std::max<int64_t>(1, face_pixels / 10);
+    skin_components += skin[c];
+  }
+  std::optional<render::RenderImages> skin_images;
+  std::vector<int32_t> skin_to_mesh;  // triangle of the skin-only mesh -> triangle of `mesh`
+  if (skin_components < num_components) {
+    Mesh skin_mesh;
+    skin_mesh.V = mesh.V;
+    for (Eigen::Index t = 0; t < mesh.F.rows(); ++t)
+      if (skin[component[mesh.F(t, 0)]]) skin_to_mesh.push_back(static_cast<int32_t>(t));
+    skin_mesh.F.resize(static_cast<Eigen::Index>(skin_to_mesh.size()), 3);
+    for (size_t i = 0; i < skin_to_mesh.size(); ++i) {
+      skin_mesh.F.row(static_cast<Eigen::Index>(i)) = mesh.F.row(skin_to_mesh[i]);
+      skin_mesh.face_polygon.push_back(static_cast<int32_t>(i));
+      skin_mesh.polygon_sizes.push_back(3);
+    }
+    auto si = renderer->render(skin_mesh, *cam);
+    if (!si.ok()) return fail(kName, si.status());
+    skin_images = std::move(*si);
+    std::cerr << "landmarks: lifting onto " << skin_components << " of " << num_components
+              << " connected components (the skin; " << num_components - skin_components
+              << " inner or small parts left out)\n";
+  }
+  const render::RenderImages& lift_images = skin_images ? *skin_images : *images;
+
+  // Lift each 2D point onto the surface.
+  const std::vector<Eigen::Vector2f> points(face.landmarks.begin(), face.landmarks.end());
+  render::LiftOptions lift;
+  lift.max_radius = std::max(4, static_cast<int>(*size) / 20);
+  if (!args.flag("no-snap")) {
+    // The front-surface snap (lift.h), scaled by the detected face: within 2.5 % of the face
+    // box's width, a surface more than 10 % of the face's width nearer the camera wins (on ICT
+    // FaceKit about 10 px and 15 mm: the lip margins in front of the inside of the head seen
+    // through the mouth, the jaw in front of the neck; small enough steps such as the nostrils
+    // under the nose tip are left alone).
+    const float box_px = face.box.x1 - face.box.x0;
+    const float centre_depth = [&] {
+      const int cx = static_cast<int>(0.5f * (face.box.x0 + face.box.x1));
+      const int cy = static_cast<int>(0.5f * (face.box.y0 + face.box.y1));
+      const auto hit = lift_images.nearest_covered(cx, cy, lift.max_radius);
+      return hit ? lift_images.depth[static_cast<size_t>(hit->y()) * lift_images.width + hit->x()] : cam->far_depth;
+    }();
+    const float world_per_px =
+        cam->projection == render::Projection::kOrthographic
+            ? cam->ortho_height / static_cast<float>(cam->height)
+            : 2.f * centre_depth * std::tan(0.5f * cam->fov_y_degrees * 3.14159265f / 180.f) /
+                  static_cast<float>(cam->height);
+    lift.front_radius = std::max(2, static_cast<int>(std::lround(0.025f * box_px)));
+    lift.front_tolerance = 0.10f * box_px * world_per_px;
+  }
+  auto lifted = render::lift_points(lift_images, points, lift);
+  if (!lifted.ok()) return fail(kName, lifted.status().with_context("lifting the detected landmarks"));
+  Landmarks result;
+  std::vector<Eigen::Vector2f> reprojected;
+  for (int i = 0; i < kNumLandmarks; ++i) {
+    render::LiftedPoint& lp = (*lifted)[i];
+    if (!skin_to_mesh.empty()) lp.point.triangle = skin_to_mesh[lp.point.triangle];
+    if (lp.moved_pixels > 1.f && !lp.snapped_to_front) {
+      std::cerr << "landmarks: point " << i << " (" << io::landmark_region(i) << ") fell "
+                << (lp.moved_pixels > 0.02f * static_cast<float>(*size) ? "far " : "") << "off the mesh; moved "
+                << lp.moved_pixels << " px to the nearest covered pixel\n";
+    }
+    result.points.push_back(lp.point);
+    reprojected.push_back(cam->project(landmark_position(mesh, lp.point)));
+  }
+  if (Status s = validate_landmarks(mesh, result, mesh_path.string()); !s.ok()) return fail(kName, s);
+  if (Status s = write_debug(points, reprojected); !s.ok()) return fail(kName, s);
+  if (Status s = io::write_landmarks_json(result, *output); !s.ok()) return fail(kName, s);
+  const auto t_end = Clock::now();
+
+  std::cerr << std::fixed << std::setprecision(3) << "landmarks: wrote " << *output << " (face box "
+            << face.box.x1 - face.box.x0 << " px wide in a " << *size << " px render); load " << seconds(t0, t_load)
+            << " s, device+render " << seconds(t_load, t_render) << " s, dlib model " << seconds(t_render, t_model)
+            << " s, detect " << seconds(t_model, t_detect) << " s, lift+write " << seconds(t_detect, t_end) << " s\n";
+  if (truth) print_comparison(mesh, *cam, result, *truth, *mm_per_unit);
+  return kExitOk;
+}
+
+const Register reg({kName, "find the 68 face landmarks of a mesh automatically (render + dlib)",
+                    "usage: facexfer landmarks MESH -o MESH.landmarks.json [options]\n\n"
+                    "Renders MESH (OBJ, glTF/GLB or rig folder: its neutral) from the front, offscreen on the\n"
+                    "Vulkan device, finds the face and its 68 iBUG points with dlib (frontal face detector +\n"
+                    "shape_predictor_68_face_landmarks.dat) and lifts each point onto the surface through a\n"
+                    "triangle-id / barycentric render target; a point on background moves to the nearest\n"
+                    "covered pixel. Writes the landmarks sidecar (triangle + barycentrics per point), which\n"
+                    "load_rig picks up next to the mesh as <stem>.landmarks.json.\n\n"
+                    "Fails (exit 1, nothing written) when no face is found: dlib knows human faces only; an\n"
+                    "animal face such as the Jeeliz fox needs its landmarks given by hand.\n\n"
+                    "options:\n"
+                    "  -o, --output FILE    the landmarks JSON to write (atomically)\n"
+                    "  --front X,Y,Z        the direction the face looks (default 0,0,1)\n"
+                    "  --up X,Y,Z           the face's up direction (default 0,1,0)\n"
+                    "  --texture IMG        a PNG/JPEG texture for the mesh's UVs (helps scans)\n"
+                    "  --size PIXELS        render size, square (default 1024)\n"
+                    "  --perspective        perspective camera (default orthographic)\n"
+                    "  --no-snap            lift each point exactly where dlib put it; by default a point that\n"
+                    "                       sees through an opening (eye, lips) or past the jaw outline moves\n"
+                    "                       a few pixels onto the surface in front (lift.h)\n"
+                    "  --debug-png FILE     the render with the detected points (red) and the lifted points\n"
+                    "                       projected back (green)\n"
+                    "  --compare FILE       known landmarks of MESH (e.g. ICT FaceKit's vertex_indices.json):\n"
+                    "                       print the error per group (jaw, brows, nose, eyes, lips) in mm\n"
+                    "  --mm-per-unit X      mesh units for --compare (default 10: ICT FaceKit is in cm)\n"
+                    "  --model FILE         dlib shape predictor (default " +
+                        std::string(sfm::kDefaultShapePredictorPath) +
+                        ")\n"
+                        "  --device X           Vulkan device: index or part of its name\n",
+                    {"perspective", "no-snap"},
+                    {"output", "front", "up", "texture", "size", "debug-png", "compare", "mm-per-unit", "model",
+                     "device"},
+                    run_landmarks});
+
+}  // namespace
+}  // namespace facexfer::cli
