@@ -1,0 +1,155 @@
+// The evaluation protocols (host/eval/protocols.h) in quick mode on the real meshes: each runs,
+// and its numbers are sane in ways that could fail.
+#include "host/eval/protocols.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "host/io/rig.h"
+#include "tests/common/test_data.h"
+#include "tests/common/vk_fixture.h"
+
+namespace facexfer::testing {
+namespace {
+
+class ProtocolsTest : public VulkanTest {
+ protected:
+  eval::EvalOptions options() const {
+    eval::EvalOptions o;
+    o.ict_folder = data_path("ict-facekit");
+    o.data_dir = data_dir();
+    o.landmarks_dir = source_dir() / "tests" / "data" / "landmarks";
+    o.device = &device();
+    o.quick = true;
+    o.log = [](const std::string& s) { std::fprintf(stderr, "%s\n", s.c_str()); };
+    return o;
+  }
+};
+
+// ICT FaceKit onto itself and back returns its expressions. Without smoothing the mapping and
+// transfer are exact (e_disp far below 1 %, and far below doing nothing, which scores about 100 %
+// or more after the alignment); with the default smoothing the issue's double-transfer target
+// (mean e_disp <= 3 %) holds on itself too.
+TEST_F(ProtocolsTest, DoubleTransferOntoItselfIsNearlyExact) {
+  eval::EvalOptions raw = options();
+  raw.transfer.smooth = false;
+  eval::EvalInputs in(raw);
+  auto r = eval::run_double_transfer(in);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  std::printf("without smoothing:\n%s", eval::to_markdown(*r).c_str());
+  ASSERT_EQ(r->targets.size(), 1u);
+  ASSERT_EQ(r->expressions.size(), 2u);
+  for (const eval::DoubleCell& c : r->cells) {
+    EXPECT_LT(c.e_disp, 1.0) << c.expression;
+    EXPECT_GT(c.e_disp_baseline, 50.0) << c.expression;
+    EXPECT_LT(c.e_disp, c.e_disp_baseline / 20) << c.expression;
+    EXPECT_LT(c.e3d, c.e3d_baseline) << c.expression;
+    EXPECT_GT(c.e3d_baseline, 0.1) << c.expression;  // the metric's floor is not zero
+  }
+  const auto j = nlohmann::json::parse(eval::to_json(*r));
+  EXPECT_EQ(j["cells"].size(), 2u);
+
+  in.set_transfer_options(options().transfer);  // default smoothing; the mappings are reused
+  auto s = eval::run_double_transfer(in);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  std::printf("with the default smoothing:\n%s", eval::to_markdown(*s).c_str());
+  double mean = 0;
+  for (const eval::DoubleCell& c : s->cells) mean += c.e_disp / double(s->cells.size());
+  EXPECT_LT(mean, 3.0);
+}
+
+// The far person on another topology: its offset from the generic head is what the issue asks
+// for, the transfer beats doing nothing on every shape, and the jaw shapes are found.
+TEST_F(ProtocolsTest, GroundTruthQuick) {
+  eval::EvalInputs in(options());
+  auto r = eval::run_groundtruth(in);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  std::printf("%s", eval::to_markdown(*r).c_str());
+  EXPECT_GT(r->offset_all_mm, 12.0);
+  EXPECT_LT(r->offset_all_mm, 15.0);
+  ASSERT_EQ(r->targets.size(), 1u);
+  const eval::GroundTruthTarget& t = r->targets[0];
+  EXPECT_GT(t.vertices, 3500);
+  EXPECT_LT(t.vertices, 7000);
+  EXPECT_GT(t.lip_vertices, 20);
+  EXPECT_NE(std::find(r->jaw_shapes.begin(), r->jaw_shapes.end(), "jawOpen"), r->jaw_shapes.end());
+  EXPECT_EQ(std::find(r->jaw_shapes.begin(), r->jaw_shapes.end(), "eyeBlink_L"), r->jaw_shapes.end());
+  ASSERT_GE(t.methods.size(), 3u);
+  const eval::MethodErrors& ours = t.methods[0];
+  EXPECT_EQ(ours.method, "facexfer");
+  EXPECT_EQ(t.methods[2].method, "no transfer");
+  EXPECT_NEAR(t.methods[2].mean_e_disp, 100.0, 1e-3);
+  for (const eval::ShapeError& s : ours.shapes) {
+    EXPECT_TRUE(std::isfinite(s.e_disp)) << s.shape;
+    EXPECT_LT(s.e_disp, 100.0) << s.shape;
+    EXPECT_GT(s.truth_max_mm, 0.1) << s.shape;
+    EXPECT_LT(s.max_mm, 2 * s.truth_max_mm + 1) << s.shape;
+  }
+  EXPECT_FALSE(t.peer_hint.empty());  // no --peer given: says how to produce the figures
+}
+
+// The nearest-vertex baseline on the same mesh copies each field exactly.
+TEST(NearestVertexCopy, OnItselfIsTheIdentity) {
+  auto rig = io::load_rig(data_path("ict-facekit"));
+  ASSERT_TRUE(rig.ok()) << rig.status().message();
+  const Mesh& m = rig->neutral;
+  auto out = eval::nearest_vertex_copy(m, rig->landmarks, m, rig->landmarks, {rig->deltas[0], rig->deltas[5]});
+  ASSERT_TRUE(out.ok()) << out.status().message();
+  // Duplicate vertices (same position) may copy their twin's delta: count exact matches of positions.
+  int64_t off = 0;
+  for (int k = 0; k < 2; ++k)
+    for (Eigen::Index v = 0; v < m.num_vertices(); ++v)
+      off += ((*out)[size_t(k)].row(v) - rig->deltas[k ? 5 : 0].row(v)).norm() > 1e-4f;
+  std::printf("nearest-vertex copy onto itself: %lld of %lld rows differ\n", (long long)off,
+              (long long)(2 * m.num_vertices()));
+  EXPECT_LT(off, m.num_vertices() / 100);
+}
+
+// Lids and lips on ICT FaceKit onto itself: the gaps follow the source's (within 0.5 mm).
+TEST_F(ProtocolsTest, OpeningsOntoItselfFollowTheSource) {
+  eval::EvalInputs in(options());
+  auto r = eval::run_openings(in);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  std::printf("%s", eval::to_markdown(*r).c_str());
+  ASSERT_EQ(r->rows.size(), 5u);  // 2 left-lid pairs + 3 lip pairs
+  for (const eval::OpeningRow& w : r->rows) {
+    EXPECT_TRUE(std::isfinite(w.gap_mm)) << w.pair;
+    EXPECT_NEAR(w.gap_mm, w.expected_mm, 0.5) << w.expression << " " << w.pair;
+  }
+  EXPECT_EQ(r->lid_rows, 2);
+  // eyeBlink_L closes the left lids in the source: the pairs chosen are the ones it moves.
+  for (const eval::OpeningRow& w : r->rows)
+    if (w.expression == "eyeBlink_L") {
+      EXPECT_LT(w.source_gap_mm, 0.5 * w.neutral_gap_mm) << w.pair;
+    }
+}
+
+// The Jeeliz comparison runs where the boy's landmarks exist, and says what is missing otherwise.
+TEST_F(ProtocolsTest, JeelizQuick) {
+  eval::EvalOptions o = options();
+  eval::EvalInputs in(o);
+  auto r = eval::run_jeeliz(in);
+  if (!std::filesystem::exists(o.landmarks_dir / "jeeliz-boy.landmarks.json")) {
+    ASSERT_FALSE(r.ok());
+    EXPECT_NE(r.status().message().find("jeeliz-boy.landmarks.json"), std::string::npos) << r.status().message();
+    return;
+  }
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  std::printf("%s", eval::to_markdown(*r).c_str());
+  ASSERT_EQ(r->morphs.size(), 3u);
+  for (const eval::JeelizMorph& m : r->morphs) {
+    EXPECT_TRUE(std::isfinite(m.e_disp)) << m.morph;
+    EXPECT_TRUE(std::isfinite(m.best_scale)) << m.morph;
+    EXPECT_GT(m.ours_max, 0) << m.morph;
+    // One-sided morphs: ours moves the same side of the face as the artist's (left/right kept).
+    if (m.morph != "mouthOpen") {
+      EXPECT_GT(m.side_artist * m.side_ours, 0) << m.morph;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace facexfer::testing
