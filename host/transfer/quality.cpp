@@ -106,6 +106,7 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
     g.gap = (tu - tlo).norm();
     g.neutral_gap = (point_of(T.V, T.F, TL.points[pair.upper]) - point_of(T.V, T.F, TL.points[pair.lower])).norm();
     g.source_gap = (su - slo).norm();
+    g.source_neutral_gap = source_neutral_gap;
     g.expected_gap = g.source_gap * in.scale;
     g.signed_gap = (tu - tlo).dot(tf.up);
     g.source_signed_gap = (su - slo).dot(sf.up);
@@ -120,6 +121,12 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
     if (closes_in_source && g.gap > 0.25 * g.neutral_gap && g.gap > 0.02 * tf.eye_width) {
       std::snprintf(buf, sizeof buf, "%s: closes in the source but stays open (gap %.3g, neutral %.3g)", pair.name,
                     g.gap, g.neutral_gap);
+      q.warnings.push_back(buf);
+    }
+    const double change = g.gap - g.neutral_gap, expected_change = (g.source_gap - source_neutral_gap) * in.scale;
+    if (std::abs(change - expected_change) > std::max(0.5 * std::abs(expected_change), 0.05 * tf.eye_width)) {
+      std::snprintf(buf, sizeof buf, "%s: the gap changes by %.3g, the source's by %.3g (scaled)", pair.name, change,
+                    expected_change);
       q.warnings.push_back(buf);
     }
     q.gaps.push_back(g);
@@ -145,6 +152,7 @@ std::string quality_json(const std::vector<ShapeQuality>& report) {
                       {"gap", g.gap},
                       {"neutral_gap", g.neutral_gap},
                       {"source_gap", g.source_gap},
+                      {"source_neutral_gap", g.source_neutral_gap},
                       {"expected_gap", g.expected_gap},
                       {"signed_gap", g.signed_gap},
                       {"source_signed_gap", g.source_signed_gap},

@@ -26,6 +26,7 @@ struct GapQuality {
   double gap = 0;                 // |upper - lower| on the target shape (target units)
   double neutral_gap = 0;         // the same on the target neutral
   double source_gap = 0;          // |upper - lower| on the source shape (source units)
+  double source_neutral_gap = 0;  // the same on the source neutral (source units)
   double expected_gap = 0;        // source_gap * scale: what the target's gap should be (target units)
   double signed_gap = 0;          // (upper - lower) . up on the target shape: < 0 means upper below lower
   double source_signed_gap = 0;   // the same on the source (source units)
@@ -60,7 +61,9 @@ struct QualityInputs {
 // (more than source + 10 % + 2);
 // a displacement ratio outside [0.5, 2]; a crossing that the source does not have; a gap that
 // closes in the source (below 10 % of the source neutral's, or 2 % of the eye line) but stays
-// above 25 % of the target neutral's.
+// above 25 % of the target neutral's; a gap whose change from the neutral differs from the
+// source's change (scaled) by more than half of it and by more than 5 % of the eye line (a mouth
+// that does not open, a lid that does not follow).
 ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, const MatrixX3f& source_delta,
                              const MatrixX3f& target_delta);
 

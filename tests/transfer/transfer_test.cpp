@@ -223,6 +223,13 @@ TEST_F(TransferKernelTest, QualityReportMatchesTheSourceOnACopyAndFlagsACrossing
   EXPECT_TRUE(q.gaps[5].crossed && !q.gaps[5].crossed_in_source);
   ASSERT_FALSE(q.warnings.empty());
   EXPECT_NE(transfer::quality_json(r->quality).find("\"crossed\": true"), std::string::npos);
+  // A mouth that does not open when the source's does (a target without a mouth slit): flagged.
+  auto shut = transfer::compute_quality({&ict.neutral, &ict.landmarks, &target.neutral, &target.landmarks, 2.0},
+                                        "shut", ict.deltas[index_of(ict, "jawOpen")],
+                                        MatrixX3f::Zero(target.neutral.num_vertices(), 3));
+  EXPECT_TRUE(std::any_of(shut.warnings.begin(), shut.warnings.end(), [](const std::string& w) {
+    return w.find("lips middle: the gap changes by 0") != std::string::npos;
+  })) << (shut.warnings.empty() ? "no warnings" : shut.warnings.front());
 }
 
 TEST_F(TransferKernelTest, SavedGlbReloadsWithTheSameMorphTargets) {
