@@ -141,6 +141,7 @@ int run_landmarks(const Args& args) {
   if (!ctx.ok()) return fail(kName, ctx.status());
   auto renderer = render::Renderer::create(*ctx->device);
   if (!renderer.ok()) return fail(kName, renderer.status());
+  const auto t_device = Clock::now();
   render::FramingOptions fo;
   fo.width = fo.height = static_cast<int>(*size);
   fo.projection = args.flag("perspective") ? render::Projection::kPerspective : render::Projection::kOrthographic;
@@ -280,7 +281,8 @@ int run_landmarks(const Args& args) {
 
   std::cerr << std::fixed << std::setprecision(3) << "landmarks: wrote " << *output << " (face box "
             << face.box.x1 - face.box.x0 << " px wide in a " << *size << " px render); load " << seconds(t0, t_load)
-            << " s, device+render " << seconds(t_load, t_render) << " s, dlib model " << seconds(t_render, t_model)
+            << " s, device " << seconds(t_load, t_device) << " s, render " << seconds(t_device, t_render)
+            << " s, dlib model " << seconds(t_render, t_model)
             << " s, detect " << seconds(t_model, t_detect) << " s, lift+write " << seconds(t_detect, t_end) << " s\n";
   if (truth) print_comparison(mesh, *cam, result, *truth, *mm_per_unit);
   return kExitOk;

@@ -83,7 +83,8 @@ TEST(LandmarksCommand, IctFaceKitNearItsKnownLandmarks) {
                 10 * max_of(d, g.first, g.last));
   }
   std::printf("ICT non-jaw mean %5.2f mm  max %5.2f mm\n", 10 * mean_of(d, 17, 67), 10 * max_of(d, 17, 67));
-  // Measured 2026-12-13 on lavapipe (see tests/data/landmarks/README.md); bounds leave ~1.5x.
+  // Measured on lavapipe (tests/data/landmarks/README.md): non-jaw mean 3.35 mm, max 9.40 mm
+  // (brows), jaw mean 10.9 mm. The bounds leave 20-40 % room for another driver's rasteriser.
   EXPECT_LT(mean_of(d, 17, 67), 0.40) << "non-jaw mean, cm";
   EXPECT_LT(max_of(d, 17, 67), 1.2) << "non-jaw max, cm";
   EXPECT_LT(mean_of(d, 0, 16), 1.5) << "jaw mean, cm (silhouette points)";

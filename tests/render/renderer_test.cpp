@@ -335,5 +335,33 @@ TEST(LiftTest, BackgroundPointsMoveToTheNearestCoveredPixel) {
   EXPECT_FALSE(render::lift_points(img, std::vector<Eigen::Vector2f>{{0, 3}}, {.max_radius = 2}).ok());
 }
 
+TEST(LiftTest, FrontSnapMovesAPointSeenThroughAnOpeningOntoTheMargin) {
+  // One row of 7 pixels; depth 1 on the "lips" (x <= 2, x >= 5), depth 9 in the "mouth" between:
+  //   x:     0 1 2 3 4 5 6
+  //   depth: 1 1 1 9 9 1 1
+  RenderImages img;
+  img.width = 7;
+  img.height = 1;
+  img.triangle = {0, 1, 2, 3, 4, 5, 6};
+  img.bary.assign(14, 0.f);
+  img.depth = {1, 1, 1, 9, 9, 1, 1};
+  const std::vector<Eigen::Vector2f> pts = {{3, 0}, {4, 0}};
+  render::LiftOptions o;
+  o.max_radius = 3;
+  o.front_radius = 2;
+  o.front_tolerance = 2.f;
+  auto snapped = render::lift_points(img, pts, o);
+  ASSERT_TRUE(snapped.ok());
+  EXPECT_EQ((*snapped)[0].point.triangle, 2);  // the nearest front pixel (x = 2, one away)
+  EXPECT_TRUE((*snapped)[0].snapped_to_front);
+  EXPECT_EQ((*snapped)[1].point.triangle, 5);
+  // A step smaller than the tolerance is left alone.
+  o.front_tolerance = 10.f;
+  auto kept = render::lift_points(img, pts, o);
+  ASSERT_TRUE(kept.ok());
+  EXPECT_EQ((*kept)[0].point.triangle, 3);
+  EXPECT_FALSE((*kept)[0].snapped_to_front);
+}
+
 }  // namespace
 }  // namespace facexfer
