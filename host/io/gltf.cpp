@@ -268,9 +268,14 @@ Result<std::string> encode_gltf(const Rig& rig, bool binary, const std::string& 
                                             TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, ng);
   }
   if (ng > static_cast<size_t>(m.V.rows())) {
-    std::vector<uint32_t> src(gv.source.begin(), gv.source.end());
+    // Vertex attributes may not be UNSIGNED_INT (glTF §3.7.2.1; the validator rejects it), so the
+    // map is stored as floats, which hold every integer up to 2^24 exactly.
+    if (m.V.rows() > (1 << 24))
+      return error(name + ": " + std::to_string(m.V.rows()) + " vertices with UV seams: more than the 16,777,216 "
+                   "that the glTF vertex map can name");
+    std::vector<float> src(gv.source.begin(), gv.source.end());
     prim.attributes[kVertexAttribute] = b.accessor(b.view(src.data(), src.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
-                                                   TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, ng);
+                                                   TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_SCALAR, ng);
   }
 
   int sparse_targets = 0;
@@ -588,7 +593,7 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
     std::vector<char> seen(ng, 0);
     nv = 0;
     for (size_t i = 0; i < ng; ++i) {
-      if (!(tmp[i] >= 0 && tmp[i] < static_cast<double>(ng)))
+      if (!(tmp[i] >= 0 && tmp[i] < static_cast<double>(ng)) || tmp[i] != std::floor(tmp[i]))
         return error(where + ": " + kVertexAttribute + "[" + std::to_string(i) + "] is out of range");
       src[i] = static_cast<int32_t>(tmp[i]);
       seen[static_cast<size_t>(src[i])] = 1;

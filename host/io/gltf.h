@@ -5,7 +5,8 @@
 //   POSITION, NORMAL    float VEC3; normals are area-weighted vertex normals of the neutral
 //   TEXCOORD_0          float VEC2, v flipped (glTF's origin is top-left, OBJ's bottom-left)
 //   COLOR_0             float VEC3, when the mesh has vertex colours
-//   _FACEXFER_VERTEX    uint32 SCALAR, only when UV seams split vertices: glTF vertex i came from
+//   _FACEXFER_VERTEX    float SCALAR (integers; glTF forbids uint32 attributes), only when UV
+//                       seams split vertices: glTF vertex i came from
 //                       mesh vertex _FACEXFER_VERTEX[i]. glTF vertices 0..#V-1 are the mesh's
 //                       own vertices in order; seam copies follow. So vertex indices (landmarks)
 //                       mean the same thing in the file and in the Mesh.

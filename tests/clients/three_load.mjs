@@ -28,6 +28,19 @@ if (!file) {
   process.exit(2);
 }
 
+// three.js's FileLoader (used for a .gltf's data: URIs) reports progress with the browser's
+// ProgressEvent, which Node 20 lacks.
+if (typeof globalThis.ProgressEvent === 'undefined') {
+  globalThis.ProgressEvent = class ProgressEvent extends Event {
+    constructor(type, init = {}) {
+      super(type);
+      this.lengthComputable = Boolean(init.lengthComputable);
+      this.loaded = init.loaded ?? 0;
+      this.total = init.total ?? 0;
+    }
+  };
+}
+
 let GLTFLoader;
 try {
   await import('three');

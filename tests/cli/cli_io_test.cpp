@@ -1,0 +1,184 @@
+// The `info` and `convert` commands, run as a user runs them: the built facexfer binary, its exit
+// code, stdout and stderr.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "tests/common/test_data.h"
+
+namespace facexfer {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Outcome {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+std::string quoted(const std::string& s) { return "'" + s + "'"; }
+
+// Runs `facexfer ARGS...` from the build folder with stdout and stderr captured in files.
+Outcome run_facexfer(const std::vector<std::string>& args) {
+  static int n = 0;
+  const fs::path dir = testing::temp_dir("cli_run_" + std::to_string(n++));
+  std::string cmd = quoted((testing::binary_dir() / "facexfer").string());
+  for (const auto& a : args) cmd += " " + quoted(a);
+  cmd += " >" + quoted((dir / "out").string()) + " 2>" + quoted((dir / "err").string());
+  const int status = std::system(cmd.c_str());
+  Outcome r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = slurp(dir / "out");
+  r.err = slurp(dir / "err");
+  return r;
+}
+
+bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+
+size_t files_in(const fs::path& dir) {
+  return static_cast<size_t>(std::distance(fs::directory_iterator(dir), fs::directory_iterator()));
+}
+
+TEST(cliInfo, DescribesTheIctFolder) {
+  Outcome r = run_facexfer({"info", testing::data_path("ict-facekit").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(contains(r.out, "ICT FaceKit folder")) << r.out;
+  EXPECT_TRUE(contains(r.out, "26,719")) << r.out;
+  EXPECT_TRUE(contains(r.out, "25,836 quads")) << r.out;
+  EXPECT_TRUE(contains(r.out, "yes, 68")) << r.out;
+  EXPECT_TRUE(contains(r.out, "morph targets   57")) << r.out;
+  EXPECT_TRUE(contains(r.out, "jawOpen")) << r.out;
+}
+
+TEST(cliInfo, JsonIsMachineReadable) {
+  Outcome r = run_facexfer({"info", "--json", testing::data_path("lee-perry-smith/LeePerrySmith.obj").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  nlohmann::json j = nlohmann::json::parse(r.out, nullptr, false);
+  ASSERT_FALSE(j.is_discarded()) << r.out;
+  EXPECT_EQ(j["vertices"], 8838);
+  EXPECT_EQ(j["polygons"]["count"], 8839);
+  EXPECT_EQ(j["uv"], true);
+  EXPECT_EQ(j["landmarks"]["present"], false);
+  EXPECT_EQ(j["morph_targets"].size(), 0u);
+  EXPECT_EQ(j["bounds"]["min"].size(), 3u);
+}
+
+TEST(cliInfo, MissingFileFailsNamingIt) {
+  Outcome r = run_facexfer({"info", "/nonexistent/face.obj"});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(contains(r.err, "/nonexistent/face.obj")) << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+}
+
+TEST(cliInfo, HelpTeachesTheCommand) {
+  Outcome r = run_facexfer({"info", "--help"});
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_TRUE(contains(r.out, "usage: facexfer info")) << r.out;
+  EXPECT_TRUE(contains(r.out, "--json")) << r.out;
+  Outcome none = run_facexfer({"info"});
+  EXPECT_EQ(none.exit_code, 2) << "no FILE is a usage error";
+}
+
+// Fox folder -> GLB, then info on the GLB: the 11 Jeeliz morphs survive with their names.
+TEST(cliConvert, JeelizFoxToGlbKeepsTheNamedMorphs) {
+  const fs::path dir = testing::temp_dir("cli_convert_fox");
+  Outcome r = run_facexfer({"convert", testing::data_path("jeeliz-fox").string(), "-o", (dir / "fox.glb").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(contains(r.err, "11 expressions")) << r.err;
+  EXPECT_TRUE(contains(r.err, " s (read ")) << "a summary with timings: " << r.err;
+  Outcome info = run_facexfer({"info", "--json", (dir / "fox.glb").string()});
+  ASSERT_EQ(info.exit_code, 0) << info.err;
+  nlohmann::json j = nlohmann::json::parse(info.out);
+  EXPECT_EQ(j["vertices"], 9157);
+  ASSERT_EQ(j["morph_targets"].size(), 11u);
+  EXPECT_EQ(j["morph_targets"][0]["name"], "smileRight");
+  EXPECT_EQ(j["morph_targets"][10]["name"], "mouthNasty");
+  EXPECT_EQ(files_in(dir), 1u) << "only fox.glb, no temporary file";
+}
+
+TEST(cliConvert, LandmarksOptionIsWrittenIntoTheGlb) {
+  const fs::path dir = testing::temp_dir("cli_convert_landmarks");
+  std::string a = "[";
+  for (int i = 0; i < 68; ++i) a += std::to_string(i * 6) + (i < 67 ? "," : "]");
+  std::ofstream(dir / "lm.json") << a;
+  Outcome r = run_facexfer({"convert", testing::data_path("mediapipe/canonical_face_model.obj").string(), "-o",
+                    (dir / "mp.glb").string(), "--landmarks", (dir / "lm.json").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  Outcome info = run_facexfer({"info", "--json", (dir / "mp.glb").string()});
+  ASSERT_EQ(info.exit_code, 0) << info.err;
+  EXPECT_EQ(nlohmann::json::parse(info.out)["landmarks"]["count"], 68);
+}
+
+// A convert that fails leaves no output and no temporary file, exits 1, and says which file.
+TEST(cliConvert, FailedConvertLeavesNoOutputNorTemporaryFile) {
+  const fs::path dir = testing::temp_dir("cli_convert_fail");
+  const fs::path in = dir / "rig";
+  fs::create_directories(in);
+  std::ofstream(in / "neutral.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  std::ofstream(in / "smile.obj") << "v 0 0 0\nv 1 0 0\n";  // one vertex short
+  const fs::path out_dir = dir / "out";
+  fs::create_directories(out_dir);
+  Outcome r = run_facexfer({"convert", in.string(), "-o", (out_dir / "rig.glb").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(contains(r.err, "smile.obj")) << r.err;
+  EXPECT_TRUE(contains(r.err, "has 2 vertices")) << r.err;
+  EXPECT_EQ(files_in(out_dir), 0u);
+
+  // A truncated input file: the message names it and its line.
+  std::ofstream(dir / "cut.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2";
+  Outcome cut = run_facexfer({"convert", (dir / "cut.obj").string(), "-o", (out_dir / "cut.glb").string()});
+  EXPECT_EQ(cut.exit_code, 1);
+  EXPECT_TRUE(contains(cut.err, "cut.obj:4:")) << cut.err;
+  EXPECT_EQ(files_in(out_dir), 0u);
+
+  // An output folder that does not exist.
+  Outcome nowhere = run_facexfer({"convert", (in / "neutral.obj").string(), "-o", (dir / "missing" / "x.glb").string()});
+  EXPECT_EQ(nowhere.exit_code, 1);
+  EXPECT_TRUE(contains(nowhere.err, "x.glb")) << nowhere.err;
+  EXPECT_FALSE(fs::exists(dir / "missing"));
+
+  // Bad landmarks.
+  std::ofstream(dir / "bad.json") << "[1, 2, 3]";
+  Outcome lm = run_facexfer({"convert", (in / "neutral.obj").string(), "-o", (out_dir / "n.glb").string(), "--landmarks",
+                     (dir / "bad.json").string()});
+  EXPECT_EQ(lm.exit_code, 1);
+  EXPECT_TRUE(contains(lm.err, "bad.json")) << lm.err;
+  EXPECT_EQ(files_in(out_dir), 0u);
+}
+
+TEST(cliConvert, UsageErrorsExitWithTwo) {
+  const std::string in = testing::data_path("mediapipe/canonical_face_model.obj").string();
+  Outcome no_out = run_facexfer({"convert", in});
+  EXPECT_EQ(no_out.exit_code, 2);
+  EXPECT_TRUE(contains(no_out.err, "-o")) << no_out.err;
+  Outcome bad_ext = run_facexfer({"convert", in, "-o", "face.fbx"});
+  EXPECT_EQ(bad_ext.exit_code, 2);
+  EXPECT_TRUE(contains(bad_ext.err, "face.fbx")) << bad_ext.err;
+  Outcome help = run_facexfer({"convert", "--help"});
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_TRUE(contains(help.out, "usage: facexfer convert IN -o OUT")) << help.out;
+}
+
+// OBJ output keeps the polygons and says that the expressions are dropped.
+TEST(cliConvert, ToObjKeepsThePolygonsAndWarnsAboutShapes) {
+  const fs::path dir = testing::temp_dir("cli_convert_obj");
+  Outcome r = run_facexfer({"convert", testing::data_path("jeeliz-fox").string(), "-o", (dir / "fox.obj").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(contains(r.err, "not written")) << r.err;
+  Outcome info = run_facexfer({"info", "--json", (dir / "fox.obj").string()});
+  ASSERT_EQ(info.exit_code, 0) << info.err;
+  EXPECT_EQ(nlohmann::json::parse(info.out)["polygons"]["count"], 9028);
+}
+
+}  // namespace
+}  // namespace facexfer

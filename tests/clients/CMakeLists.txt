@@ -1,0 +1,50 @@
+# Real clients read what `facexfer convert` writes: the Khronos glTF validator, three.js's
+# GLTFLoader (both under Node, pinned in package-lock.json, installed by
+# `npm ci --prefix tests/clients`), and facexfer itself. The GLB is made once, by the fixture test
+# clients.convert_ict; the others require it. Without Node or node_modules these tests FAIL with
+# the set-up instruction.
+set(ict ${FACEXFER_TEST_DATA_DIR}/ict-facekit)
+set(glb ${CMAKE_CURRENT_BINARY_DIR}/ict.glb)
+set(setup_hint "run: npm ci --prefix tests/clients (or bash scripts/setup.sh)")
+
+add_test(NAME clients.convert_ict COMMAND facexfer convert ${ict} -o ${glb})
+set_tests_properties(clients.convert_ict PROPERTIES FIXTURES_SETUP clients_ict_glb TIMEOUT 120)
+
+# The expected morph target names, worked out here from the folder's file names independently of
+# facexfer's own rule: every OBJ but the neutral and the identity modes, sorted.
+file(GLOB ict_objs RELATIVE ${ict} ${ict}/*.obj)
+set(ict_names)
+foreach(f ${ict_objs})
+  get_filename_component(stem ${f} NAME_WE)
+  if(NOT stem STREQUAL "generic_neutral_mesh" AND NOT stem MATCHES "^identity[0-9]+$")
+    list(APPEND ict_names ${stem})
+  endif()
+endforeach()
+list(SORT ict_names)
+list(LENGTH ict_names ict_count)
+list(JOIN ict_names "," ict_names_csv)
+
+find_program(FACEXFER_NODE node)
+if(FACEXFER_NODE)
+  add_test(NAME clients.gltf_validator
+    COMMAND ${FACEXFER_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/validate.mjs ${glb})
+  add_test(NAME clients.three_morph_targets
+    COMMAND ${FACEXFER_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/three_load.mjs ${glb}
+            --expect-count ${ict_count} --expect-names ${ict_names_csv} --expect-moving)
+else()
+  foreach(t clients.gltf_validator clients.three_morph_targets)
+    add_test(NAME ${t} COMMAND ${CMAKE_COMMAND}
+      "-DMESSAGE=Node.js (node) was not found when configuring: install Node.js >= 18, then ${setup_hint}"
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/missing_tool.cmake)
+  endforeach()
+endif()
+
+# facexfer reads its own GLB back: one CTest test for the whole executable (not one per case as
+# facexfer_add_test does) because it needs the fixture, which gtest_discover_tests cannot set.
+add_executable(clients_readback_test readback_test.cpp)
+target_link_libraries(clients_readback_test PRIVATE facexfer_io facexfer_testing GTest::gtest_main facexfer_warnings)
+add_test(NAME clients.facexfer_readback COMMAND clients_readback_test)
+set_tests_properties(clients.facexfer_readback PROPERTIES ENVIRONMENT "FACEXFER_CLIENT_GLB=${glb}" TIMEOUT 120)
+
+set_tests_properties(clients.gltf_validator clients.three_morph_targets clients.facexfer_readback PROPERTIES
+  FIXTURES_REQUIRED clients_ict_glb TIMEOUT 120)
