@@ -68,7 +68,8 @@ struct RenderImages {
 
 // A mesh (and optional texture) uploaded once and drawn many times: the vertex buffer holds one
 // vertex per triangle corner (position, smooth normal, UV, albedo), so the corner index gives the
-// triangle id and the barycentric coordinates without geometry shaders or extensions.
+// triangle id and the barycentric coordinates without geometry shaders or extensions. Must not
+// outlive the Renderer that made it (an untextured mesh samples the renderer's 1x1 white image).
 class GpuMesh {
  public:
   int64_t num_triangles() const { return num_triangles_; }
