@@ -518,6 +518,16 @@ std::string trim(std::string s) {
 Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const std::filesystem::path& base_dir) {
   const bool binary = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
   if (bytes.size() > std::numeric_limits<unsigned int>::max()) return error(name + ": file too large for glTF (4 GiB)");
+  if (binary) {
+    // tinygltf says only "Invalid glTF binary" for a cut-off file; the header's length says more.
+    if (bytes.size() < 20) return error(name + ": not a valid GLB file: " + std::to_string(bytes.size()) +
+                                        " bytes, shorter than the GLB header (is the file truncated?)");
+    uint32_t length = 0;
+    std::memcpy(&length, bytes.data() + 8, 4);
+    if (length > bytes.size())
+      return error(name + ": not a valid GLB file: truncated: the header says " + std::to_string(length) +
+                   " bytes, the file has " + std::to_string(bytes.size()));
+  }
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(&skip_image, nullptr);
   tinygltf::Model model;

@@ -108,7 +108,7 @@ TEST(ioBadInput, TruncatedGlb) {
   auto bytes = io::encode_gltf(tiny_rig(), true, "t.glb");
   ASSERT_TRUE(bytes.ok());
   const auto path = write_text(testing::temp_dir("bad_glb") / "cut.glb", bytes->substr(0, bytes->size() / 2));
-  EXPECT_TRUE(error_mentions(io::read_gltf(path).status(), {"cut.glb", "not a valid GLB"}));
+  EXPECT_TRUE(error_mentions(io::read_gltf(path).status(), {"cut.glb", "not a valid GLB", "truncated"}));
   const auto head = write_text(testing::temp_dir("bad_glb_head") / "head.glb", bytes->substr(0, 10));
   EXPECT_TRUE(error_mentions(io::read_gltf(head).status(), {"head.glb", "not a valid GLB"}));
 }
