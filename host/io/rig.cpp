@@ -182,7 +182,9 @@ Result<Rig> load_obj_rig(const fs::path& neutral, const std::vector<std::string>
   rig.neutral = std::move(*base).value();
   const Eigen::Index nv = rig.neutral.V.rows();
   for (size_t k = 0; k < expressions.size(); ++k) {
-    if (!shapes[k]) break;  // not reached: an earlier job failed and is reported below
+    // A job that never ran follows a failed one (run_jobs starts jobs in order), which was
+    // reported above; the check keeps a logic error from becoming a silently shorter rig.
+    if (!shapes[k]) return error(expressions[k].string() + ": not read (internal error)");
     if (!shapes[k]->ok()) return shapes[k]->status();
     MatrixX3f P = std::move(*shapes[k]).value();
     if (P.rows() != nv)
@@ -221,8 +223,10 @@ Result<ShapeSet> load_ict_identities(const fs::path& folder, int threads) {
     pos[i] = read_obj_positions(files[i]);
     return pos[i]->ok();
   });
-  for (size_t i = 0; i < files.size() && pos[i]; ++i)
+  for (size_t i = 0; i < files.size(); ++i) {
+    if (!pos[i]) return error(files[i].string() + ": not read (internal error)");  // see load_obj_rig
     if (!pos[i]->ok()) return pos[i]->status();
+  }
   const MatrixX3f& V = pos[0]->value();
   for (size_t i = 1; i < files.size(); ++i) {
     MatrixX3f P = std::move(*pos[i]).value();
