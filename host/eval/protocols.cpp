@@ -577,6 +577,9 @@ Result<GroundTruthResult> run_groundtruth(EvalInputs& in) {
 
     if (!o.export_dir.empty()) {
       const fs::path dir = o.export_dir / t.name;
+      std::error_code ec;
+      fs::create_directories(dir, ec);  // the OBJ and landmark writers need the folder to exist
+      if (ec) return error("cannot create " + dir.string() + ": " + ec.message());
       FX_RETURN_IF_ERROR(io::write_obj(T, dir / "target.obj"));
       FX_RETURN_IF_ERROR(io::write_landmarks_json(t.rig.landmarks, dir / "target.landmarks.json"));
       FX_RETURN_IF_ERROR(write_raw(dir / "truth", "ground-truth", T, names, truth, json()));
