@@ -85,7 +85,11 @@ Result<DenseTracks> track_points_dense(const cv::Mat& ref, const Landmarks68& re
     dis->calc(*fr.gray, ref, bwd);
 
     int seen = 0;
-    for (int j = 0; j < n; ++j) {
+    for (int j = 0; j < num_landmarks; ++j) {
+      out.W(2 * i, j) = fr.landmarks[static_cast<size_t>(j)].x();
+      out.W(2 * i + 1, j) = fr.landmarks[static_cast<size_t>(j)].y();
+    }
+    for (int j = num_landmarks; j < n; ++j) {
       const Eigen::Vector2f& p = points[static_cast<size_t>(j)];
       cv::Vec2f F = sample_bilinear(fwd, p.x(), p.y());
       float qx = p.x() + F[0], qy = p.y() + F[1];
@@ -101,16 +105,13 @@ Result<DenseTracks> track_points_dense(const cv::Mat& ref, const Landmarks68& re
         out.W(2 * i, j) = qx;
         out.W(2 * i + 1, j) = qy;
         ++seen;
-      } else if (j < num_landmarks) {
-        out.W(2 * i, j) = fr.landmarks[static_cast<size_t>(j)].x();
-        out.W(2 * i + 1, j) = fr.landmarks[static_cast<size_t>(j)].y();
-        ++seen;
       } else {
         out.visible(i, j) = false;
         out.W(2 * i, j) = out.W(2 * i + 1, j) = std::numeric_limits<double>::quiet_NaN();
       }
     }
-    out.visible_fraction[static_cast<size_t>(i)] = n ? static_cast<double>(seen) / n : 0.0;
+    out.visible_fraction[static_cast<size_t>(i)] =
+        n > num_landmarks ? static_cast<double>(seen) / (n - num_landmarks) : 1.0;
     if (flow_out) {
       // Mark the pixels that fail the check, for the picture.
       for (int y = 0; y < fwd.rows; ++y)

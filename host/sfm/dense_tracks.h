@@ -26,7 +26,7 @@ struct DenseTrackOptions {
 struct DenseTrackFrame {
   const cv::Mat* gray = nullptr;  // CV_8UC1, same size as the reference
   Landmarks68 landmarks;          // detected in this frame: they seed the flow (a landmark affine
-                                  // map), and stand in for a landmark track that fails the check
+                                  // map) and are the landmark tracks
 };
 
 struct DenseTracks {
@@ -36,8 +36,10 @@ struct DenseTracks {
 };
 
 // Tracks `points` (n, reference image pixels) into every frame. The first `num_landmarks` points
-// are the landmarks (in order 0..67): where their flow fails the check, the frame's detected
-// landmark is used instead, so they are always visible. `flow_out` (optional) receives, per frame,
+// are the landmarks (in order 0..67): their tracks are each frame's detected landmarks, not the
+// flow (dlib measures the same facial point in every view, so the factorization averages its
+// noise over the views instead of carrying the reference frame's whole-pixel rounding along), and
+// they are always visible. visible_fraction counts the other points. `flow_out` (optional) receives, per frame,
 // the forward flow (CV_32FC2) with failed pixels set to NaN, for the debug pictures.
 Result<DenseTracks> track_points_dense(const cv::Mat& reference_gray, const Landmarks68& reference_landmarks,
                                        const std::vector<DenseTrackFrame>& frames,

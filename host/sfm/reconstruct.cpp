@@ -14,6 +14,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
+#include <sys/resource.h>
 
 #include "host/sfm/dense_tracks.h"
 #include "host/sfm/face_detector.h"
@@ -30,19 +31,34 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// CPU time of the whole process (every thread), seconds. On a shared machine wall-clock time
+// measures the neighbours too; CPU time measures us.
+double process_cpu_seconds() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 class StepTimer {
  public:
-  explicit StepTimer(ReconstructReport& r) : report_(r), start_(Clock::now()), last_(start_) {}
+  explicit StepTimer(ReconstructReport& r)
+      : report_(r), start_(Clock::now()), last_(start_), cpu_start_(process_cpu_seconds()), cpu_last_(cpu_start_) {}
   void lap(const std::string& name) {
     auto now = Clock::now();
+    double cpu = process_cpu_seconds();
     report_.seconds.emplace_back(name, std::chrono::duration<double>(now - last_).count());
+    report_.cpu_seconds.emplace_back(name, cpu - cpu_last_);
     last_ = now;
+    cpu_last_ = cpu;
     report_.total_seconds = std::chrono::duration<double>(now - start_).count();
+    report_.total_cpu_seconds = cpu - cpu_start_;
   }
 
  private:
   ReconstructReport& report_;
   Clock::time_point start_, last_;
+  double cpu_start_, cpu_last_;
 };
 
 // A bounded hand-over between the decoding thread and the landmark loop, so that decoding (one
@@ -219,7 +235,7 @@ Result<Reconstruction> reconstruct(const std::filesystem::path& video, const Rec
       if (fitted.ok()) {
         fit = fit_landmark_model(*fitted);
         // A refit that drifted off the face reads as a wild residual: detect again instead.
-        if (fit.residual <= 2.5 * opt.neutral_threshold) lm = *fitted;
+        if (fit.residual <= 3.0 * opt.neutral_threshold) lm = *fitted;
       }
       ++since_detection;
     }
@@ -271,7 +287,11 @@ Result<Reconstruction> reconstruct(const std::filesystem::path& video, const Rec
   // --- 2. Neutral frames and the reference. ----------------------------------------------------
   std::vector<LandmarkFit> fits;
   for (const auto& o : obs) fits.push_back(o.fit);
-  NeutralSelection sel = select_neutral_frames(fits, opt.neutral_threshold);
+  double lowest = std::numeric_limits<double>::infinity();
+  for (const auto& fi : fits) lowest = std::min(lowest, fi.residual);
+  const double threshold = std::max(opt.neutral_threshold, opt.neutral_relative * lowest);
+  rep.neutral_threshold = threshold;
+  NeutralSelection sel = select_neutral_frames(fits, threshold);
   auto frame_report = [&](int obs_index) -> FrameReport& {
     int frame = obs[static_cast<size_t>(obs_index)].frame;
     for (auto& fr : rep.frames)
@@ -285,12 +305,20 @@ Result<Reconstruction> reconstruct(const std::filesystem::path& video, const Rec
     return error("too few usable frames in " + video.string() + ": " + std::to_string(sel.kept.size()) +
                  " neutral of " + std::to_string(used) + " read (" + std::to_string(rep.frames_no_face) +
                  " without a face, " + std::to_string(rep.frames_overreacted) + " overreacted above residual " +
-                 fmt(opt.neutral_threshold, 3) + "); need at least " + std::to_string(opt.min_frames) +
+                 fmt(threshold, 3) + "); need at least " + std::to_string(opt.min_frames) +
                  " (use a longer video, a smaller --stride, or a larger --threshold)");
   const Observed& ref = obs[static_cast<size_t>(sel.reference)];
   rep.reference_frame = ref.frame;
   rep.reference_residual = ref.fit.residual;
-  std::vector<int> chosen = select_pose_diverse_frames(fits, sel.kept, sel.reference, opt.flow_frames);
+  std::vector<int> candidates;
+  for (int i : sel.kept) {
+    const LandmarkFit& fi = fits[static_cast<size_t>(i)];
+    double ratio = fi.scale / ref.fit.scale;
+    if (rotation_angle_deg(fi.rotation, ref.fit.rotation) <= opt.max_flow_rotation_deg &&
+        ratio <= opt.max_flow_scale && ratio >= 1.0 / opt.max_flow_scale)
+      candidates.push_back(i);
+  }
+  std::vector<int> chosen = select_pose_diverse_frames(fits, candidates, sel.reference, opt.flow_frames);
   double max_pose_rotation = 0;
   for (int i : chosen)
     max_pose_rotation = std::max(max_pose_rotation, rotation_angle_deg(fits[static_cast<size_t>(i)].rotation, ref.fit.rotation));
@@ -331,23 +359,41 @@ Result<Reconstruction> reconstruct(const std::filesystem::path& video, const Rec
   timer.lap("optical flow");
 
   // Keep the landmarks and the grid tracks seen in enough frames.
-  const int f = static_cast<int>(chosen.size());
   std::vector<int> keep;
   for (int j = 0; j < static_cast<int>(points.size()); ++j) {
-    double frac = static_cast<double>(tracks.visible.col(j).count()) / f;
+    double frac = static_cast<double>(tracks.visible.col(j).count()) / static_cast<double>(chosen.size());
     if (j < kNumLandmarks || frac >= opt.min_track_fraction) keep.push_back(j);
   }
   rep.tracks_dropped_visibility = static_cast<int>(points.size() - keep.size());
 
-  // --- 5. Factorization, twice: the second time without the outlier tracks. --------------------
+  // --- 5. Factorization, repeated without the outliers: tracks that slid onto the background or
+  //        the hair, and frames whose landmarks are off (motion blur, a lost fit). -----------------
+  std::vector<int> rows(chosen.size());  // tracked frames in use, as indices into `chosen`
+  std::iota(rows.begin(), rows.end(), 0);
   Factorization fac;
-  for (int round = 0; round < 2; ++round) {
-    const int n = static_cast<int>(keep.size());
-    Eigen::MatrixXd W(2 * f, n);
-    MatrixXb vis(f, n);
-    for (int c = 0; c < n; ++c) {
-      W.col(c) = tracks.W.col(keep[static_cast<size_t>(c)]);
-      vis.col(c) = tracks.visible.col(keep[static_cast<size_t>(c)]);
+  Eigen::MatrixXd W;
+  MatrixXb vis;
+  std::vector<double> frame_lm_rms;
+  for (int round = 0;; ++round) {
+    const int n = static_cast<int>(keep.size()), f = static_cast<int>(rows.size());
+    W.resize(2 * f, n);
+    vis.resize(f, n);
+    for (int r = 0; r < f; ++r)
+      for (int c = 0; c < n; ++c) {
+        const int i = rows[static_cast<size_t>(r)], j = keep[static_cast<size_t>(c)];
+        W(2 * r, c) = tracks.W(2 * i, j);
+        W(2 * r + 1, c) = tracks.W(2 * i + 1, j);
+        vis(r, c) = tracks.visible(i, j);
+      }
+    // A grid track may have lost its frames to the frame outliers: it needs two views.
+    std::vector<int> cols;
+    for (int c = 0; c < n; ++c)
+      if (c < kNumLandmarks || vis.col(c).count() >= 2) cols.push_back(c);
+    if (static_cast<int>(cols.size()) < n) {
+      std::vector<int> k2;
+      for (int c : cols) k2.push_back(keep[static_cast<size_t>(c)]);
+      keep.swap(k2);
+      continue;
     }
     rep.missing_fraction = 1.0 - static_cast<double>(vis.count()) / static_cast<double>(vis.size());
     auto fr = factorize_rigid(W, vis);
@@ -356,27 +402,49 @@ Result<Reconstruction> reconstruct(const std::filesystem::path& video, const Rec
       return fr.status().with_context("reconstructing " + video.string());
     }
     fac = std::move(*fr);
-    if (round == 1) break;
+    frame_lm_rms.assign(static_cast<size_t>(f), 0.0);
+    for (int r = 0; r < f; ++r) {
+      double s2 = 0;
+      for (int c = 0; c < kNumLandmarks; ++c) s2 += reprojection_residual(fac, W, r, c).squaredNorm();
+      frame_lm_rms[static_cast<size_t>(r)] = std::sqrt(s2 / kNumLandmarks);
+    }
+    if (round == 3) break;
     // Per-track RMS residual; drop grid tracks far above the typical one.
     std::vector<double> track_rms(static_cast<size_t>(n));
     for (int c = 0; c < n; ++c) {
-      double s = 0;
+      double s2 = 0;
       int cnt = 0;
-      for (int i = 0; i < f; ++i)
-        if (vis(i, c)) s += reprojection_residual(fac, W, i, c).squaredNorm(), ++cnt;
-      track_rms[static_cast<size_t>(c)] = std::sqrt(s / std::max(cnt, 1));
+      for (int r = 0; r < f; ++r)
+        if (vis(r, c)) s2 += reprojection_residual(fac, W, r, c).squaredNorm(), ++cnt;
+      track_rms[static_cast<size_t>(c)] = std::sqrt(s2 / std::max(cnt, 1));
     }
-    std::vector<double> sorted = track_rms;
-    std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.end());
-    double limit = std::max(opt.outlier_factor * sorted[static_cast<size_t>(n / 2)], 1.0);
-    std::vector<int> next;
+    auto median = [](std::vector<double> v) {
+      std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+      return v[v.size() / 2];
+    };
+    const double track_limit = std::max(opt.outlier_factor * median(track_rms), 1.0);
+    // Frames are judged more strictly than tracks: a frame whose landmarks sit 2x further from the
+    // rigid fit than the typical frame is a lost fit or motion blur, and it bends every track.
+    const double frame_limit = std::max(2.0 * median(frame_lm_rms), 1.5);
+    std::vector<int> next_keep, next_rows;
     for (int c = 0; c < n; ++c)
-      if (keep[static_cast<size_t>(c)] < kNumLandmarks || track_rms[static_cast<size_t>(c)] <= limit)
-        next.push_back(keep[static_cast<size_t>(c)]);
-    rep.tracks_dropped_outlier = n - static_cast<int>(next.size());
-    if (rep.tracks_dropped_outlier == 0) break;
-    keep.swap(next);
+      if (c < kNumLandmarks || track_rms[static_cast<size_t>(c)] <= track_limit)
+        next_keep.push_back(keep[static_cast<size_t>(c)]);
+    for (int r = 0; r < f; ++r)
+      if (r == 0 || frame_lm_rms[static_cast<size_t>(r)] <= frame_limit) next_rows.push_back(rows[static_cast<size_t>(r)]);
+    if (next_rows.size() < 3) next_rows = rows;  // keep enough views rather than fail
+    const int dropped_tracks = n - static_cast<int>(next_keep.size());
+    const int dropped_frames = f - static_cast<int>(next_rows.size());
+    rep.tracks_dropped_outlier += dropped_tracks;
+    rep.frames_dropped_outlier += dropped_frames;
+    if (dropped_tracks == 0 && dropped_frames == 0) break;
+    for (size_t r = 0; r < rows.size(); ++r)
+      if (std::find(next_rows.begin(), next_rows.end(), rows[r]) == next_rows.end())
+        frame_report(chosen[static_cast<size_t>(rows[r])]).status = "outlier";
+    keep.swap(next_keep);
+    rows.swap(next_rows);
   }
+  const int f = static_cast<int>(rows.size());
   rep.reprojection_rms_px = fac.rms;
   rep.singular_ratio = fac.singular_ratio;
   rep.max_rotation_deg = fac.max_rotation_deg;
@@ -399,18 +467,19 @@ Result<Reconstruction> reconstruct(const std::filesystem::path& video, const Rec
   {
     double all = 0, inner = 0;
     int n_all = 0, n_inner = 0;
-    for (int i = 0; i < f; ++i) {
+    for (int r = 0; r < f; ++r) {
+      const int i = rows[static_cast<size_t>(r)];
       const Observed& o = obs[static_cast<size_t>(chosen[static_cast<size_t>(i)])];
-      double s = 0;
+      double s2 = 0;
       for (int k = 0; k < kNumLandmarks; ++k) {
-        Eigen::Vector2d p = fac.cameras.middleRows<2>(2 * i) * fac.points.row(k).transpose() + fac.translation.segment<2>(2 * i);
+        Eigen::Vector2d p = fac.cameras.middleRows<2>(2 * r) * fac.points.row(k).transpose() + fac.translation.segment<2>(2 * r);
         double e2 = (p - o.lm[static_cast<size_t>(k)].cast<double>()).squaredNorm();
-        all += e2, ++n_all, s += e2;
+        all += e2, ++n_all, s2 += e2;
         if (k >= kFirstFitLandmark) inner += e2, ++n_inner;
       }
       FrameReport& frr = frame_report(chosen[static_cast<size_t>(i)]);
       frr.status = "tracked";
-      frr.landmark_rms_px = std::sqrt(s / kNumLandmarks);
+      frr.landmark_rms_px = std::sqrt(s2 / kNumLandmarks);
       frr.track_fraction = tracks.visible_fraction[static_cast<size_t>(i)];
     }
     rep.landmark_rms_px = std::sqrt(all / n_all);
@@ -475,6 +544,12 @@ Result<Reconstruction> reconstruct(const std::filesystem::path& video, const Rec
     double eyes = 0;
     for (int k = 36; k <= 47; ++k) eyes += mesh.V(k, 2);
     rep.nose_depth_cm = mesh.V(30, 2) - eyes / 12.0;
+    Eigen::MatrixXd a(kNumLandmarks, 3), b(kNumLandmarks, 3);
+    for (int k = 0; k < kNumLandmarks; ++k) {
+      a.row(k) = mesh.V.row(k).cast<double>();
+      b.row(k) = mean_face_landmarks_3d()[static_cast<size_t>(k)].cast<double>().transpose();
+    }
+    rep.landmarks_vs_mean_face = similarity_aligned_error(a, b);
   }
   timer.lap("mesh");
 
@@ -492,12 +567,12 @@ Result<Reconstruction> reconstruct(const std::filesystem::path& video, const Rec
     cv::polylines(pic, outline, true, cv::Scalar(0, 255, 0), 1, cv::LINE_AA);
     for (const auto& p : ref.lm) cv::circle(pic, cv::Point(cvRound(p.x()), cvRound(p.y())), 2, cv::Scalar(0, 0, 255), -1, cv::LINE_AA);
     // The frame of widest head rotation shows the flow best.
-    int widest = 1;
+    int widest = f > 1 ? rows[1] : 1;
     double widest_deg = -1;
-    for (int i = 1; i < f; ++i) {
-      Eigen::Vector3d r1 = fac.cameras.row(2 * i).transpose(), r2 = fac.cameras.row(2 * i + 1).transpose();
+    for (int r = 1; r < f; ++r) {
+      Eigen::Vector3d r1 = fac.cameras.row(2 * r).transpose(), r2 = fac.cameras.row(2 * r + 1).transpose();
       double deg = std::acos(std::clamp(std::abs(r1.cross(r2).normalized().z()), 0.0, 1.0));
-      if (deg > widest_deg) widest_deg = deg, widest = i;
+      if (deg > widest_deg) widest_deg = deg, widest = rows[static_cast<size_t>(r)];
     }
     bool ok = cv::imwrite((opt.debug_dir / "reference.png").string(), pic) &&
               cv::imwrite((opt.debug_dir / "mask.png").string(), region.mask) &&
@@ -524,6 +599,7 @@ std::string report_to_json(const ReconstructReport& r) {
   j["neutral_threshold"] = r.neutral_threshold;
   j["tracks"] = {{"grid_points", r.grid_points}, {"dropped_low_visibility", r.tracks_dropped_visibility},
                  {"dropped_outliers", r.tracks_dropped_outlier}, {"missing_fraction", r.missing_fraction}};
+  j["frames"]["tracked_then_dropped_as_outliers"] = r.frames_dropped_outlier;
   j["mesh"] = {{"vertices", r.vertices}, {"triangles", r.triangles}, {"units", r.units}, {"units_per_px", r.px_to_output}};
   j["reprojection_rms_px"] = r.reprojection_rms_px;
   j["landmark_reprojection_rms_px"] = r.landmark_rms_px;
@@ -532,10 +608,15 @@ std::string report_to_json(const ReconstructReport& r) {
   j["singular_ratio"] = r.singular_ratio;
   j["depth_reflected"] = r.depth_reflected;
   j["nose_in_front_of_eyes"] = r.nose_depth_cm;
+  j["landmarks_vs_mean_face"] = r.landmarks_vs_mean_face;
   nlohmann::ordered_json t = nlohmann::ordered_json::object();
   for (const auto& [name, s] : r.seconds) t[name] = s;
   t["total"] = r.total_seconds;
   j["seconds"] = t;
+  nlohmann::ordered_json c = nlohmann::ordered_json::object();
+  for (const auto& [name, sec] : r.cpu_seconds) c[name] = sec;
+  c["total"] = r.total_cpu_seconds;
+  j["cpu_seconds"] = c;
   nlohmann::ordered_json frames = nlohmann::ordered_json::array();
   for (const auto& fr : r.frames) {
     nlohmann::ordered_json e;

@@ -35,14 +35,22 @@ struct ReconstructOptions {
   int detect_every = 8;
 
   // Neutral frames: a frame is "overreacted" and dropped when its landmark-model residual (RMS over
-  // landmarks 17-67 in units of the outer-eye-corner distance, see landmark_model.h) is above this.
-  double neutral_threshold = 0.06;
+  // landmarks 17-67 in units of the outer-eye-corner distance, see landmark_model.h) is above
+  // max(neutral_threshold, neutral_relative * the lowest residual). The relative part keeps a face
+  // that differs more from the mean face (a higher residual in every frame) usable; on the sample
+  // clip neutral frames score 0.03-0.04 and talking ones 0.045-0.08.
+  double neutral_threshold = 0.045;
+  double neutral_relative = 1.3;
 
   // Tracking: at most `flow_frames` frames (reference included), chosen for the widest spread of
-  // head poses, are tracked densely; grid points every `grid_step` px over the face mask.
+  // head poses, are tracked densely; grid points every `grid_step` px over the face mask. Only
+  // frames within `max_flow_rotation_deg` of the reference's head pose and within a factor
+  // `max_flow_scale` of its face size are candidates (beyond, the flow fails on most of the face).
   int flow_frames = 40;
+  double max_flow_rotation_deg = 30.0;
+  double max_flow_scale = 1.5;
   double grid_step = 2.0;
-  double forehead = 0.5;          // see FaceMaskOptions
+  double forehead = 0.4;          // see FaceMaskOptions
   double fb_threshold = 0.75;     // px, see DenseTrackOptions
   double min_track_fraction = 0.6;  // a grid track seen in fewer of the tracked frames is dropped
   // Tracks whose RMS reprojection residual is above max(outlier_factor * median, 1 px) are dropped
@@ -70,7 +78,8 @@ struct ReconstructOptions {
 struct FrameReport {
   int frame = 0;            // frame number in the video
   std::string status;       // "tracked" (in the factorization), "kept" (neutral, not tracked),
-                            // "overreacted", "no face"
+                            // "overreacted", "no face", "outlier" (tracked, then
+                            // dropped for its landmark residual)
   double residual = -1;     // landmark-model residual (-1 when no face)
   double yaw_deg = 0, pitch_deg = 0, roll_deg = 0;  // head pose from the landmark fit
   double track_fraction = -1;  // tracked frames: share of the tracks that passed the check
@@ -93,6 +102,7 @@ struct ReconstructReport {
   double neutral_threshold = 0;
   int detections = 0;         // face-detector runs (the rest were box carry-overs)
   int grid_points = 0, tracks_dropped_visibility = 0, tracks_dropped_outlier = 0;
+  int frames_dropped_outlier = 0;  // tracked frames dropped for their landmark residual
   double missing_fraction = 0;  // share of the W entries that were imputed
   int vertices = 0, triangles = 0;
   double reprojection_rms_px = 0;       // all tracks, visible entries
@@ -102,10 +112,16 @@ struct ReconstructReport {
   double singular_ratio = 0;            // sigma3 / sigma2 of W
   bool depth_reflected = false;         // whether the reflection was flipped (nose in front)
   double nose_depth_cm = 0;             // nose tip in front of the mean eye landmark (output units)
+  // The 68 landmark vertices against the landmark model's (ICT FaceKit's mean face), aligned by a
+  // similarity: RMS distance over RMS spread. A plausibility figure (a real face is not the mean
+  // face, but a flat or distorted reconstruction is far from it): ~0.1 is face-like, and the
+  // same landmarks flattened to one depth score about 0.4.
+  double landmarks_vs_mean_face = 0;
   double px_to_output = 1;              // output units per reference-frame pixel
   std::string units;                    // "cm" or "px"
-  std::vector<std::pair<std::string, double>> seconds;  // time per step, in order
-  double total_seconds = 0;
+  std::vector<std::pair<std::string, double>> seconds;      // wall-clock time per step, in order
+  std::vector<std::pair<std::string, double>> cpu_seconds;  // process CPU time per step (all threads)
+  double total_seconds = 0, total_cpu_seconds = 0;
   std::vector<FrameReport> frames;
 };
 

@@ -86,7 +86,7 @@ std::pair<double, double> shape_errors(const Factorization& fac, const Eigen::Ma
   return {std::min(a, b), std::max(a, b)};
 }
 
-TEST(Factorization, ExactTracksGiveTheExactShape) {
+TEST(SfmFactorization, ExactTracksGiveTheExactShape) {
   Scene s = make_scene(12, 300, 25, 0.0, 0.0, 1);
   auto fac = factorize_rigid(s.W, s.visible);
   ASSERT_TRUE(fac.ok()) << fac.status().message();
@@ -104,7 +104,7 @@ TEST(Factorization, ExactTracksGiveTheExactShape) {
   }
 }
 
-TEST(Factorization, NoisyTracks) {
+TEST(SfmFactorization, NoisyTracks) {
   Scene s = make_scene(20, 400, 20, 0.5, 0.0, 2);
   auto fac = factorize_rigid(s.W, s.visible);
   ASSERT_TRUE(fac.ok()) << fac.status().message();
@@ -118,7 +118,7 @@ TEST(Factorization, NoisyTracks) {
   EXPECT_GT(mirror_err, 5 * err);
 }
 
-TEST(Factorization, NoisyTracksWithMissingEntries) {
+TEST(SfmFactorization, NoisyTracksWithMissingEntries) {
   Scene s = make_scene(20, 400, 20, 0.5, 0.3, 3);
   const double missing = 1.0 - static_cast<double>(s.visible.count()) / static_cast<double>(s.visible.size());
   auto fac = factorize_rigid(s.W, s.visible);
@@ -144,7 +144,7 @@ TEST(Factorization, NoisyTracksWithMissingEntries) {
   EXPECT_LT(imputed_rms, 0.5);
 }
 
-TEST(Factorization, MissingTracksWithoutNoiseAreExact) {
+TEST(SfmFactorization, MissingTracksWithoutNoiseAreExact) {
   Scene s = make_scene(15, 200, 25, 0.0, 0.25, 4);
   auto fac = factorize_rigid(s.W, s.visible);
   ASSERT_TRUE(fac.ok()) << fac.status().message();
@@ -153,7 +153,7 @@ TEST(Factorization, MissingTracksWithoutNoiseAreExact) {
   EXPECT_LT(err, 1e-4);
 }
 
-TEST(Factorization, ReflectDepthKeepsEveryProjection) {
+TEST(SfmFactorization, ReflectDepthKeepsEveryProjection) {
   Scene s = make_scene(8, 100, 20, 0.2, 0.0, 5);
   auto fac = factorize_rigid(s.W, s.visible);
   ASSERT_TRUE(fac.ok());
@@ -165,7 +165,7 @@ TEST(Factorization, ReflectDepthKeepsEveryProjection) {
   EXPECT_NEAR(mirrored.points(3, 2), -fac->points(3, 2), 1e-12);
 }
 
-TEST(Factorization, NoRotationIsRefused) {
+TEST(SfmFactorization, NoRotationIsRefused) {
   // Only in-plane motion: every view is a similarity of the first, so there is no depth.
   Scene s = make_scene(10, 100, 0, 0.0, 0.0, 6);
   auto fac = factorize_rigid(s.W, s.visible);
@@ -178,7 +178,7 @@ TEST(Factorization, NoRotationIsRefused) {
   }
 }
 
-TEST(Factorization, BadInputsAreErrors) {
+TEST(SfmFactorization, BadInputsAreErrors) {
   Scene s = make_scene(5, 20, 20, 0.0, 0.0, 7);
   EXPECT_FALSE(factorize_rigid(s.W.topRows(4), s.visible).ok());  // size mismatch
   EXPECT_FALSE(factorize_rigid(s.W.topRows(4), s.visible.topRows(2)).ok());  // two frames

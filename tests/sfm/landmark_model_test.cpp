@@ -14,7 +14,7 @@
 namespace facexfer::sfm {
 namespace {
 
-TEST(LandmarkModel, ConstantsAreIctFaceKitsLandmarks) {
+TEST(SfmLandmarkModel, ConstantsAreIctFaceKitsLandmarks) {
   auto mesh = io::read_obj(testing::data_path("ict-facekit/generic_neutral_mesh.obj"));
   ASSERT_TRUE(mesh.ok()) << mesh.status().message();
   auto lm = io::read_landmarks_json(testing::data_path("ict-facekit/vertex_indices.json"), *mesh);
@@ -40,7 +40,7 @@ Landmarks68 project_model(const Eigen::Matrix3d& R, double scale, Eigen::Vector2
   return out;
 }
 
-TEST(LandmarkModel, PoseIsNotExpression) {
+TEST(SfmLandmarkModel, PoseIsNotExpression) {
   for (double yaw : {0.0, 15.0, -25.0}) {
     Eigen::Matrix3d R = (Eigen::AngleAxisd(yaw * M_PI / 180, Eigen::Vector3d::UnitY()) *
                          Eigen::AngleAxisd(10 * M_PI / 180, Eigen::Vector3d::UnitX()) *
@@ -55,7 +55,7 @@ TEST(LandmarkModel, PoseIsNotExpression) {
   }
 }
 
-TEST(LandmarkModel, OpenMouthIsOverreacted) {
+TEST(SfmLandmarkModel, OpenMouthIsOverreacted) {
   Landmarks68 lm = project_model(Eigen::Matrix3d::Identity(), 7.0, {200, 150});
   const double neutral = fit_landmark_model(lm).residual;
   // Drop the jaw, lower lip and chin by 40% of the eye-corner distance.

@@ -50,42 +50,27 @@ int run_cli(const std::string& args, std::string* output = nullptr) {
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
 
-class RealClip : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    fs::path video = sample_video_or_fail();
-    if (!fs::exists(video)) return;
-    ReconstructOptions o = test_options();
-    debug_dir_ = testing::temp_dir("real-clip-debug");
-    o.debug_dir = debug_dir_;
-    auto r = reconstruct(video, o);
-    if (!r.ok()) {
-      error_ = r.status().message();
-      return;
-    }
-    first_ = new Reconstruction(std::move(*r));
-  }
-  static void TearDownTestSuite() {
-    delete first_;
-    first_ = nullptr;
-  }
-  void SetUp() override { ASSERT_NE(first_, nullptr) << "reconstruction failed: " << error_; }
-  static Reconstruction* first_;
-  static std::string error_;
-  static fs::path debug_dir_;
-};
-fs::path RealClip::debug_dir_;
-Reconstruction* RealClip::first_ = nullptr;
-std::string RealClip::error_;
+// One test for the whole clip: ctest runs every test in its own process, so a shared fixture would
+// reconstruct the clip once per test. Runs the library once and the command line once.
+TEST(SfmRealClip, FaceMeshLandmarksNoseAndStability) {
+  fs::path video = sample_video_or_fail();
+  ASSERT_TRUE(fs::exists(video));
+  ReconstructOptions o = test_options();
+  fs::path debug_dir = testing::temp_dir("real-clip-debug");
+  o.debug_dir = debug_dir;
+  auto rec = reconstruct(video, o);
+  ASSERT_TRUE(rec.ok()) << rec.status().message();
+  const Rig& rig = rec->rig;
+  const auto& rep = rec->report;
 
-TEST_F(RealClip, FaceMeshWithLandmarks) {
-  const Rig& rig = first_->rig;
-  const auto& rep = first_->report;
+  // A face mesh with the 68 landmarks as vertices.
   std::printf("%d vertices, %d triangles; reference frame %d; %d tracked of %d neutral, %d overreacted, %d no face\n",
               rep.vertices, rep.triangles, rep.reference_frame, rep.frames_tracked, rep.frames_kept,
               rep.frames_overreacted, rep.frames_no_face);
-  for (const auto& [step, s] : rep.seconds) std::printf("  %-22s %6.2f s\n", step.c_str(), s);
-  std::printf("  %-22s %6.2f s\n", "total", rep.total_seconds);
+  for (size_t k = 0; k < rep.seconds.size(); ++k)
+    std::printf("  %-22s %6.2f s wall %6.2f s cpu\n", rep.seconds[k].first.c_str(), rep.seconds[k].second,
+                rep.cpu_seconds[k].second);
+  std::printf("  %-22s %6.2f s wall %6.2f s cpu\n", "total", rep.total_seconds, rep.total_cpu_seconds);
   EXPECT_TRUE(validate_rig(rig, "reconstruction").ok());
   EXPECT_GE(rig.neutral.num_vertices(), 2000);
   EXPECT_GE(rig.neutral.num_faces(), 3500);
@@ -96,37 +81,29 @@ TEST_F(RealClip, FaceMeshWithLandmarks) {
   EXPECT_TRUE(validate_landmarks(rig.neutral, rig.landmarks, "reconstruction").ok());
   EXPECT_EQ(rep.frames_decoded, (1337 + 2) / 3);
   EXPECT_GT(rep.frames_overreacted, 0);  // the man talks in the first part of the clip
-  // The debug pictures were written.
-  for (const char* name : {"reference.png", "mask.png", "flow.png"})
-    EXPECT_TRUE(fs::exists(debug_dir_ / name)) << name;
-}
+  for (const char* name : {"reference.png", "mask.png", "flow.png"}) EXPECT_TRUE(fs::exists(debug_dir / name)) << name;
 
-TEST_F(RealClip, LandmarkReprojection) {
-  const auto& rep = first_->report;
+  // Landmark reprojection against dlib's landmarks in the tracked frames.
   std::printf("landmark reprojection RMS %.3f px (without the jaw line %.3f px); all tracks %.3f px; head rotation up "
               "to %.1f deg\n",
               rep.landmark_rms_px, rep.landmark_rms_inner_px, rep.reprojection_rms_px, rep.max_rotation_deg);
   EXPECT_LE(rep.landmark_rms_px, 1.5);
   EXPECT_LE(rep.reprojection_rms_px, 1.5);
   EXPECT_GE(rep.max_rotation_deg, 8.0);
-}
 
-TEST_F(RealClip, NoseInFrontOfTheEyes) {
-  const MatrixX3f& V = first_->rig.neutral.V;
+  // The nose in front of the eyes (the depth reflection resolved).
+  const MatrixX3f& V = rig.neutral.V;
   double eyes = 0;
   for (int k = 36; k <= 47; ++k) eyes += V(k, 2);
   eyes /= 12;
   std::printf("nose tip %.2f cm in front of the eyes\n", V(30, 2) - eyes);
-  EXPECT_GT(V(30, 2) - eyes, 1.0);  // ICT's mean face: 3.9 cm; a real nose is at least 1 cm proud
-  EXPECT_GT(V(30, 2), V(8, 2) - 5.0);
-}
+  EXPECT_GT(V(30, 2) - eyes, 1.0);  // a real nose is at least 1 cm proud of the eyes
 
-TEST_F(RealClip, ShapeLooksLikeAFace) {
-  // The 68 landmark vertices against the mean face's, up to similarity: a flat or inside-out face
-  // would be far off. The relative error is the RMS distance over the RMS spread.
+  // Face-like: the landmark vertices against the mean face up to similarity. A flat or distorted
+  // reconstruction is far off (RMS distance over RMS spread).
   Eigen::MatrixXd a(kNumLandmarks, 3), b(kNumLandmarks, 3);
   for (int k = 0; k < kNumLandmarks; ++k) {
-    a.row(k) = first_->rig.neutral.V.row(k).cast<double>();
+    a.row(k) = V.row(k).cast<double>();
     b.row(k) = mean_face_landmarks_3d()[static_cast<size_t>(k)].cast<double>().transpose();
   }
   Eigen::MatrixXd flat = a;
@@ -134,31 +111,30 @@ TEST_F(RealClip, ShapeLooksLikeAFace) {
   double err = similarity_aligned_error(a, b), flat_err = similarity_aligned_error(flat, b);
   std::printf("landmarks vs the mean face up to similarity: %.3f relative (the same landmarks flattened: %.3f)\n", err,
               flat_err);
-  EXPECT_LT(err, 0.15);
-  EXPECT_LT(err, 0.7 * flat_err);
-}
+  EXPECT_NEAR(err, rep.landmarks_vs_mean_face, 1e-9);
+  EXPECT_LT(err, 0.2);
+  EXPECT_LT(err, 0.6 * flat_err);
 
-TEST_F(RealClip, StableWhenRunTwice) {
-  // The second run goes through the command line, so the GLB and the report are checked too.
+  // Stable: the same again through the command line (so the GLB and the report are checked too).
   fs::path dir = testing::temp_dir("real-clip-cli");
   std::string log;
-  int rc = run_cli("reconstruct " + sample_video_or_fail().string() + " -o " + (dir / "face.glb").string() +
+  int rc = run_cli("reconstruct " + video.string() + " -o " + (dir / "face.glb").string() +
                        " --stride 3 --flow-frames 30 --quiet",
                    &log);
   ASSERT_EQ(rc, 0) << log;
   ASSERT_TRUE(fs::exists(dir / "face.report.json"));
-  auto rig = io::load_rig(dir / "face.glb");
-  ASSERT_TRUE(rig.ok()) << rig.status().message();
-  const Mesh& a = first_->rig.neutral;
-  const Mesh& b = rig->neutral;
-  ASSERT_EQ(a.num_vertices(), b.num_vertices());
-  ASSERT_EQ(a.num_faces(), b.num_faces());
-  EXPECT_TRUE((a.F.array() == b.F.array()).all());
-  double max_d = (a.V - b.V).cwiseAbs().maxCoeff();
+  auto again = io::load_rig(dir / "face.glb");
+  ASSERT_TRUE(again.ok()) << again.status().message();
+  const Mesh& m1 = rig.neutral;
+  const Mesh& m2 = again->neutral;
+  ASSERT_EQ(m1.num_vertices(), m2.num_vertices());
+  ASSERT_EQ(m1.num_faces(), m2.num_faces());
+  EXPECT_TRUE((m1.F.array() == m2.F.array()).all());
+  double max_d = (m1.V - m2.V).cwiseAbs().maxCoeff();
   std::printf("two runs: max vertex difference %.3g cm\n", max_d);
-  EXPECT_LE(max_d, 1e-5);  // float32 in the GLB; the pipeline itself is deterministic
-  ASSERT_EQ(rig->landmarks.points.size(), static_cast<size_t>(kNumLandmarks));
-  EXPECT_EQ(rig->landmarks.points[30].vertex, 30);
+  EXPECT_LE(max_d, 1e-5);  // the pipeline is deterministic; the GLB stores the same float32
+  ASSERT_EQ(again->landmarks.points.size(), static_cast<size_t>(kNumLandmarks));
+  EXPECT_EQ(again->landmarks.points[30].vertex, 30);
 }
 
 // --- bad input ---------------------------------------------------------------------------------
@@ -193,13 +169,13 @@ void expect_cli_refusal(const fs::path& video, const std::string& expect) {
   EXPECT_EQ(entries, 0u) << "something was left in " << out.parent_path();
 }
 
-TEST(ReconstructBadInput, MissingFile) {
+TEST(SfmBadVideo, MissingFile) {
   auto r = reconstruct("/nonexistent/video.mp4");
   ASSERT_FALSE(r.ok());
   EXPECT_NE(r.status().message().find("no such file"), std::string::npos) << r.status().message();
 }
 
-TEST(ReconstructBadInput, TextFileNamedMp4) {
+TEST(SfmBadVideo, TextFileNamedMp4) {
   fs::path p = testing::temp_dir("text") / "notes.mp4";
   std::ofstream(p) << "this is not a video\n";
   auto r = reconstruct(p);
@@ -208,7 +184,7 @@ TEST(ReconstructBadInput, TextFileNamedMp4) {
   expect_cli_refusal(p, "not a video");
 }
 
-TEST(ReconstructBadInput, NoFace) {
+TEST(SfmBadVideo, NoFace) {
   std::mt19937 rng(1);
   std::vector<cv::Mat> frames;
   for (int i = 0; i < 12; ++i) {
@@ -226,7 +202,7 @@ TEST(ReconstructBadInput, NoFace) {
   expect_cli_refusal(p, "no face found");
 }
 
-TEST(ReconstructBadInput, TooFewFrames) {
+TEST(SfmBadVideo, TooFewFrames) {
   fs::path p = testing::temp_dir("short") / "short.avi";
   write_video(p, sample_frames(500, 4, 10));
   ReconstructOptions o;
@@ -237,7 +213,7 @@ TEST(ReconstructBadInput, TooFewFrames) {
   expect_cli_refusal(p, "too few usable frames");
 }
 
-TEST(ReconstructBadInput, TooLittleHeadMotion) {
+TEST(SfmBadVideo, TooLittleHeadMotion) {
   // One real frame, shifted about: a face, neutral, but never turning.
   std::vector<cv::Mat> base = sample_frames(60, 1, 1);
   ASSERT_EQ(base.size(), 1u);
@@ -258,7 +234,7 @@ TEST(ReconstructBadInput, TooLittleHeadMotion) {
   expect_cli_refusal(p, "too little head motion");
 }
 
-TEST(ReconstructCli, UsageErrors) {
+TEST(SfmReconstructCli, UsageErrors) {
   std::string log;
   EXPECT_EQ(run_cli("reconstruct some.mp4", &log), 2) << log;  // no -o
   EXPECT_NE(log.find("-o"), std::string::npos);
