@@ -8,3 +8,5 @@ foreach(lib facexfer_io facexfer_mapping facexfer_transfer facexfer_render facex
   endif()
 endforeach()
 set_target_properties(facexfer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+# Where the set-up keeps the sample data and video (.cache/), for the defaults of demo.
+target_compile_definitions(facexfer PRIVATE FACEXFER_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

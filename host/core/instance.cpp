@@ -73,12 +73,13 @@ PhysicalDeviceInfo read_info(VkPhysicalDevice pd, uint32_t index) {
   vkGetPhysicalDeviceQueueFamilyProperties(pd, &nq, nullptr);
   std::vector<VkQueueFamilyProperties> q(nq);
   vkGetPhysicalDeviceQueueFamilyProperties(pd, &nq, q.data());
-  // Prefer a compute-only family (often the async compute queue), else any with compute.
+  // Prefer a family with graphics as well as compute: the offscreen renderer (host/render) runs on
+  // the same queue as the kernels, and on NVIDIA the compute-only family has no graphics.
   for (int pass = 0; pass < 2 && info.compute_queue_family < 0; ++pass)
     for (uint32_t i = 0; i < nq; ++i) {
       bool compute = q[i].queueFlags & VK_QUEUE_COMPUTE_BIT;
       bool graphics = q[i].queueFlags & VK_QUEUE_GRAPHICS_BIT;
-      if (compute && (pass == 1 || !graphics)) {
+      if (compute && (pass == 1 || graphics)) {
         info.compute_queue_family = static_cast<int32_t>(i);
         info.timestamp_valid_bits = q[i].timestampValidBits;
         break;
