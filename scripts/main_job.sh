@@ -1,10 +1,9 @@
 #!/usr/bin/env bash
-# The main job on the bundled default: describe the ICT FaceKit rig and convert it to one GLB
-# with its 57 expressions as named morph targets and the 68 landmarks, in out/.
+# The main job on the bundled default: the sample webcam clip becomes a 3D face, and every ICT
+# FaceKit expression is transferred onto it (facexfer demo). Outputs in out/demo/.
 set -euo pipefail
 build=${1:-build}
 data=${2:-.cache/data}
-mkdir -p out
 "$build/facexfer" info "$data/ict-facekit"
-"$build/facexfer" convert "$data/ict-facekit" -o out/ict-facekit.glb
-echo "[main] wrote out/ict-facekit.glb" >&2
+FACEXFER_DATA="$data" "$build/facexfer" demo -o out/demo
+echo "[main] wrote out/demo/ (face_expressions.glb, contact_sheet.png, reports)" >&2
