@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <iostream>
+#include <sstream>
 
 namespace facexfer::cli {
 
@@ -102,6 +103,17 @@ Result<std::unique_ptr<vk::Context>> open_device(const Args& args) {
   std::cerr << "[device] " << ctx.device->info().name << " (" << vk::device_type_name(ctx.device->info().type)
             << ")\n";
   return std::make_unique<vk::Context>(std::move(ctx));
+}
+
+Result<Eigen::Vector3f> parse_vec3(const std::string& text, const std::string& what) {
+  std::stringstream ss(text);
+  Eigen::Vector3f v;
+  char c1 = 0, c2 = 0;
+  if (!(ss >> v.x() >> c1 >> v.y() >> c2 >> v.z()) || c1 != ',' || c2 != ',' || !(ss >> std::ws).eof() ||
+      !v.allFinite() || v.norm() == 0.f) {
+    return error("--" + what + " expects a non-zero X,Y,Z vector, got '" + text + "'");
+  }
+  return v;
 }
 
 int fail(const std::string& command, const Status& status) {

@@ -3,6 +3,7 @@
 // Only the CLI turns library Status values into messages and exit codes.
 #pragma once
 
+#include <Eigen/Core>
 #include <functional>
 #include <map>
 #include <optional>
@@ -68,6 +69,10 @@ inline const char* kDeviceHelp =
     "  --device X   Vulkan device: index or part of its name (default: a GPU, else lavapipe)\n"
     "  --cpu        run the CPU reference instead of the GPU kernels\n";
 Result<std::unique_ptr<vk::Context>> open_device(const Args& args);
+
+// The value of a direction option such as --front / --up: "X,Y,Z", finite and non-zero.
+// `what` is the option's name for the message.
+Result<Eigen::Vector3f> parse_vec3(const std::string& text, const std::string& what);
 
 // Prints "facexfer NAME: message" on stderr and returns kExitFailure.
 int fail(const std::string& command, const Status& status);

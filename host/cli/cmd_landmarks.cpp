@@ -28,17 +28,6 @@ constexpr const char* kName = "landmarks";
 using Clock = std::chrono::steady_clock;
 double seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
-Result<Eigen::Vector3f> parse_vec3(const std::string& text, const std::string& what) {
-  std::stringstream ss(text);
-  Eigen::Vector3f v;
-  char c1 = 0, c2 = 0;
-  if (!(ss >> v.x() >> c1 >> v.y() >> c2 >> v.z()) || c1 != ',' || c2 != ',' || !(ss >> std::ws).eof() ||
-      !v.allFinite() || v.norm() == 0.f) {
-    return error("--" + what + " expects a non-zero X,Y,Z vector, got '" + text + "'");
-  }
-  return v;
-}
-
 // The landmark groups of the 68-point convention, for the --compare report.
 struct Group {
   const char* name;

@@ -17,17 +17,6 @@ namespace {
 
 constexpr const char* kName = "render";
 
-Result<Eigen::Vector3f> parse_vec3(const std::string& text, const std::string& what) {
-  std::stringstream ss(text);
-  Eigen::Vector3f v;
-  char c1 = 0, c2 = 0;
-  if (!(ss >> v.x() >> c1 >> v.y() >> c2 >> v.z()) || c1 != ',' || c2 != ',' || !(ss >> std::ws).eof() ||
-      !v.allFinite() || v.norm() == 0.f) {
-    return error("--" + what + " expects a non-zero X,Y,Z vector, got '" + text + "'");
-  }
-  return v;
-}
-
 Result<float> view_yaw(const std::string& name) {
   if (name == "front") return 0.f;
   if (name == "three-quarter") return 35.f;
