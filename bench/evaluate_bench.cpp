@@ -11,7 +11,7 @@
 #include "bench/bench_util.h"
 #include "host/core/context.h"
 #include "host/eval/protocols.h"
-#include "host/io/file_util.h"
+#include "host/core/file_util.h"
 
 using namespace facexfer;
 

@@ -24,7 +24,7 @@
 #include "host/core/context.h"
 #include "host/eval/metrics.h"
 #include "host/eval/protocols.h"
-#include "host/io/file_util.h"
+#include "host/core/file_util.h"
 #include "host/io/landmarks_json.h"
 #include "host/io/obj.h"
 #include "host/io/rig.h"

@@ -4,7 +4,7 @@
 #include <iostream>
 
 #include "host/cli/cli.h"
-#include "host/io/file_util.h"
+#include "host/core/file_util.h"
 #include "host/io/gltf.h"
 #include "host/io/obj.h"
 #include "host/io/rig.h"

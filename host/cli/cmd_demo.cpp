@@ -8,7 +8,7 @@
 
 #include "host/cli/cli.h"
 #include "host/eval/metrics.h"
-#include "host/io/file_util.h"
+#include "host/core/file_util.h"
 #include "host/io/rig.h"
 #include "host/mapping/build_mapping.h"
 #include "host/render/camera.h"

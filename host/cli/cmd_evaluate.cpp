@@ -10,7 +10,7 @@
 
 #include "host/cli/cli.h"
 #include "host/eval/protocols.h"
-#include "host/io/file_util.h"
+#include "host/core/file_util.h"
 
 namespace facexfer::cli {
 namespace {

@@ -10,7 +10,7 @@
 
 #include "host/cli/cli.h"
 #include "host/core/context.h"
-#include "host/io/file_util.h"
+#include "host/core/file_util.h"
 #include "host/io/landmarks_json.h"
 #include "host/io/obj.h"
 #include "host/io/rig.h"

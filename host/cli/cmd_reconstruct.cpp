@@ -4,7 +4,7 @@
 #include <iostream>
 
 #include "host/cli/cli.h"
-#include "host/io/file_util.h"
+#include "host/core/file_util.h"
 #include "host/io/rig.h"
 #include "host/sfm/reconstruct.h"
 #include "host/sfm/sample_video.h"

@@ -6,7 +6,7 @@
 
 #include "host/cli/cli.h"
 #include "host/core/context.h"
-#include "host/io/file_util.h"
+#include "host/core/file_util.h"
 #include "host/io/rig.h"
 #include "host/render/camera.h"
 #include "host/render/image_io.h"

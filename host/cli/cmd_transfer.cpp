@@ -8,7 +8,7 @@
 
 #include "host/cli/cli.h"
 #include "host/core/context.h"
-#include "host/io/file_util.h"
+#include "host/core/file_util.h"
 #include "host/io/rig.h"
 #include "host/mapping/mapping_io.h"
 #include "host/transfer/gltf_animation.h"

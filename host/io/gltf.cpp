@@ -13,7 +13,7 @@
 #include <sstream>
 
 #include "cpu_reference/vertex_normals.h"
-#include "host/io/file_util.h"
+#include "host/core/file_util.h"
 #include "host/io/internal/json_landmarks.h"
 
 namespace facexfer::io {

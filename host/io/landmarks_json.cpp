@@ -3,7 +3,7 @@
 #include <charconv>
 #include <cmath>
 
-#include "host/io/file_util.h"
+#include "host/core/file_util.h"
 #include "host/io/internal/json_landmarks.h"
 
 namespace facexfer::io {

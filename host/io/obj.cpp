@@ -9,7 +9,7 @@
 #include <optional>
 #include <vector>
 
-#include "host/io/file_util.h"
+#include "host/core/file_util.h"
 
 namespace facexfer::io {
 

@@ -6,7 +6,7 @@
 #include <optional>
 #include <thread>
 
-#include "host/io/file_util.h"
+#include "host/core/file_util.h"
 #include "host/io/gltf.h"
 #include "host/io/obj.h"
 

@@ -3,7 +3,7 @@
 #include <cstring>
 #include <string>
 
-#include "host/io/file_util.h"
+#include "host/core/file_util.h"
 
 namespace facexfer::mapping {
 

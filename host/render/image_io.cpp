@@ -1,10 +1,9 @@
 #include "host/render/image_io.h"
 
+#include "host/core/file_util.h"
+
 #include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <random>
-#include <system_error>
 
 // stb as internal (static) functions of this file only: other libraries of the program (tinygltf)
 // carry their own stb, and internal linkage keeps the two from clashing at link time.
@@ -50,30 +49,7 @@ Status write_png(const ImageRGBA8& image, const std::filesystem::path& path) {
                               image.width * 4)) {
     return error("encoding PNG for " + path.string() + " failed");
   }
-  // Temporary file in the same folder (same file system), then an atomic rename.
-  std::random_device rd;
-  const std::filesystem::path tmp =
-      path.parent_path() / ("." + path.filename().string() + ".tmp" + std::to_string(rd()));
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) return error("cannot write " + tmp.string());
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) {
-      out.close();
-      std::error_code ec;
-      std::filesystem::remove(tmp, ec);
-      return error("writing " + path.string() + " failed (disk full?)");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::error_code ec2;
-    std::filesystem::remove(tmp, ec2);
-    return error("renaming the temporary PNG onto " + path.string() + ": " + ec.message());
-  }
-  return ok_status();
+  return io::write_file_atomically(path, bytes);
 }
 
 ImageRGBA8 color_image(const RenderImages& images) {

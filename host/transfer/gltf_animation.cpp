@@ -6,7 +6,7 @@
 #include <cstring>
 #include <sstream>
 
-#include "host/io/file_util.h"
+#include "host/core/file_util.h"
 #include "host/io/gltf.h"
 
 namespace facexfer::transfer {

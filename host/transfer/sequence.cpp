@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "host/io/file_util.h"
+#include "host/core/file_util.h"
 #include "host/io/obj.h"
 
 namespace facexfer::transfer {

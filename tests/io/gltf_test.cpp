@@ -5,7 +5,7 @@
 #include <cstring>
 #include <nlohmann/json.hpp>
 
-#include "host/io/file_util.h"
+#include "host/core/file_util.h"
 #include "host/io/gltf.h"
 #include "host/io/obj.h"
 #include "host/io/rig.h"

@@ -1,4 +1,6 @@
-// Whole-file reads and atomic writes shared by the mesh, rig and landmark writers.
+// Whole-file reads and atomic writes shared by every writer (mesh, rig, landmark, mapping, PNG).
+// In the core (plain POSIX, no third-party library) so that the renderer can use it too; the
+// names stay in facexfer::io, where the file writers that use most of them live.
 #pragma once
 
 #include <filesystem>

@@ -1,4 +1,4 @@
-#include "host/io/file_util.h"
+#include "host/core/file_util.h"
 
 #include <atomic>
 #include <cerrno>
