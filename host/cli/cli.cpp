@@ -1,6 +1,7 @@
 #include "host/cli/cli.h"
 
 #include <cerrno>
+#include <cmath>
 #include <cstdlib>
 #include <iostream>
 #include <sstream>
@@ -103,6 +104,28 @@ Result<std::unique_ptr<vk::Context>> open_device(const Args& args) {
   std::cerr << "[device] " << ctx.device->info().name << " (" << vk::device_type_name(ctx.device->info().type)
             << ")\n";
   return std::make_unique<vk::Context>(std::move(ctx));
+}
+
+Result<DisplacementChoice> parse_displacement(const Args& args) {
+  DisplacementChoice c;
+  const std::string map = args.get_or("displacement-map", "similarity");
+  if (map == "affine") {
+    c.affine = true;
+  } else if (map != "similarity") {
+    return error("--displacement-map: '" + map + "' is not similarity or affine");
+  }
+  const std::string scale = args.get_or("displacement-scale", "auto");
+  if (scale == "auto") {
+    c.scale = 0;
+  } else if (scale == "size") {
+    c.scale = -1;
+  } else {
+    char* end = nullptr;
+    c.scale = std::strtod(scale.c_str(), &end);
+    if (end == scale.c_str() || *end != 0 || !(c.scale > 0) || !std::isfinite(c.scale))
+      return error("--displacement-scale: '" + scale + "' is not auto, size or a positive number");
+  }
+  return c;
 }
 
 Result<Eigen::Vector3f> parse_vec3(const std::string& text, const std::string& what) {

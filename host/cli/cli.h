@@ -74,6 +74,22 @@ Result<std::unique_ptr<vk::Context>> open_device(const Args& args);
 // `what` is the option's name for the message.
 Result<Eigen::Vector3f> parse_vec3(const std::string& text, const std::string& what);
 
+// --displacement-map similarity|affine and --displacement-scale auto|size|FACTOR into the
+// mapping options (host/mapping/build_mapping.h); the message names the bad option.
+struct DisplacementChoice {
+  bool affine = false;
+  double scale = 0;  // mapping::kScaleAuto (0), kScaleBySize (-1) or a factor > 0
+};
+Result<DisplacementChoice> parse_displacement(const Args& args);
+inline const char* kDisplacementHelp =
+    "  --displacement-map M       how a source displacement becomes the target's: similarity (default:\n"
+    "                             one rotation for the face, from brows, nose and eyes) or affine (the\n"
+    "                             paper's per-super-triangle maps)\n"
+    "  --displacement-scale S     auto (default: keep lengths when the faces are within 2x in size,\n"
+    "                             else scale by the size ratio, taken as a change of units), size\n"
+    "                             (always scale by the size ratio) or a factor\n";
+
+
 // Prints "facexfer NAME: message" on stderr and returns kExitFailure.
 int fail(const std::string& command, const Status& status);
 // Prints a usage error and the command's usage; returns kExitUsage.

@@ -1,6 +1,6 @@
 // facexfer demo: the whole method on the bundled default, the README's main job. A webcam clip
 // becomes a 3D face (stage 1), ICT FaceKit is mapped onto it (stage 2) and all its expressions
-// are carried across and smoothed (stage 3); the output folder gets the GLB with named morph
+// are carried across (stage 3); the output folder gets the GLB with named morph
 // targets, a contact sheet of the paper's seven expressions, and the reports of every stage.
 #include <chrono>
 #include <filesystem>

@@ -55,6 +55,7 @@ int run_evaluate(const Args& args) {
   o.ict_folder = args.get_or("source", (data / "ict-facekit").string());
   o.landmarks_dir = args.get_or("landmarks-dir", "tests/data/landmarks");
   o.quick = args.flag("quick");
+  o.transfer.smooth = args.flag("smooth");
   o.peer_dir = args.get_or("peer", "");
   o.export_dir = args.get_or("export", "");
   if (auto w = args.get("person-weights")) {
@@ -140,9 +141,10 @@ const Register reg(
          "                        bench/peer raw format under DIR/<target>/ (to run the peer on them)\n"
          "  --json OUT.json       all results as JSON\n"
          "  --markdown OUT.md     all tables as Markdown\n"
-         "  --quick               a small run (few expressions, one target) for tests\n") +
+         "  --quick               a small run (few expressions, one target) for tests\n"
+         "  --smooth              smooth the transferred displacements (as `transfer --smooth`)\n") +
          kDeviceHelp,
-     {"cpu", "quick"},
+     {"cpu", "quick", "smooth"},
      {"protocol", "source", "data", "landmarks-dir", "person-weights", "peer", "export", "json", "markdown",
       "device"},
      run_evaluate});

@@ -91,6 +91,10 @@ int run_map(const Args& args) {
   auto cos = args.get_double("normal-cos", options.normal_cos);
   if (!cos.ok()) return usage_error(self, cos.status().message());
   options.normal_cos = *cos;
+  auto disp = parse_displacement(args);
+  if (!disp.ok()) return usage_error(self, disp.status().message());
+  options.displacement_map = disp->affine ? mapping::DisplacementMap::kAffine : mapping::DisplacementMap::kSimilarity;
+  options.displacement_scale = disp->scale;
 
   std::cerr << "[map] reading " << args.positional()[0] << " and " << args.positional()[1] << "\n";
   auto source = load_input("source", args.positional()[0], args.get_or("source-landmarks", ""));
@@ -141,12 +145,15 @@ const Register reg({"map", "map every target vertex onto the source surface (the
                                 "  --target-landmarks FILE    the same for TARGET\n"
                                 "  --knn K                    KNN relabel: labelled neighbours needed (default 2)\n"
                                 "  --normal-cos C             normal agreement of the projection, cos of the largest\n"
-                                "                             angle (default 0.3)\n"
+                                "                             angle (default 0.3)\n") +
+                        kDisplacementHelp +
+                        std::string(
                                 "  --compare                  also run the CPU reference: times side by side and parity\n"
                                 "  --brief                    leave the per-region counts out of the report\n") +
                         kDeviceHelp,
                     {"cpu", "compare", "brief"},
-                    {"output", "device", "knn", "normal-cos", "source-landmarks", "target-landmarks"},
+                    {"output", "device", "knn", "normal-cos", "source-landmarks", "target-landmarks", "displacement-map",
+                     "displacement-scale"},
                     run_map});
 
 }  // namespace

@@ -86,7 +86,13 @@ int run_transfer(const Args& args) {
   if (ext != ".glb" && ext != ".gltf") return usage_error(self, "-o " + *out + ": the output must be .glb or .gltf");
 
   transfer::TransferOptions options;
-  options.smooth = !args.flag("no-smooth");
+  if (args.flag("smooth") && args.flag("no-smooth")) return usage_error(self, "--smooth and --no-smooth together");
+  options.smooth = args.flag("smooth");
+  auto disp = parse_displacement(args);
+  if (!disp.ok()) return usage_error(self, disp.status().message());
+  options.mapping.displacement_map =
+      disp->affine ? mapping::DisplacementMap::kAffine : mapping::DisplacementMap::kSimilarity;
+  options.mapping.displacement_scale = disp->scale;
   auto levels = args.get_int("smooth-levels", options.smoothing.levels);
   auto iterations = args.get_int("smooth-iterations", options.smoothing.iterations);
   auto sigma = args.get_double("smooth-sigma", options.smoothing.sigma);
@@ -194,8 +200,8 @@ const Register reg(
     {"transfer", "transfer every expression of a source rig onto a target face",
      std::string("usage: facexfer transfer --source RIG --target MESH -o OUT.glb [options]\n\n"
                  "Carries every blendshape of RIG (or those named by --shapes) onto MESH through the mapping\n"
-                 "(built here, or read with --mapping), smooths the displacements (Gaussian-weighted TV,\n"
-                 "landmarks fixed) and writes OUT.glb: MESH with its UVs, colours and polygons, one named morph\n"
+                 "(built here, or read with --mapping), optionally smooths the displacements (--smooth:\n"
+                 "Gaussian-weighted TV, landmarks fixed) and writes OUT.glb: MESH with its UVs, colours and polygons, one named morph\n"
                  "target per shape, and the 68 landmarks. RIG: an ICT FaceKit or Jeeliz folder, a folder of\n"
                  "OBJs, or a .glb with morph targets; MESH: an OBJ, a rig folder or a .glb (its own morphs are\n"
                  "not carried over). Both need 68 landmarks (a sidecar, the folder's own, or the options).\n"
@@ -207,7 +213,11 @@ const Register reg(
                  "  --shapes a,b,c             transfer only these shapes\n"
                  "  --source-landmarks FILE    landmark JSON for RIG;  --target-landmarks FILE  for MESH\n"
                  "  --report FILE.json         write the quality report as JSON\n"
-                 "  --no-smooth                skip the smoothing\n"
+                 "  --smooth                   smooth the transferred displacements (off by default: with one\n"
+                 "                             rotation and scale for the whole face the field has no seams to\n"
+                 "                             hide, and on the ground truth the smoothing only added error)\n"
+                 "  --no-smooth                no smoothing (the default)\n") + kDisplacementHelp + std::string(
+                 "                             (both ignored with --mapping: the mapping file holds its maps)\n"
                  "  --smooth-levels L          neighbour rings (default 2)\n"
                  "  --smooth-sigma S           Gaussian width over rings (default 1)\n"
                  "  --smooth-lambda X          strength, relative to each shape's largest displacement (default 0.002)\n"
@@ -221,9 +231,10 @@ const Register reg(
                  "  --sequence-obj DIR         also write the target's performance as OBJ frames (mesh frames are\n"
                  "                             transferred frame by frame, CSV frames mixed from the morphs)\n") +
          kDeviceHelp,
-     {"cpu", "no-smooth"},
+     {"cpu", "smooth", "no-smooth"},
      {"source", "target", "output", "mapping", "shapes", "source-landmarks", "target-landmarks", "report",
-      "smooth-levels", "smooth-sigma", "smooth-lambda", "smooth-iterations", "frames", "fps", "sequence-obj", "device"},
+      "smooth-levels", "smooth-sigma", "smooth-lambda", "smooth-iterations", "frames", "fps", "sequence-obj", "device",
+      "displacement-map", "displacement-scale"},
      run_transfer});
 
 }  // namespace

@@ -357,16 +357,17 @@ Result<DoubleTransferResult> run_double_transfer(EvalInputs& in) {
     const std::vector<MatrixX3f>& back = back_r.fields;
     for (size_t ei = 0; ei < exprs.size(); ++ei) {
       const MatrixX3f Sa = S0 + fields[ei];
-      const MatrixX3f sts = procrustes_align(S0 + back[ei], Sa);
-      const MatrixX3f none = procrustes_align(S0, Sa);
+      const MatrixX3f F0 = head(S0, kIctFaceEnd), Fa = head(Sa, kIctFaceEnd);
+      const MatrixX3f sts = procrustes_align(head(S0 + back[ei], kIctFaceEnd), Fa);
+      const MatrixX3f none = procrustes_align(F0, Fa);
       DoubleCell& c = r.cells[ei * targets.size() + ti];
       c.expression = exprs[ei].name;
       c.target = t.name;
-      c.e3d = e3d_percent(sts, Sa);
-      c.e_disp = e_disp_percent(sts, Sa, S0);
-      c.e3d_baseline = e3d_percent(none, Sa);
-      c.e_disp_baseline = e_disp_percent(none, Sa, S0);
-      c.e_disp_face = e_disp_percent(head(sts, kIctFaceEnd), head(Sa, kIctFaceEnd), head(S0, kIctFaceEnd));
+      c.e3d = e3d_percent(sts, Fa);
+      c.e_disp = e_disp_percent(sts, Fa, F0);
+      c.e3d_baseline = e3d_percent(none, Fa);
+      c.e_disp_baseline = e_disp_percent(none, Fa, F0);
+      c.e_disp_all = e_disp_percent(procrustes_align(S0 + back[ei], Sa), Sa, S0);
     }
   }
   r.seconds = seconds_since(t0);
@@ -564,6 +565,20 @@ Result<GroundTruthResult> run_groundtruth(EvalInputs& in) {
               fmt("%.2f", ours.timings.smooth_ms / 1000) + " s on " + ours.device;
     g.methods.push_back(std::move(fx));
 
+    {
+      // The same transfer through the true correspondence (the fixture's triangle and
+      // barycentrics): what is left is the displacement map and the smoothing, not the mapping.
+      Mapping oracle = *fm;
+      for (Eigen::Index v = 0; v < T.num_vertices(); ++v) {
+        oracle.source_triangle[size_t(v)] = t.true_triangle[size_t(v)];
+        oracle.bary.row(v) = t.true_bary.row(v);
+        oracle.offset[size_t(v)] = 0;
+      }
+      FX_ASSIGN_OR_RETURN(transfer::TransferResult orc, transfer::transfer_rig(*src, target_rig, topt, o.device, &oracle));
+      MethodErrors om = measure("facexfer, true correspondence", T, names, orc.rig.deltas, truth, lips, jaw, nullptr);
+      om.note = "the fixture's true triangle and barycentrics in place of the mapping's (an oracle: the error left is the displacement map's and the smoothing's)";
+      g.methods.push_back(std::move(om));
+    }
     const auto tb = Clock::now();
     FX_ASSIGN_OR_RETURN(std::vector<MatrixX3f> nn,
                         nearest_vertex_copy(S, src->landmarks, T, t.rig.landmarks, src_fields));
@@ -811,7 +826,8 @@ json jnum(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 std::string to_markdown(const DoubleTransferResult& r) {
   std::string s = "## Double transfer (the paper's Table I)\n\n";
   s += "ICT FaceKit -> target -> back onto the ICT rest shape, Procrustes-aligned (similarity) to the ICT "
-       "expression; over all 26,719 ICT vertices. Each cell: e3D % / e_disp % of facexfer, and in brackets the "
+       "expression, both over the ICT face part (vertices 0-9408, aligned on it: scalp, neck, eyeballs and mouth "
+       "interior have no counterpart on a face-only target). Each cell: e3D % / e_disp % of facexfer, and in brackets the "
        "no-transfer baseline (the target stays neutral) e3D / e_disp. Device: " + r.device + ".\n\n";
   s += "| expression |";
   for (const std::string& t : r.targets) s += " " + t + " |";
@@ -830,14 +846,14 @@ std::string to_markdown(const DoubleTransferResult& r) {
       mean_ed[t] += c.e_disp / n;
       mean_b3[t] += c.e3d_baseline / n;
       mean_bd[t] += c.e_disp_baseline / n;
-      mean_face[t] += c.e_disp_face / n;
+      mean_face[t] += c.e_disp_all / n;
     }
     s += "\n";
   }
   s += "| **mean** |";
   for (size_t t = 0; t < r.targets.size(); ++t)
     s += " **" + num(mean_e3d[t]) + " / " + num(mean_ed[t]) + "** (" + num(mean_b3[t]) + " / " + num(mean_bd[t]) + ") |";
-  s += "\n| mean e_disp, face part only |";
+  s += "\n| mean e_disp, all 26,719 vertices (aligned on all) |";
   for (size_t t = 0; t < r.targets.size(); ++t) s += " " + num(mean_face[t]) + " |";
   s += "\n\nThe paper reports e3D 3.81 % (mean); the issue's target is mean e_disp <= 3 % (Surface Deform, quoted "
        "from the issue, not measured here: 14 % on a 5k target, 9 % on a 40k one). Time: " +
@@ -942,7 +958,7 @@ std::string to_json(const DoubleTransferResult& r) {
   for (const DoubleCell& c : r.cells)
     cells.push_back({{"expression", c.expression}, {"target", c.target}, {"e3d", jnum(c.e3d)},
                      {"e_disp", jnum(c.e_disp)}, {"e3d_no_transfer", jnum(c.e3d_baseline)},
-                     {"e_disp_no_transfer", jnum(c.e_disp_baseline)}, {"e_disp_face", jnum(c.e_disp_face)}});
+                     {"e_disp_no_transfer", jnum(c.e_disp_baseline)}, {"e_disp_all_vertices", jnum(c.e_disp_all)}});
   j["cells"] = cells;
   return j.dump(1);
 }

@@ -98,9 +98,13 @@ class EvalInputs {
 // ---- double transfer (the paper's Table I) ----
 struct DoubleCell {
   std::string expression, target;
-  double e3d = 0, e_disp = 0;                 // ours, over all source vertices (%)
+  // Over the ICT face part (vertices 0-9408), Procrustes-aligned on it: the part every target
+  // has. Scalp, neck, eyeballs, teeth and mouth socket have no counterpart on a face-only target
+  // (MediaPipe, the scan-like persons), so whatever the back transfer gives them is no measure of
+  // the transfer, and aligning on them would tilt the face.
+  double e3d = 0, e_disp = 0;                    // ours (%)
   double e3d_baseline = 0, e_disp_baseline = 0;  // no transfer: the target stays neutral
-  double e_disp_face = 0;                     // ours over the ICT face part (vertices 0-9408)
+  double e_disp_all = 0;                         // ours over all 26,719 vertices, aligned on all
 };
 struct DoubleTransferResult {
   std::vector<std::string> expressions, targets;

@@ -1,6 +1,7 @@
 #include "host/mapping/build_mapping.h"
 
 #include <Eigen/Dense>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -100,6 +101,35 @@ int64_t count_labelled(const std::vector<int32_t>& l) {
 }
 
 }  // namespace
+
+Result<DisplacementFrame> displacement_frame(const MatrixX3f& source_landmarks, const MatrixX3f& target_landmarks,
+                                             double scale_option) {
+  if (source_landmarks.rows() != kNumLandmarks || target_landmarks.rows() != kNumLandmarks)
+    return error("displacement frame: expected 68 landmarks on both faces");
+  const int n = kPoseLandmarkLast - kPoseLandmarkFirst + 1;
+  Eigen::Matrix3Xd a(3, n), b(3, n);
+  for (int i = 0; i < n; ++i) {
+    a.col(i) = source_landmarks.row(kPoseLandmarkFirst + i).transpose().cast<double>();
+    b.col(i) = target_landmarks.row(kPoseLandmarkFirst + i).transpose().cast<double>();
+  }
+  if (!a.allFinite() || !b.allFinite()) return error("displacement frame: landmarks are not finite");
+  const Eigen::Matrix4d u = Eigen::umeyama(a, b, true);
+  const Eigen::Matrix3d lin = u.topLeftCorner<3, 3>();
+  const double ratio = std::cbrt(lin.determinant());
+  if (!(ratio > 0) || !std::isfinite(ratio))
+    return error("displacement frame: the landmarks of the upper face (17-47) span no volume on one of the faces");
+  DisplacementFrame f;
+  f.rotation = lin / ratio;
+  f.size_ratio = ratio;
+  if (scale_option > 0) {
+    f.scale = scale_option;
+  } else if (scale_option == kScaleBySize) {
+    f.scale = ratio;
+  } else {
+    f.scale = ratio >= kSameUnitsMin && ratio <= kSameUnitsMax ? 1.0 : ratio;
+  }
+  return f;
+}
 
 MatrixX3f mapped_positions(const Mapping& m, const Mesh& source) {
   MatrixX3f out(static_cast<Eigen::Index>(m.source_triangle.size()), 3);
@@ -245,7 +275,6 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   // 5. Maps: per region r, target mesh -> canonical target -> (super-triangle r's affine map) ->
   // canonical source -> source mesh; map R is the canonical frames' similarity alone.
   Mapping mapping;
-  mapping.region_maps.resize(kNumSuperTriangles);
   pr.maps.assign(static_cast<size_t>(kNumSuperTriangles + 1) * ref::kProjectMapStride, 0.0f);
   const Eigen::Matrix4d to_tgt_c = tgt_frame.matrix(), from_src_c = src_frame.inverse().matrix();
   auto store = [&](int index, const Eigen::Matrix4d& full) {
@@ -257,6 +286,11 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
       for (int j = 0; j < 3; ++j) dst[12 + 3 * i + j] = static_cast<float>(normal_map(i, j));
     }
   };
+  FX_ASSIGN_OR_RETURN(const DisplacementFrame dframe,
+                      displacement_frame(src_lm, tgt_lm, options.displacement_scale));
+  report.displacement_scale = dframe.scale;
+  report.size_ratio = dframe.size_ratio;
+  mapping.region_maps.assign(kNumSuperTriangles, (dframe.scale * dframe.rotation).cast<float>());
   for (int r = 0; r < kNumSuperTriangles; ++r) {
     const int a = st(r, 0), b = st(r, 1), c = st(r, 2);
     bool ok_t = false, ok_s = false;
@@ -273,7 +307,8 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
         src_lm_c.row(a).transpose().cast<double>() - m * tgt_lm_c.row(a).transpose().cast<double>();
     const Eigen::Matrix4d full = from_src_c * region * to_tgt_c;
     store(r, full);
-    mapping.region_maps[r] = full.topLeftCorner<3, 3>().inverse().cast<float>();
+    const Eigen::Matrix3f affine_map = full.topLeftCorner<3, 3>().inverse().cast<float>();
+    if (options.displacement_map == DisplacementMap::kAffine) mapping.region_maps[r] = affine_map;
   }
   store(kNumSuperTriangles, from_src_c * to_tgt_c);
   timer.lap("region maps");
@@ -346,12 +381,13 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   const Csr src_inc = vertex_faces(source.F, source.num_vertices());
   for (int i = 0; i < kNumLandmarks; ++i) {
     const SurfacePoint& p = target_landmarks.points[i];
-    int32_t v = p.vertex;
-    if (v < 0) {
-      int k = 0;
-      p.bary.maxCoeff(&k);
-      v = target.F(p.triangle, k);
-    }
+    // Only a landmark given as a vertex pins it. A surface point (found on a render, or the
+    // closest point to a position) is no vertex's, even when it falls on one: pinning the
+    // nearest corner would move it by the landmark's displacement however far it is, and on a
+    // face whose inner lips are missing the closest point to an upper-lip landmark can be a
+    // lower-lip vertex. Those vertices keep their projection.
+    const int32_t v = p.vertex;
+    if (v < 0) continue;
     if (taken[v]) continue;  // two landmarks on one vertex: the first keeps it
     taken[v] = 1;
     mapping.landmark_target_vertex.push_back(v);
@@ -415,6 +451,8 @@ std::string MappingReport::format(bool per_region) const {
       pct(source_classified, source_vertices), (long long)source_by_knn, source_knn_passes,
       (long long)source_by_nearest);
   add("projection distance (source units): mean %.4f, max %.4f\n", mean_distance, max_distance);
+  add("face size ratio (target / source, landmarks 17-47): %.4f; displacements scaled by %.4f\n", size_ratio,
+      displacement_scale);
   if (per_region && !points_per_region.empty()) {
     s += "points per region (region: target points / source candidate triangles):\n";
     for (size_t r = 0; r < points_per_region.size(); ++r) {

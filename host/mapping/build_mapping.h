@@ -13,7 +13,49 @@
 
 namespace facexfer::mapping {
 
+// How a source displacement becomes a target displacement (Mapping::region_maps).
+enum class DisplacementMap {
+  // One rotation and scale for the whole face (displacement_frame below). The default: on the
+  // ground-truth fixture (facexfer evaluate --protocol groundtruth, the true correspondence
+  // given) it leaves 2 % e_disp where the per-region affine maps leave 27 %, and it is closer to
+  // the Jeeliz artist morphs too (e_disp 108 against 122).
+  kSimilarity,
+  // The paper's per-super-triangle affine deformation term: shears and stretches each region's
+  // displacement with the shape difference of its three landmarks.
+  kAffine,
+};
+
+// displacement_scale values below zero.
+inline constexpr double kScaleAuto = 0;     // same units when the faces' sizes are close, else the size ratio
+inline constexpr double kScaleBySize = -1;  // always the size ratio
+// "Auto": faces whose upper-face landmarks differ in size by less than this factor are taken to
+// be in the same units, and displacements keep their length (an expression moves the lips by the
+// same millimetres on a narrower face: ICT FaceKit's model adds the same expression deltas to
+// every identity). Beyond it the ratio is taken as a change of units (cm against m, or a model
+// made at another scale) and displacements are scaled by it.
+inline constexpr double kSameUnitsMin = 0.5, kSameUnitsMax = 2.0;
+// The landmarks that give the head's pose: brows, nose and eyes (iBUG 17-47), the rigid upper
+// face. The jaw line (0-16) and the mouth (48-67) move with the face's shape and tilt the
+// estimate: on the ground-truth fixture all 68 leave 1.5-8.9 % e_disp for three persons, 17-47
+// 1.9-2.1 %.
+inline constexpr int kPoseLandmarkFirst = 17, kPoseLandmarkLast = 47;
+
+struct DisplacementFrame {
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  // source mesh axes -> target mesh axes
+  double scale = 1;       // applied to displacement lengths
+  double size_ratio = 1;  // target size / source size (Umeyama scale of the pose landmarks)
+};
+
+// The similarity between the two faces' pose landmarks (each #68 x 3, its mesh's units):
+// rotation, and scale by `scale_option` (> 0: that factor; kScaleAuto; kScaleBySize).
+// Errors: wrong counts, non-finite or degenerate landmarks.
+Result<DisplacementFrame> displacement_frame(const MatrixX3f& source_landmarks, const MatrixX3f& target_landmarks,
+                                             double scale_option);
+
 struct MappingOptions {
+  DisplacementMap displacement_map = DisplacementMap::kSimilarity;
+  double displacement_scale = kScaleAuto;  // > 0: a fixed factor; kScaleAuto; kScaleBySize
+
   // KNN relabel: an unlabelled vertex takes its neighbours' majority label once at least
   // min(knn_k, degree) of them are labelled. 2 lets the front advance one ring per pass on any
   // triangulation without waiting for a third neighbour at corners, yet ignores a single
@@ -48,7 +90,11 @@ struct MappingOptions {
   // box diagonal)^2. 1e-5 of a 40 cm head is 4 micrometres.
   double tie_relative = 1e-5;
   // Landmark target vertices are mapped exactly onto their source landmark (DESIGN §4: they take
-  // their landmark's displacement).
+  // their landmark's displacement). Only landmarks given as vertices (ICT FaceKit's
+  // vertex_indices.json, a sidecar with vertex ids): a surface point, even one on a vertex, pins
+  // nothing. On the ground-truth fixture (landmarks as closest surface points) pinning their
+  // nearest corners raised the error of the true correspondence from 2.1 to 4.8 % e_disp, and
+  // to 38 mm at a lip vertex that took an inner-lip landmark of the other lip.
   bool snap_landmarks = true;
   // Keep intermediate results in the report (MappingReport::detail), for tests.
   bool keep_detail = false;
@@ -84,6 +130,7 @@ struct MappingReport {
   std::vector<int64_t> points_per_region;
   std::vector<int64_t> candidates_per_region;  // source triangles in each region (both classes)
   double mean_distance = 0, max_distance = 0;  // projection distance |q - foot|, source units
+  double size_ratio = 1, displacement_scale = 1;  // DisplacementFrame's
   std::vector<StepTime> steps;
   double total_ms = 0;
   MappingDetail detail;

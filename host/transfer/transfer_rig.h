@@ -18,7 +18,12 @@ namespace facexfer::transfer {
 
 struct TransferOptions {
   std::vector<std::string> shapes;  // names of the source shapes to transfer; empty = all, in rig order
-  bool smooth = true;               // run tv_smooth on the transferred fields (landmarks fixed)
+  // Run tv_smooth on the transferred fields (landmarks fixed). Off by default: the smoothing hid
+  // the seams of the per-region affine maps (mapping::DisplacementMap::kAffine); with the
+  // default single similarity the field has none, and on the ground-truth fixture (`facexfer
+  // evaluate --protocol groundtruth --smooth`) it raised e_disp even with the true
+  // correspondence (from 2.1 to 5.9 % on person-5k-face).
+  bool smooth = false;
   ref::TvSmoothOptions smoothing;   // its options; smoothing.iterations steps are run
   bool quality = true;              // compute the per-shape quality report
   bool keep_unsmoothed = false;     // also return the fields before smoothing

@@ -77,11 +77,25 @@ TEST_F(ProtocolsTest, GroundTruthQuick) {
   EXPECT_GT(t.lip_vertices, 20);
   EXPECT_NE(std::find(r->jaw_shapes.begin(), r->jaw_shapes.end(), "jawOpen"), r->jaw_shapes.end());
   EXPECT_EQ(std::find(r->jaw_shapes.begin(), r->jaw_shapes.end(), "eyeBlink_L"), r->jaw_shapes.end());
-  ASSERT_GE(t.methods.size(), 3u);
-  const eval::MethodErrors& ours = t.methods[0];
-  EXPECT_EQ(ours.method, "facexfer");
-  EXPECT_EQ(t.methods[2].method, "no transfer");
-  EXPECT_NEAR(t.methods[2].mean_e_disp, 100.0, 1e-3);
+  auto method = [&](const std::string& name) -> const eval::MethodErrors* {
+    for (const eval::MethodErrors& m : t.methods)
+      if (m.method == name) return &m;
+    return nullptr;
+  };
+  const eval::MethodErrors* ours_p = method("facexfer");
+  const eval::MethodErrors* oracle = method("facexfer, true correspondence");
+  const eval::MethodErrors* nearest = method("nearest-vertex copy");
+  const eval::MethodErrors* none = method("no transfer");
+  ASSERT_TRUE(ours_p && oracle && nearest && none);
+  const eval::MethodErrors& ours = *ours_p;
+  EXPECT_NEAR(none->mean_e_disp, 100.0, 1e-3);
+  // With the true correspondence what is left is the displacement map (one rotation from the
+  // upper face, lengths kept): 2.1 % measured. The affine maps of the paper left 27 %.
+  EXPECT_LT(oracle->mean_e_disp, 5.0);
+  // The mapping's own correspondence: better than copying the nearest vertex's displacement,
+  // and far better than doing nothing (13 % measured against 42 % and 100 %).
+  EXPECT_LT(ours.mean_e_disp, nearest->mean_e_disp);
+  EXPECT_LT(ours.mean_e_disp, 25.0);
   for (const eval::ShapeError& s : ours.shapes) {
     EXPECT_TRUE(std::isfinite(s.e_disp)) << s.shape;
     EXPECT_LT(s.e_disp, 100.0) << s.shape;

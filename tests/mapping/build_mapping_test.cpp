@@ -9,11 +9,13 @@
 #include <map>
 #include <cstdlib>
 #include <numeric>
+#include <set>
 
 #include "host/io/landmarks_json.h"
 #include "host/io/obj.h"
 #include "host/mapping/face_template.h"
 #include "host/mapping/remesh.h"
+#include "host/mesh/adjacency.h"
 #include "tests/common/test_data.h"
 #include "tests/common/vk_fixture.h"
 #include "tests/mapping/mapping_fixture.h"
@@ -114,6 +116,31 @@ TEST(BuildMapping, IdentityIctCpu) {
   double max_offset = 0;
   for (float o : c.mapping.offset) max_offset = std::max(max_offset, double(std::abs(o)));
   EXPECT_LT(max_offset, 1e-3);
+}
+
+// Landmarks given as vertices pin them (they take their landmark's displacement); the same
+// landmarks as surface points, even exactly on those vertices, pin nothing.
+TEST(BuildMapping, OnlyVertexLandmarksArePinned) {
+  const LandmarkedMesh& ict = ict_neutral();
+  const CachedMapping& c = cpu_mapping("ict-facekit", ict.mesh, ict.landmarks);
+  std::set<int32_t> distinct;
+  for (const SurfacePoint& p : ict.landmarks.points) distinct.insert(p.vertex);
+  EXPECT_EQ(c.mapping.landmark_target_vertex.size(), distinct.size());
+  EXPECT_EQ(c.report.displacement_scale, 1.0);
+  EXPECT_NEAR(c.report.size_ratio, 1.0, 1e-5);
+
+  Landmarks as_points = ict.landmarks;
+  const Csr inc = vertex_faces(ict.mesh.F, ict.mesh.num_vertices());
+  for (SurfacePoint& p : as_points.points) {
+    const int32_t t = inc.items[size_t(inc.offsets[size_t(p.vertex)])];
+    p.triangle = t;
+    for (int k = 0; k < 3; ++k) p.bary(k) = ict.mesh.F(t, k) == p.vertex ? 1.0f : 0.0f;
+    p.vertex = -1;
+  }
+  mapping::MappingOptions o;
+  auto m = mapping::build_mapping(ict.mesh, ict.landmarks, ict.mesh, as_points, o, nullptr, nullptr);
+  ASSERT_TRUE(m.ok()) << m.status().message();
+  EXPECT_TRUE(m->landmark_target_vertex.empty());
 }
 
 // The ground truth across topology: a new ICT person (identity modes 000-004 at +-2), its skin
