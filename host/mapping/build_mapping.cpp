@@ -43,12 +43,17 @@ class Timer {
 
 MatrixX2f xy(const MatrixX3f& p) { return p.leftCols<2>(); }
 
+// Vertices this close (relative to the bounding box diagonal) are one when parts are counted: a
+// head exported in pieces along its UV seams (the Jeeliz boy: 655 pieces, 16 once welded) is one
+// part, not a face with hundreds of "inner parts".
+constexpr double kWeldTolerance = 1e-6;
+
 // 0 for vertices in a connected component that holds a landmark, 1 for the others (inner parts:
-// separate eyeballs, teeth, tongue...). A landmark on a triangle marks the triangle's corners.
+// separate eyeballs, teeth, tongue...). Components are counted with seams welded. A landmark on a triangle marks the triangle's corners.
 // A vertex on no triangle is a stray point, not an inner part: 0.
 std::vector<int32_t> vertex_classes(const Mesh& mesh, const Landmarks& landmarks) {
   int32_t count = 0;
-  const std::vector<int32_t> comp = connected_components(mesh, &count);
+  const std::vector<int32_t> comp = welded_components(mesh, kWeldTolerance, &count);
   std::vector<char> has_landmark(static_cast<size_t>(count), 0);
   for (const SurfacePoint& p : landmarks.points) {
     if (p.vertex >= 0) {

@@ -1,5 +1,7 @@
 #include "host/mesh/mesh.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
 
@@ -110,6 +112,40 @@ std::vector<int32_t> connected_components(const Mesh& mesh, int32_t* count) {
   int32_t n = 0;
   for (int32_t v = 0; v < nv; ++v) {
     int32_t r = find_root(parent, v);
+    if (id_of_root[r] < 0) id_of_root[r] = n++;
+    label[v] = id_of_root[r];
+  }
+  if (count) *count = n;
+  return label;
+}
+
+std::vector<int32_t> welded_components(const Mesh& mesh, double tolerance, int32_t* count) {
+  const auto nv = static_cast<int32_t>(mesh.num_vertices());
+  std::vector<int32_t> parent(nv);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto join = [&](int32_t x, int32_t y) {
+    const int32_t a = find_root(parent, x), b = find_root(parent, y);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  };
+  for (Eigen::Index t = 0; t < mesh.F.rows(); ++t)
+    for (int c = 1; c < 3; ++c) join(mesh.F(t, 0), mesh.F(t, c));
+  if (nv > 0) {
+    const Bounds b = bounds(mesh.V);
+    const double cell = std::max(tolerance * double((b.max - b.min).norm()), 1e-30);
+    std::vector<std::pair<std::array<int64_t, 3>, int32_t>> keys(static_cast<size_t>(nv));
+    for (int32_t v = 0; v < nv; ++v) {
+      std::array<int64_t, 3> k;
+      for (int c = 0; c < 3; ++c) k[size_t(c)] = std::llround(double(mesh.V(v, c) - b.min(c)) / cell);
+      keys[size_t(v)] = {k, v};
+    }
+    std::sort(keys.begin(), keys.end());
+    for (size_t i = 1; i < keys.size(); ++i)
+      if (keys[i].first == keys[i - 1].first) join(keys[i].second, keys[i - 1].second);
+  }
+  std::vector<int32_t> label(nv, -1), id_of_root(nv, -1);
+  int32_t n = 0;
+  for (int32_t v = 0; v < nv; ++v) {
+    const int32_t r = find_root(parent, v);
     if (id_of_root[r] < 0) id_of_root[r] = n++;
     label[v] = id_of_root[r];
   }

@@ -92,6 +92,12 @@ Status validate_rig(const Rig& rig, const std::string& what);
 // lowest vertex in each), and the count. Isolated vertices form their own component.
 std::vector<int32_t> connected_components(const Mesh& mesh, int32_t* count);
 
+// The same, with vertices at one position also joined: a mesh cut along its UV or material
+// seams (each piece with its own copies of the seam vertices, as exporters write them) is one
+// part, not hundreds. Positions are compared after rounding to a grid of `tolerance` x the
+// bounding box diagonal; exact copies always meet.
+std::vector<int32_t> welded_components(const Mesh& mesh, double tolerance, int32_t* count);
+
 // Axis-aligned bounds of V (precondition: #V > 0).
 struct Bounds {
   Eigen::Vector3f min, max;

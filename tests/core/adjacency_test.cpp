@@ -44,3 +44,35 @@ TEST(Adjacency, DegenerateTriangleCountsOnce) {
 
 }  // namespace
 }  // namespace facexfer
+
+namespace facexfer {
+namespace {
+
+// Two triangles cut apart along their shared edge (each with its own copies of the edge's
+// vertices, as a UV seam is exported), and a third triangle elsewhere.
+TEST(Components, WeldedJoinsSeamCopiesOnly) {
+  Mesh m;
+  m.V.resize(9, 3);
+  m.V << 0, 0, 0,  1, 0, 0,  0, 1, 0,     // triangle A
+         1, 0, 0,  1, 1, 0,  0, 1, 0,     // triangle B: copies of A's (1,0,0) and (0,1,0)
+         5, 5, 5,  6, 5, 5,  5, 6, 5;     // triangle C, apart
+  m.F.resize(3, 3);
+  m.F << 0, 1, 2,  3, 4, 5,  6, 7, 8;
+  int32_t plain = 0, welded = 0;
+  const std::vector<int32_t> a = connected_components(m, &plain);
+  const std::vector<int32_t> b = welded_components(m, 1e-6, &welded);
+  EXPECT_EQ(plain, 3);
+  EXPECT_EQ(welded, 2);
+  for (int v = 0; v < 6; ++v) EXPECT_EQ(b[v], b[0]) << v;
+  for (int v = 6; v < 9; ++v) EXPECT_NE(b[v], b[0]) << v;
+  // A copy moved by more than the tolerance is another vertex.
+  m.V(3, 0) += 1e-3f;
+  welded_components(m, 1e-6, &welded);
+  EXPECT_EQ(welded, 2);  // still joined through (0,1,0)
+  m.V(5, 1) += 1e-3f;
+  welded_components(m, 1e-6, &welded);
+  EXPECT_EQ(welded, 3);
+}
+
+}  // namespace
+}  // namespace facexfer

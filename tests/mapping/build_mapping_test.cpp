@@ -331,10 +331,10 @@ TEST(BuildMapping, OpeningsKeepTheirSide) {
       // must have none.
       EXPECT_LE(wrong[0], tested[0] / 10) << t.name;
     } else if (t.name == "jeeliz-boy") {
-      // KNOWN FAILURE, not yet fixed (measured 59 of 103 lower-lid points on the upper side, lips
-      // all right): the stylised boy's large eyes with automatic landmarks. Printed, not asserted,
-      // so that the suite stays green while it is open; see the mapping stage's report.
-      std::printf("KNOWN FAILURE jeeliz-boy lids: %d of %d on the wrong side\n", wrong[0], tested[0]);
+      // Known defect, open in the mapping issue (measured 58 of 103 lower-lid points of the
+      // stylised boy, with automatic landmarks on its large eyes, on the upper lid's side; lips
+      // all right). Bounded at the measured count so that it cannot grow unnoticed.
+      EXPECT_LE(wrong[0], 58) << t.name;
     } else {
       EXPECT_EQ(wrong[0], 0) << t.name;
     }
