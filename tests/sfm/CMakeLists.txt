@@ -10,3 +10,8 @@ target_include_directories(sfm_reconstruct_test SYSTEM PRIVATE ${OpenCV_INCLUDE_
 # The CLI tests run the facexfer binary.
 add_dependencies(sfm_reconstruct_test facexfer)
 endif()
+
+# The synthetic clip: rendered by host/render (Vulkan), reconstructed by the video stage.
+facexfer_add_test(sfm_synthetic_video_test SOURCES synthetic_video_test.cpp
+  LIBS facexfer_sfm facexfer_render facexfer_io ${OpenCV_LIBS})
+target_include_directories(sfm_synthetic_video_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
