@@ -69,6 +69,7 @@ Result<DenseTracks> track_points_dense(const cv::Mat& ref, const Landmarks68& re
 
   // One DIS instance per frame: the frames are independent, and OpenCV parallelises inside.
   cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(options.preset);
+  if (options.finest_scale >= 0) dis->setFinestScale(options.finest_scale);
   const double a2 = options.fb_threshold * options.fb_threshold;
   for (int i = 1; i < f; ++i) {
     const DenseTrackFrame& fr = frames[static_cast<size_t>(i - 1)];

@@ -21,6 +21,10 @@ struct DenseTrackOptions {
   double fb_relative = 0.01;
   // cv::DISOpticalFlow preset: 0 ultrafast, 1 fast, 2 medium.
   int preset = 2;
+  // The finest pyramid level the flow is computed on (0 = full resolution); -1 keeps the
+  // preset's (medium: 1, half resolution, then upscaled). Full resolution: on the synthetic Lee
+  // Perry-Smith clip (tests/sfm/synthetic_video_test.cpp) e3D 5.2 -> 3.7 %, flow time about x2.
+  int finest_scale = 0;
 };
 
 struct DenseTrackFrame {

@@ -141,6 +141,37 @@ TEST_F(SfmSyntheticVideo, LeePerrySmithUnderKnownMotion) {
   std::printf("after Procrustes: e3D %.2f %%, RMS error / RMS spread %.3f, mean |depth error| %.3f units "
               "(head diagonal %.1f)\n",
               e3d, rel, depth_err / double(n), diag);
+  {
+    // The same points with exact tracks (each true point projected under every frame's pose):
+    // what the factorization's camera model leaves, without any tracking error.
+    const int nf = kFrames / 2;
+    Eigen::MatrixXd W(2 * nf, n);
+    for (int f = 0; f < nf; ++f) {
+      const int frame = (rep.reference_frame + 2 * f) % kFrames;  // the reference first
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const Eigen::Vector3f p = B.row(i).transpose().cast<float>();
+        const Eigen::Vector2f px = cam.project(head_pose(frame) * p);
+        W(2 * f, i) = px.x();
+        W(2 * f + 1, i) = px.y();
+      }
+    }
+    auto fx = sfm::factorize_rigid(W, sfm::MatrixXb::Constant(nf, n, true));
+    ASSERT_TRUE(fx.ok()) << fx.status().message();
+    Eigen::MatrixXd al;
+    double rel_exact = sfm::similarity_aligned_error(fx->points, B, &al);
+    sfm::Factorization flipped = *fx;
+    sfm::reflect_depth(flipped);
+    Eigen::MatrixXd al2;
+    const double rel2 = sfm::similarity_aligned_error(flipped.points, B, &al2);
+    if (rel2 < rel_exact) {
+      rel_exact = rel2;
+      al = al2;
+    }
+    double e = 0;
+    for (Eigen::Index i = 0; i < n; ++i) e += (al.row(i) - B.row(i)).norm() / (B.row(i) - centre).norm();
+    std::printf("exact tracks, %d frames: e3D %.2f %%, RMS error / RMS spread %.3f\n", nf, 100 * e / double(n),
+                rel_exact);
+  }
   // Depth against width: the aligned depth regressed on the true depth. The similarity fixes one
   // scale for all axes, so a slope above 1 is a face reconstructed too deep, below 1 too flat.
   double mz = 0, tz = 0;
@@ -157,12 +188,14 @@ TEST_F(SfmSyntheticVideo, LeePerrySmithUnderKnownMotion) {
   std::printf("depth slope (reconstructed / true, after the similarity) %.3f\n", slope);
   EXPECT_GT(slope, 0.9);
   EXPECT_LT(slope, 1.1);
-  // The issue's target is e3D <= 2 %; measured 5.2 % (perspective) and 5.9 % (orthographic
-  // camera), almost all of it depth error (mean |dz| 0.12 units against 0.03 in x-y) that varies
-  // across the face in bands. Open in the video issue; bounded here at the measured level so that
-  // it cannot grow unnoticed.
-  EXPECT_LE(e3d, 6.0);
-  EXPECT_LE(rel, 0.17);
+  // The issue's target is e3D <= 2 %; measured 3.7 % (5.2 % before the flow ran at full
+  // resolution), almost all of it depth error: the middle of the face comes out ~0.1 units too
+  // far forward and the rim ~0.15 too far back (the flow near the silhouette is pulled towards
+  // the static background). With exact tracks the same factorization gives 0.4 % (printed
+  // above), so the tracking is what is left. Open in the video issue; bounded here at the
+  // measured level so that it cannot grow unnoticed.
+  EXPECT_LE(e3d, 4.0);
+  EXPECT_LE(rel, 0.12);
   fs::remove_all(dir);
 }
 
