@@ -96,13 +96,30 @@ Result<Remeshed> remesh_by_rays(const Mesh& mesh, const std::vector<char>& keep,
       faces.emplace_back(a, b, c);
       faces.emplace_back(a, c, d);
     }
+  // A hit none of whose grid cells has four hits is on no triangle: dropped, as a scanner's
+  // mesh has no loose points (and Blender's OBJ importer would drop it, so that the peer's
+  // output could not be compared vertex by vertex).
+  std::vector<int32_t> new_index(positions.size(), -1);
+  for (const Eigen::Vector3i& f : faces)
+    for (int k = 0; k < 3; ++k) new_index[static_cast<size_t>(f(k))] = 0;
+  int32_t kept = 0;
+  for (int32_t& x : new_index)
+    if (x == 0) x = kept++;
+  if (kept < 3) return error("remesh: no grid cell has all four rays on the surface");
+  for (Eigen::Vector3i& f : faces)
+    for (int k = 0; k < 3; ++k) f(k) = new_index[static_cast<size_t>(f(k))];
   Mesh& m = out.mesh;
-  m.V.resize(static_cast<Eigen::Index>(positions.size()), 3);
-  out.true_bary.resize(m.V.rows(), 3);
+  m.V.resize(kept, 3);
+  out.true_bary.resize(kept, 3);
+  std::vector<int32_t> true_triangle(static_cast<size_t>(kept));
   for (size_t v = 0; v < positions.size(); ++v) {
-    m.V.row(static_cast<Eigen::Index>(v)) = positions[v].transpose();
-    out.true_bary.row(static_cast<Eigen::Index>(v)) = barys[v].transpose();
+    const int32_t nv = new_index[v];
+    if (nv < 0) continue;
+    m.V.row(nv) = positions[v].transpose();
+    out.true_bary.row(nv) = barys[v].transpose();
+    true_triangle[static_cast<size_t>(nv)] = out.true_triangle[v];
   }
+  out.true_triangle = std::move(true_triangle);
   m.F.resize(static_cast<Eigen::Index>(faces.size()), 3);
   for (size_t f = 0; f < faces.size(); ++f) m.F.row(static_cast<Eigen::Index>(f)) = faces[f].transpose();
   m.face_polygon.resize(faces.size());

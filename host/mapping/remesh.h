@@ -36,7 +36,7 @@ struct Remeshed {
 // all): each grid direction's ray from the centre takes its farthest hit (the outer surface,
 // so eye and mouth openings, nostrils and the inside of the ears are skipped, as a scan would),
 // and each grid cell whose four rays hit becomes two triangles (the grid wraps around in
-// azimuth). Rays that miss leave holes. Errors: no kept triangle, or fewer than 3 hits.
+// azimuth). Rays that miss leave holes; a hit on no such cell is dropped (no loose vertices). Errors: no kept triangle, or fewer than 3 hits.
 Result<Remeshed> remesh_by_rays(const Mesh& mesh, const std::vector<char>& keep, const RemeshOptions& options);
 
 // The closest surface point of `mesh` to each row of `positions` (#L x 3), as landmarks
