@@ -1,5 +1,6 @@
 #include "cpu_reference/project.h"
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <limits>
@@ -84,6 +85,48 @@ Eigen::Vector3f closest_point_on_triangle(const Eigen::Vector3f& p, const Eigen:
   return a + ab * v + ac * w;
 }
 
+ProjectChunks project_chunks(const ProjectProblem& pr) {
+  ProjectChunks c;
+  const size_t lists = pr.candidates.offsets.empty() ? 0 : pr.candidates.offsets.size() - 1;
+  c.base.assign(lists + 1, 0);
+  for (size_t l = 0; l < lists; ++l) {
+    const int32_t len = pr.candidates.offsets[l + 1] - pr.candidates.offsets[l];
+    c.base[l + 1] = c.base[l] + (len + kProjectChunk - 1) / kProjectChunk;
+  }
+  c.boxes.resize(static_cast<size_t>(c.base[lists]) * 6);
+  for (size_t l = 0; l < lists; ++l) {
+    const int32_t begin = pr.candidates.offsets[l], end = pr.candidates.offsets[l + 1];
+    for (int32_t k = 0; begin + k * kProjectChunk < end; ++k) {
+      float* box = c.boxes.data() + static_cast<size_t>(c.base[l] + k) * 6;
+      const float inf = std::numeric_limits<float>::infinity();
+      for (int a = 0; a < 3; ++a) {
+        box[a] = inf;
+        box[3 + a] = -inf;
+      }
+      for (int32_t e = begin + k * kProjectChunk; e < std::min(end, begin + (k + 1) * kProjectChunk); ++e) {
+        const int32_t t = pr.candidates.items[e];
+        const Eigen::Vector3f n = pr.source_normals.row(t);
+        if (dot3(n, n) == 0) continue;  // never a candidate
+        for (int j = 0; j < 3; ++j)
+          for (int a = 0; a < 3; ++a) {
+            box[a] = std::min(box[a], pr.source_V(pr.source_F(t, j), a));
+            box[3 + a] = std::max(box[3 + a], pr.source_V(pr.source_F(t, j), a));
+          }
+      }
+    }
+  }
+  return c;
+}
+
+float box_distance2(const float* box, const Eigen::Vector3f& q) {
+  Eigen::Vector3f d;
+  for (int a = 0; a < 3; ++a) {
+    const float lo = box[a] - q(a), hi = q(a) - box[3 + a];
+    d(a) = std::max(std::max(lo, hi), 0.0f);
+  }
+  return dot3(d, d);
+}
+
 void project(const ProjectProblem& pr, ProjectResult& out) {
   const Eigen::Index n = pr.points.rows();
   assert(pr.normals.rows() == n && static_cast<Eigen::Index>(pr.list.size()) == n);
@@ -94,6 +137,8 @@ void project(const ProjectProblem& pr, ProjectResult& out) {
   // The shader's kInf: larger than any squared distance that matters, and a literal GLSL accepts.
   const float inf = 1e38f;
   auto corner = [&](int32_t t, int k) -> Eigen::Vector3f { return pr.source_V.row(pr.source_F(t, k)); };
+  const ProjectChunks built = pr.chunks.base.empty() ? project_chunks(pr) : ProjectChunks{};
+  const ProjectChunks& chunks = pr.chunks.base.empty() ? built : pr.chunks;
   for (Eigen::Index i = 0; i < n; ++i) {
     const int32_t list = pr.list[i];
     const float* near = pr.maps.data() + static_cast<size_t>(pr.near_map[i]) * kProjectMapStride;
@@ -120,21 +165,35 @@ void project(const ProjectProblem& pr, ProjectResult& out) {
       return dot3(d, d);
     };
     Eigen::Vector3f foot, bary;
-    // One scan for the nearest agreeing candidate and the nearest of all.
+    const int32_t chunk0 = chunks.base[static_cast<size_t>(list)];
+    auto box_d2 = [&](int32_t e) {
+      return box_distance2(chunks.boxes.data() + static_cast<size_t>(chunk0 + (e - begin) / kProjectChunk) * 6, q);
+    };
+    // One scan for the nearest agreeing candidate and the nearest of all. A chunk is skipped
+    // when it can improve neither: farther than the nearest of all so far, and farther than
+    // the nearest agreeing one so far or than the detour limit (an agreeing candidate beyond
+    // that cannot make the filter hold, nor be the nearest agreeing one when it holds).
     float best_agree = inf, best_all = inf;
-    for (int32_t e = begin; e < end; ++e) {
-      const int32_t t = pr.candidates.items[e];
-      if (!candidate(t, false)) continue;
-      const float d = dist2(t, &foot, &bary);
-      if (d < best_all) best_all = d;
-      if (candidate(t, true) && d < best_agree) best_agree = d;
+    for (int32_t e = begin; e < end; e += kProjectChunk) {
+      const float limit = std::max(best_all, std::min(best_agree, pr.detour_factor2 * best_all + pr.detour_add2));
+      if (skip_chunk(box_d2(e), limit, pr.tie_tolerance)) continue;
+      for (int32_t k = e; k < std::min(end, e + kProjectChunk); ++k) {
+        const int32_t t = pr.candidates.items[k];
+        if (!candidate(t, false)) continue;
+        const float d = dist2(t, &foot, &bary);
+        if (d < best_all) best_all = d;
+        if (candidate(t, true) && d < best_agree) best_agree = d;
+      }
     }
     const bool filter = best_agree != inf && best_agree <= pr.detour_factor2 * best_all + pr.detour_add2;
     const float best = filter ? best_agree : best_all;
     if (best == inf) continue;
     const float threshold = best + pr.tie_tolerance;
-    for (int32_t e = begin; e < end; ++e) {
-      const int32_t t = pr.candidates.items[e];
+    bool found = false;
+    for (int32_t e = begin; e < end && !found; e += kProjectChunk) {
+      if (skip_chunk(box_d2(e), threshold, pr.tie_tolerance)) continue;
+      for (int32_t k = e; k < std::min(end, e + kProjectChunk); ++k) {
+      const int32_t t = pr.candidates.items[k];
       if (!candidate(t, filter)) continue;
       if (dist2(t, &foot, &bary) <= threshold) {
         out.triangle[i] = t;
@@ -143,7 +202,9 @@ void project(const ProjectProblem& pr, ProjectResult& out) {
         const Eigen::Vector3f d = q - foot;
         out.offset[i] = dot3(d, nt) / std::sqrt(dot3(nt, nt));
         out.distance[i] = std::sqrt(dot3(d, d));
+        found = true;
         break;
+      }
       }
     }
   }

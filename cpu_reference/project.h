@@ -11,10 +11,25 @@
 
 namespace facexfer::ref {
 
+// Candidates are scanned in chunks of this many consecutive list entries, each with the bounding
+// box of its triangles: a chunk whose box is farther than what could still matter is skipped
+// (ProjectChunks). The result is exactly that of scanning every candidate; only the work falls
+// (on the 40k-vertex uniform ground-truth target the scalp and neck points scan ~16k triangles
+// each).
+constexpr int kProjectChunk = 32;
+
 // Floats per region in ProjectProblem::maps: the 3 x 4 affine point map (row-major, 12), the
 // 3 x 3 normal map (row-major, 9), 3 unused.
 constexpr int kProjectMapStride = 24;
 
+// The chunk boxes of a problem's candidate lists: list l's chunk k covers its entries
+// [offsets[l] + k * kProjectChunk, ... + kProjectChunk) (the last one shorter) and is chunk
+// base[l] + k; boxes holds 6 floats per chunk (min x, y, z, max x, y, z of the corners of its
+// non-degenerate triangles; an all-degenerate chunk gets an empty box, min > max, never scanned).
+struct ProjectChunks {
+  std::vector<int32_t> base;  // #lists + 1
+  std::vector<float> boxes;   // #chunks * 6
+};
 // Everything project reads. Built by host/mapping/build_mapping.cpp; the kernel takes the same.
 struct ProjectProblem {
   MatrixX3f points;   // #N x 3 target positions (target mesh units)
@@ -31,6 +46,8 @@ struct ProjectProblem {
   std::vector<float> maps;
   // The candidate lists (#lists = offsets.size() - 1): source triangle ids, ascending in each.
   Csr candidates;
+  // Their chunk boxes (project_chunks); empty: project builds them.
+  ProjectChunks chunks;
   MatrixX3f source_V;        // #Vs x 3
   MatrixX3i source_F;        // #Fs x 3
   MatrixX3f source_normals;  // #Fs x 3 unnormalised triangle normals cross(b - a, c - a); a zero
@@ -50,6 +67,18 @@ struct ProjectProblem {
   // the same one on CPU and GPU despite the divisions' rounding.
   float tie_tolerance = 0;
 };
+
+ProjectChunks project_chunks(const ProjectProblem& problem);
+
+// The pruning rule both the CPU reference and the shader apply, with the same float operations:
+// the squared distance from q to the box (0 inside), and whether a chunk at that distance can be
+// skipped against `limit` (a squared distance no candidate beyond can matter for). The margin
+// (1e-4 relative plus the tie tolerance) keeps a chunk whose nearest triangle is at the limit
+// in float rounding from being skipped.
+float box_distance2(const float* box, const Eigen::Vector3f& q);
+inline bool skip_chunk(float box_d2, float limit, float tie_tolerance) {
+  return box_d2 > limit + limit * 1e-4f + tie_tolerance;
+}
 
 struct ProjectResult {
   std::vector<int32_t> triangle;  // #N source triangle (-1: empty candidate list)

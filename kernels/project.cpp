@@ -21,7 +21,7 @@ auto span_of(const Matrix& m) {
 
 Result<Project> Project::create(const vk::Device& device) {
   FX_ASSIGN_OR_RETURN(auto p, vk::ComputePipeline::create(
-                                  device, {"project", spirv::project, 12, sizeof(Push), {kLocalSize}}));
+                                  device, {"project", spirv::project, 14, sizeof(Push), {kLocalSize}}));
   return Project(std::move(p));
 }
 
@@ -29,7 +29,7 @@ Status Project::record(vk::Commands& commands, const Buffers& b, uint32_t num_po
                        const ref::ProjectProblem& pr) const {
   return commands.dispatch(pipeline_,
                            {b.points, b.normals, b.lists, b.maps, b.list_offsets, b.list_items, b.source_v, b.source_f,
-                            b.source_n, b.out_triangle, b.out_floats, b.blend},
+                            b.source_n, b.out_triangle, b.out_floats, b.blend, b.chunk_base, b.chunk_boxes},
                            Push{num_points, pr.cos2, pr.tie_tolerance, pr.detour_factor2, pr.detour_add2}, vk::group_count(num_points, kLocalSize));
 }
 
@@ -52,11 +52,19 @@ Status project(const vk::Device& device, const ref::ProjectProblem& pr, ref::Pro
   FX_ASSIGN_OR_RETURN(auto sv, device.create_buffer_from(span_of(pr.source_V)));
   FX_ASSIGN_OR_RETURN(auto sf, device.create_buffer_from(span_of(pr.source_F)));
   FX_ASSIGN_OR_RETURN(auto sn, device.create_buffer_from(span_of(pr.source_normals)));
+  const ref::ProjectChunks built = pr.chunks.base.empty() ? ref::project_chunks(pr) : ref::ProjectChunks{};
+  const ref::ProjectChunks& chunks = pr.chunks.base.empty() ? built : pr.chunks;
+  FX_ASSIGN_OR_RETURN(auto chunk_base, device.create_buffer_from(std::span<const int32_t>(chunks.base)));
+  // A problem without candidates has no chunk: one dummy float keeps the buffer non-empty.
+  const std::vector<float> no_box(6, 0.0f);
+  FX_ASSIGN_OR_RETURN(auto chunk_boxes, device.create_buffer_from(std::span<const float>(
+                                            chunks.boxes.empty() ? no_box : chunks.boxes)));
   FX_ASSIGN_OR_RETURN(auto tri, device.create_buffer(n * sizeof(int32_t)));
   FX_ASSIGN_OR_RETURN(auto floats, device.create_buffer(n * 5 * sizeof(float)));
   FX_ASSIGN_OR_RETURN(auto cmd, vk::Commands::create(device));
   FX_RETURN_IF_ERROR(cmd.begin());
-  FX_RETURN_IF_ERROR(kernel.record(cmd, {&points, &normals, &lists, &maps, &offsets, &items, &sv, &sf, &sn, &tri, &floats, &blend},
+  FX_RETURN_IF_ERROR(kernel.record(cmd, {&points, &normals, &lists, &maps, &offsets, &items, &sv, &sf, &sn, &tri, &floats, &blend,
+                                    &chunk_base, &chunk_boxes},
                                    static_cast<uint32_t>(n), pr));
   FX_RETURN_IF_ERROR(cmd.submit_and_wait());
   out.triangle.resize(n);

@@ -20,6 +20,8 @@ layout(std430, set = 0, binding = 8) readonly buffer SourceN { float source_n[];
 layout(std430, set = 0, binding = 9) writeonly buffer OutTriangle { int out_triangle[]; };  // #N
 layout(std430, set = 0, binding = 10) writeonly buffer OutFloats { float out_floats[]; };   // #N*5
 layout(std430, set = 0, binding = 11) readonly buffer Blend { float blend[]; };         // #N
+layout(std430, set = 0, binding = 12) readonly buffer ChunkBase { int chunk_base[]; };  // #lists+1
+layout(std430, set = 0, binding = 13) readonly buffer ChunkBoxes { float chunk_boxes[]; };  // #chunks*6
 
 layout(push_constant) uniform Push {
   uint num_points;
@@ -31,6 +33,8 @@ layout(push_constant) uniform Push {
 
 // Larger than any squared distance of finite points in float (1e38 < FLT_MAX).
 const float kInf = 1e38;
+// ref::kProjectChunk: candidates are scanned in chunks of this many list entries.
+const int kChunk = 32;
 
 float dot3(vec3 a, vec3 b) {
   precise float xy = a.x * b.x + a.y * b.y;
@@ -115,6 +119,24 @@ float dist2(int t, out vec3 foot, out vec3 bary) {
   return dot3(d, d);
 }
 
+// ref::box_distance2: squared distance from q to chunk c's box (0 inside).
+float box_distance2(int c) {
+  vec3 d;
+  for (int a = 0; a < 3; ++a) {
+    precise float lo = chunk_boxes[6 * c + a] - q[a];
+    precise float hi = q[a] - chunk_boxes[6 * c + 3 + a];
+    d[a] = max(max(lo, hi), 0.0);
+  }
+  return dot3(d, d);
+}
+
+// ref::skip_chunk.
+bool skip_chunk(float box_d2, float limit) {
+  precise float margin = limit + limit * 1e-4;
+  precise float bound = margin + pc.tie_tolerance;
+  return box_d2 > bound;
+}
+
 vec3 apply_rows(int base, int stride, vec3 p, bool affine) {
   vec3 r;
   for (int i = 0; i < 3; ++i) {
@@ -144,15 +166,22 @@ void main() {
   m = mq;
   mm = dot3(m, m);
   int begin = list_offsets[list], end = list_offsets[list + 1];
-  // One scan for the nearest agreeing candidate and the nearest of all.
+  int chunk0 = chunk_base[list];
+  // One scan for the nearest agreeing candidate and the nearest of all, chunks that can improve
+  // neither skipped (see cpu_reference/project.cpp).
   float best_agree = kInf, best_all = kInf;
-  for (int e = begin; e < end; ++e) {
-    int t = list_items[e];
-    if (!candidate(t, false)) continue;
-    vec3 foot, b;
-    float d = dist2(t, foot, b);
-    if (d < best_all) best_all = d;
-    if (candidate(t, true) && d < best_agree) best_agree = d;
+  for (int e = begin; e < end; e += kChunk) {
+    precise float detour_now = pc.detour_factor2 * best_all + pc.detour_add2;
+    float limit = max(best_all, min(best_agree, detour_now));
+    if (skip_chunk(box_distance2(chunk0 + (e - begin) / kChunk), limit)) continue;
+    for (int k = e; k < min(end, e + kChunk); ++k) {
+      int t = list_items[k];
+      if (!candidate(t, false)) continue;
+      vec3 foot, b;
+      float d = dist2(t, foot, b);
+      if (d < best_all) best_all = d;
+      if (candidate(t, true) && d < best_agree) best_agree = d;
+    }
   }
   precise float detour = pc.detour_factor2 * best_all + pc.detour_add2;
   bool use_filter = best_agree != kInf && best_agree <= detour;
@@ -162,18 +191,21 @@ void main() {
   float offset = 0.0, distance = 0.0;
   if (best < kInf) {
     precise float threshold = best + pc.tie_tolerance;
-    for (int e = begin; e < end; ++e) {
-      int t = list_items[e];
-      if (!candidate(t, use_filter)) continue;
-      vec3 foot, b;
-      if (dist2(t, foot, b) <= threshold) {
-        chosen = t;
-        bary = b;
-        vec3 nt = vec3(source_n[3 * t], source_n[3 * t + 1], source_n[3 * t + 2]);
-        precise vec3 d = q - foot;
-        offset = dot3(d, nt) / sqrt(dot3(nt, nt));
-        distance = sqrt(dot3(d, d));
-        break;
+    for (int e = begin; e < end && chosen < 0; e += kChunk) {
+      if (skip_chunk(box_distance2(chunk0 + (e - begin) / kChunk), threshold)) continue;
+      for (int k = e; k < min(end, e + kChunk); ++k) {
+        int t = list_items[k];
+        if (!candidate(t, use_filter)) continue;
+        vec3 foot, b;
+        if (dist2(t, foot, b) <= threshold) {
+          chosen = t;
+          bary = b;
+          vec3 nt = vec3(source_n[3 * t], source_n[3 * t + 1], source_n[3 * t + 2]);
+          precise vec3 d = q - foot;
+          offset = dot3(d, nt) / sqrt(dot3(nt, nt));
+          distance = sqrt(dot3(d, d));
+          break;
+        }
       }
     }
   }

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <cstdlib>
 #include <numeric>
@@ -116,6 +117,24 @@ TEST(BuildMapping, IdentityIctCpu) {
   double max_offset = 0;
   for (float o : c.mapping.offset) max_offset = std::max(max_offset, double(std::abs(o)));
   EXPECT_LT(max_offset, 1e-3);
+}
+
+// The chunk pruning of project (cpu_reference/project.h) changes no result: the same problems
+// scanned with boxes that cover everything (nothing skipped) give identical output.
+TEST(BuildMapping, ChunkPruningIsExact) {
+  for (const Target& t : all_targets()) {
+    const CachedMapping& c = cpu_mapping(t.name, *t.mesh, *t.landmarks);
+    ref::ProjectProblem pr = c.report.detail.problem;
+    pr.chunks = ref::project_chunks(pr);
+    ref::ProjectResult pruned, full;
+    ref::project(pr, pruned);
+    for (size_t k = 0; k < pr.chunks.boxes.size(); ++k)
+      pr.chunks.boxes[k] = (k % 6 < 3 ? -1 : 1) * std::numeric_limits<float>::infinity();
+    ref::project(pr, full);
+    EXPECT_EQ(pruned.triangle, full.triangle) << t.name;
+    EXPECT_EQ(pruned.offset, full.offset) << t.name;
+    EXPECT_EQ((pruned.bary - full.bary).cwiseAbs().maxCoeff(), 0.0f) << t.name;
+  }
 }
 
 // Landmarks given as vertices pin them (they take their landmark's displacement); the same
