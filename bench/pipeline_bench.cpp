@@ -73,6 +73,7 @@ Run run_stages(const Rig& src, const Mesh& target, const Landmarks& target_lm, c
   auto a = check(transfer::transfer_fields(src.neutral, src.landmarks, target, r.mapping, {field}, raw, device), "transfer");
   r.ms["transfer"] = ms_since(t0);
   transfer::TransferOptions sm;
+  sm.smooth = true;  // off by default (host/transfer/transfer_rig.h); timed here as its own stage
   sm.quality = false;
   t0 = Clock::now();
   auto b = check(transfer::transfer_fields(src.neutral, src.landmarks, target, r.mapping, {field}, sm, device), "smoothing");
@@ -252,11 +253,14 @@ int main(int argc, char** argv) {
     target.neutral = t.rig.neutral;
     target.landmarks = t.rig.landmarks;
     const int64_t n = target.neutral.num_vertices();
-    transfer::TransferOptions opt;  // all 57 shapes, smoothing on, quality report on (what a user gets)
+    // All 57 shapes, quality report on (what a user gets), and smoothing on although it is off by
+    // default: the speed target counts it.
+    transfer::TransferOptions opt;
+    opt.smooth = true;
     std::printf("## Headline: mapping + all %zu expressions + smoothing onto a %lld-vertex target\n\n",
                 src.num_shapes(), (long long)n);
     std::printf("| path | mapping s | transfer s | smoothing s | quality s | total s |\n|---|---|---|---|---|---|\n");
-    double gpu_total = 0, cpu_total = 0;
+    double gpu_total = 0, cpu_total = 0, gpu_unsmoothed = 0, cpu_unsmoothed = 0;
     std::vector<MatrixX3f> gpu_deltas;
     for (int pass = 0; pass < 2; ++pass) {
       const vk::Device* d = pass == 0 ? &dev : nullptr;
@@ -264,6 +268,8 @@ int main(int argc, char** argv) {
       const auto t0 = Clock::now();
       transfer::TransferResult r = check(transfer::transfer_rig(src, target, opt, d), "headline transfer");
       const double total = ms_since(t0) / 1000;
+      // The default path (no smoothing): the same run without the smoothing stage's time.
+      (pass == 0 ? gpu_unsmoothed : cpu_unsmoothed) = total - r.timings.smooth_ms / 1000;
       if (pass == 0) {
         gpu_total = total;
         gpu_deltas = r.rig.deltas;
@@ -284,7 +290,9 @@ int main(int argc, char** argv) {
                   r.timings.quality_ms / 1000, total);
       std::fflush(stdout);
     }
-    std::printf("\nCPU/GPU: %.2f. Peak RSS %.0f MiB.\n\n", cpu_total / gpu_total, bench::peak_rss_mib());
+    std::printf("\nCPU/GPU: %.2f. Peak RSS %.0f MiB. Without the smoothing (the default of `facexfer transfer`): "
+                "GPU path %.2f s, CPU reference %.2f s.\n\n",
+                cpu_total / gpu_total, bench::peak_rss_mib(), gpu_unsmoothed, cpu_unsmoothed);
     bool measured = false;
     if (peer) {
       // Same target and truth as the evaluate protocol writes them, then the peer's one command.
@@ -321,12 +329,14 @@ int main(int argc, char** argv) {
         if (!j.is_discarded() && j.contains("timings")) {
           const auto& tm = j["timings"];
           std::printf("Blender Surface Deform on the same target (measured in this run, %s): bind %.2f s + %zu shapes "
-                      "%.2f s = **%.2f s**; facexfer GPU path %.2f s: Surface Deform / facexfer = %.2f.\n"
+                      "%.2f s = **%.2f s**; facexfer GPU path %.2f s: Surface Deform / facexfer = %.2f (without "
+                      "the smoothing: %.2f s, ratio %.2f; CPU reference without it: %.2f s, ratio %.2f).\n"
                       "(Surface Deform's time excludes its OBJ import and triangulation; facexfer's includes "
                       "everything after loading.)\n\n",
                       j.value("method_version", "Blender").c_str(), tm.value("bind_s", 0.0), j["shapes"].size(),
                       tm.value("shapes_s", 0.0), tm.value("total_s", 0.0), gpu_total,
-                      tm.value("total_s", 0.0) / gpu_total);
+                      tm.value("total_s", 0.0) / gpu_total, gpu_unsmoothed, tm.value("total_s", 0.0) / gpu_unsmoothed,
+                      cpu_unsmoothed, tm.value("total_s", 0.0) / cpu_unsmoothed);
           measured = true;
         }
       }

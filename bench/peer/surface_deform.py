@@ -211,13 +211,33 @@ def keep_vertices(obj, keep, ref):
     return len(me.polygons)
 
 
-def load_landmarks(path, ref):
-    """Landmark positions (#L x 3) from one of the JSON forms --source-landmarks accepts."""
+def load_landmarks(path, ref, obj=None):
+    """Landmark positions (#L x 3) from one of the JSON forms --source-landmarks accepts.
+
+    facexfer's own sidecar ("format": "facexfer-landmarks": entries {"vertex": i} or
+    {"triangle": t, "bary": [a, b, c]}) needs the imported object `obj`: triangle t is its
+    polygon t, which holds for a triangle mesh (facexfer numbers the triangles of a fan-split
+    n-gon, Blender the polygons, so an n-gon mesh needs "positions" instead).
+    """
     try:
         with open(path) as f:
             d = json.load(f)
     except (OSError, ValueError) as e:
         raise PeerError(f"cannot read landmarks '{path}': {e}")
+    if isinstance(d, dict) and d.get("format") == "facexfer-landmarks":
+        out = []
+        polys = obj.data.polygons if obj is not None else None
+        for k, e in enumerate(d.get("landmarks", [])):
+            if "vertex" in e:
+                out.append(ref[int(e["vertex"])])
+                continue
+            t = int(e.get("triangle", -1))
+            if polys is None or t < 0 or t >= len(polys) or len(polys[t].vertices) != 3:
+                raise PeerError(f"'{path}': landmark {k} is on triangle {t}, which is not a triangle of the "
+                                "imported mesh (give the landmarks as positions)")
+            b = np.asarray(e["bary"], dtype=np.float64)
+            out.append(sum(b[i] * ref[polys[t].vertices[i]] for i in range(3)))
+        return np.asarray(out)
     if isinstance(d, dict) and "positions" in d:
         pos = np.asarray(d["positions"], dtype=np.float64)
         if pos.ndim != 2 or pos.shape[1] != 3:
@@ -382,7 +402,7 @@ def main():
     if args.source_landmarks:
         import mathutils
         ls = load_landmarks(args.source_landmarks, src_ref)
-        lt = load_landmarks(args.target_landmarks, tgt_ref)
+        lt = load_landmarks(args.target_landmarks, tgt_ref, tgt)
         sc, R, tr = similarity(ls, lt, with_scale=(args.align != "rigid"))
         if args.align == "similarity-unscaled":
             args.strength /= sc

@@ -597,15 +597,6 @@ Result<GroundTruthResult> run_groundtruth(EvalInputs& in) {
       if (ec) return error("cannot create " + dir.string() + ": " + ec.message());
       FX_RETURN_IF_ERROR(io::write_obj(T, dir / "target.obj"));
       FX_RETURN_IF_ERROR(io::write_landmarks_json(t.rig.landmarks, dir / "target.landmarks.json"));
-      {
-        // The same landmarks as positions, the form bench/peer/surface_deform.py reads for a
-        // target whose landmarks are surface points.
-        json pos = json::array();
-        const MatrixX3f lp = landmark_positions(T, t.rig.landmarks);
-        for (Eigen::Index i = 0; i < lp.rows(); ++i) pos.push_back({lp(i, 0), lp(i, 1), lp(i, 2)});
-        FX_RETURN_IF_ERROR(
-            io::write_file_atomically(dir / "target.landmark_positions.json", json{{"positions", pos}}.dump()));
-      }
       FX_RETURN_IF_ERROR(write_raw(dir / "truth", "ground-truth", T, names, truth, json()));
       json tim = {{"mapping_s", map_s}, {"shapes_s", seconds_since(ta)}, {"total_s", ours_s}};
       FX_RETURN_IF_ERROR(write_raw(dir / "facexfer", "facexfer", T, names, ours.rig.deltas, tim));
@@ -642,7 +633,7 @@ Result<GroundTruthResult> run_groundtruth(EvalInputs& in) {
                     " --source-shapes " + o.ict_folder.string() + " --target " + ex + "/" + t.name +
                     "/target.obj --truth " + ex + "/" + t.name + "/truth --source-landmarks " +
                     (o.ict_folder / "vertex_indices.json").string() + " --target-landmarks " + ex + "/" + t.name +
-                    "/target.landmark_positions.json --align similarity-unscaled --source-vertices 0-14061`, and rerun " +
+                    "/target.landmarks.json --align similarity-unscaled --source-vertices 0-14061`, and rerun " +
                     "with `--peer " + ex + "`";
     }
     r.targets.push_back(std::move(g));
