@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <sstream>
 
 #include "host/cli/cli.h"
@@ -186,7 +187,10 @@ int run_landmarks(const Args& args) {
   // view rendered again, so a point over an opening falls on background and moves to the
   // nearest skin pixel (the lid or lip margin).
   int32_t num_components = 0;
-  const std::vector<int32_t> component = connected_components(mesh, &num_components);
+  // Welded (mesh.h): a head exported in pieces along its UV seams (the Jeeliz boy: 655 pieces, 16
+  // once welded) is one skin, not hundreds of pieces each under the 10 % bar, which left holes
+  // in the skin render through which the lower lids were lifted onto the back of the head.
+  const std::vector<int32_t> component = welded_components(mesh, 1e-6, &num_components);
   std::vector<int64_t> pixels_of(num_components, 0);
   int64_t face_pixels = 0;
   for (int y = std::max(0, static_cast<int>(face.box.y0)); y < std::min(images->height, static_cast<int>(face.box.y1)); ++y)
@@ -203,8 +207,9 @@ int run_landmarks(const Args& args) {
   }
   std::optional<render::RenderImages> skin_images;
   std::vector<int32_t> skin_to_mesh;  // triangle of the skin-only mesh -> triangle of `mesh`
+  Mesh skin_mesh_for_facing;
   if (skin_components < num_components) {
-    Mesh skin_mesh;
+    Mesh& skin_mesh = skin_mesh_for_facing;
     skin_mesh.V = mesh.V;
     for (Eigen::Index t = 0; t < mesh.F.rows(); ++t)
       if (skin[component[mesh.F(t, 0)]]) skin_to_mesh.push_back(static_cast<int32_t>(t));
@@ -221,7 +226,36 @@ int run_landmarks(const Args& args) {
               << " connected components (the skin; " << num_components - skin_components
               << " inner or small parts left out)\n";
   }
-  const render::RenderImages& lift_images = skin_images ? *skin_images : *images;
+  render::RenderImages lift_images = skin_images ? std::move(*skin_images) : *images;
+  {
+    // A landmark belongs on the outside of the face. Where the view looks through an opening
+    // into the inside of the head (the Jeeliz boy's lower lids, over separate eye pieces, were
+    // lifted onto the back of the skull), the pixel shows a triangle facing away from the
+    // camera: such pixels count as background, so the point moves to the nearest outside pixel.
+    // Left alone when most of the face box faces away (a mesh wound the other way round).
+    const Mesh& drawn = skin_images ? skin_mesh_for_facing : mesh;
+    const Eigen::Matrix3f R = cam->camera_from_world.linear();
+    int64_t covered = 0, away = 0;
+    std::vector<char> faces_away(static_cast<size_t>(drawn.F.rows()));
+    for (Eigen::Index t = 0; t < drawn.F.rows(); ++t) {
+      const Eigen::Vector3f a = drawn.V.row(drawn.F(t, 0)), b = drawn.V.row(drawn.F(t, 1)), c = drawn.V.row(drawn.F(t, 2));
+      faces_away[static_cast<size_t>(t)] = (R * (b - a).cross(c - a)).z() < 0;
+    }
+    for (int y = std::max(0, static_cast<int>(face.box.y0)); y < std::min(lift_images.height, static_cast<int>(face.box.y1)); ++y)
+      for (int x = std::max(0, static_cast<int>(face.box.x0)); x < std::min(lift_images.width, static_cast<int>(face.box.x1)); ++x)
+        if (const int32_t t = lift_images.triangle_at(x, y); t >= 0) {
+          ++covered;
+          away += faces_away[static_cast<size_t>(t)];
+        }
+    if (away > 0 && 2 * away < covered) {
+      for (size_t i = 0; i < lift_images.triangle.size(); ++i) {
+        const int32_t t = lift_images.triangle[i];
+        if (t < 0 || !faces_away[static_cast<size_t>(t)]) continue;
+        lift_images.triangle[i] = -1;
+        lift_images.depth[i] = std::numeric_limits<float>::infinity();
+      }
+    }
+  }
 
   // Lift each 2D point onto the surface.
   const std::vector<Eigen::Vector2f> points(face.landmarks.begin(), face.landmarks.end());

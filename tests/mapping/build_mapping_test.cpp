@@ -349,11 +349,6 @@ TEST(BuildMapping, OpeningsKeepTheirSide) {
       // lid's side. Bounded here so that it cannot grow unnoticed; ICT and the shared meshes
       // must have none.
       EXPECT_LE(wrong[0], tested[0] / 10) << t.name;
-    } else if (t.name == "jeeliz-boy") {
-      // Known defect, open in the mapping issue (measured 58 of 103 lower-lid points of the
-      // stylised boy, with automatic landmarks on its large eyes, on the upper lid's side; lips
-      // all right). Bounded at the measured count so that it cannot grow unnoticed.
-      EXPECT_LE(wrong[0], 58) << t.name;
     } else {
       EXPECT_EQ(wrong[0], 0) << t.name;
     }
