@@ -188,8 +188,7 @@ int run_landmarks(const Args& args) {
   // nearest skin pixel (the lid or lip margin).
   int32_t num_components = 0;
   // Welded (mesh.h): a head exported in pieces along its UV seams (the Jeeliz boy: 655 pieces, 16
-  // once welded) is one skin, not hundreds of pieces each under the 10 % bar, which left holes
-  // in the skin render through which the lower lids were lifted onto the back of the head.
+  // once welded) is one skin, not hundreds of pieces each measured against the 10 % bar.
   const std::vector<int32_t> component = welded_components(mesh, 1e-6, &num_components);
   std::vector<int64_t> pixels_of(num_components, 0);
   int64_t face_pixels = 0;
