@@ -193,18 +193,18 @@ void project(const ProjectProblem& pr, ProjectResult& out) {
     for (int32_t e = begin; e < end && !found; e += kProjectChunk) {
       if (skip_chunk(box_d2(e), threshold, pr.tie_tolerance)) continue;
       for (int32_t k = e; k < std::min(end, e + kProjectChunk); ++k) {
-      const int32_t t = pr.candidates.items[k];
-      if (!candidate(t, filter)) continue;
-      if (dist2(t, &foot, &bary) <= threshold) {
-        out.triangle[i] = t;
-        out.bary.row(i) = bary.transpose();
-        const Eigen::Vector3f nt = pr.source_normals.row(t);
-        const Eigen::Vector3f d = q - foot;
-        out.offset[i] = dot3(d, nt) / std::sqrt(dot3(nt, nt));
-        out.distance[i] = std::sqrt(dot3(d, d));
-        found = true;
-        break;
-      }
+        const int32_t t = pr.candidates.items[k];
+        if (!candidate(t, filter)) continue;
+        if (dist2(t, &foot, &bary) <= threshold) {
+          out.triangle[i] = t;
+          out.bary.row(i) = bary.transpose();
+          const Eigen::Vector3f nt = pr.source_normals.row(t);
+          const Eigen::Vector3f d = q - foot;
+          out.offset[i] = dot3(d, nt) / std::sqrt(dot3(nt, nt));
+          out.distance[i] = std::sqrt(dot3(d, d));
+          found = true;
+          break;
+        }
       }
     }
   }

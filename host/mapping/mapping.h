@@ -28,7 +28,9 @@ struct Mapping {
   std::vector<float> offset;             // signed offset along the source triangle normal (source units)
 
   // Per region r: the linear map A_r taking a displacement in source mesh coordinates to target
-  // mesh coordinates (the super-triangle's deformation term, canonical frames included).
+  // mesh coordinates. By default the same for every region, the faces' displacement frame
+  // (rotation and scale, build_mapping.h DisplacementMap::kSimilarity); with kAffine the
+  // super-triangle's deformation term, canonical frames included.
   std::vector<Eigen::Matrix3f> region_maps;
 
   // Target vertices that are landmarks, and which of the 68 each is (they take their landmark's
