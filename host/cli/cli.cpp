@@ -106,8 +106,14 @@ Result<std::unique_ptr<vk::Context>> open_device(const Args& args) {
   return std::make_unique<vk::Context>(std::move(ctx));
 }
 
-Result<DisplacementChoice> parse_displacement(const Args& args) {
-  DisplacementChoice c;
+Result<MappingChoice> parse_mapping_choice(const Args& args) {
+  MappingChoice c;
+  const std::string carry = args.get_or("carry", "thin-plate");
+  if (carry == "super-triangles") {
+    c.super_triangle_carry = true;
+  } else if (carry != "thin-plate") {
+    return error("--carry: '" + carry + "' is not thin-plate or super-triangles");
+  }
   const std::string map = args.get_or("displacement-map", "similarity");
   if (map == "affine") {
     c.affine = true;

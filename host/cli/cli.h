@@ -74,14 +74,19 @@ Result<std::unique_ptr<vk::Context>> open_device(const Args& args);
 // `what` is the option's name for the message.
 Result<Eigen::Vector3f> parse_vec3(const std::string& text, const std::string& what);
 
-// --displacement-map similarity|affine and --displacement-scale auto|size|FACTOR into the
-// mapping options (host/mapping/build_mapping.h); the message names the bad option.
-struct DisplacementChoice {
+// --carry thin-plate|super-triangles, --displacement-map similarity|affine and
+// --displacement-scale auto|size|FACTOR (host/mapping/build_mapping.h); the message names the
+// bad option.
+struct MappingChoice {
+  bool super_triangle_carry = false;
   bool affine = false;
   double scale = 0;  // mapping::kScaleAuto (0), kScaleBySize (-1) or a factor > 0
 };
-Result<DisplacementChoice> parse_displacement(const Args& args);
-inline const char* kDisplacementHelp =
+Result<MappingChoice> parse_mapping_choice(const Args& args);
+inline const char* kMappingChoiceHelp =
+    "  --carry C                  how target points reach the source before the closest point:\n"
+    "                             thin-plate (default: the landmarks' thin-plate spline) or\n"
+    "                             super-triangles (the paper's per-triangle affine maps)\n"
     "  --displacement-map M       how a source displacement becomes the target's: similarity (default:\n"
     "                             one rotation for the face, from brows, nose and eyes) or affine (the\n"
     "                             paper's per-super-triangle maps)\n"

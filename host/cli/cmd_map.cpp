@@ -91,10 +91,11 @@ int run_map(const Args& args) {
   auto cos = args.get_double("normal-cos", options.normal_cos);
   if (!cos.ok()) return usage_error(self, cos.status().message());
   options.normal_cos = *cos;
-  auto disp = parse_displacement(args);
+  auto disp = parse_mapping_choice(args);
   if (!disp.ok()) return usage_error(self, disp.status().message());
   options.displacement_map = disp->affine ? mapping::DisplacementMap::kAffine : mapping::DisplacementMap::kSimilarity;
   options.displacement_scale = disp->scale;
+  options.carry = disp->super_triangle_carry ? mapping::Carry::kSuperTriangles : mapping::Carry::kThinPlate;
 
   std::cerr << "[map] reading " << args.positional()[0] << " and " << args.positional()[1] << "\n";
   auto source = load_input("source", args.positional()[0], args.get_or("source-landmarks", ""));
@@ -132,8 +133,9 @@ const Register reg({"map", "map every target vertex onto the source surface (the
                                 "triangle, barycentric coordinates and normal offset (DESIGN §3). Both faces are\n"
                                 "aligned on their 68 landmarks, cut into 97 super-triangles, each vertex is\n"
                                 "classified into one (KNN over mesh neighbours for the rest), carried into the\n"
-                                "source by its super-triangle's affine map and projected onto the nearest source\n"
-                                "triangle of that region that faces its way. SOURCE and TARGET are OBJ files or rig\n"
+                                "source by the landmarks' thin-plate spline (or --carry super-triangles: its\n"
+                                "super-triangle's affine map) and projected onto the nearest source triangle of\n"
+                                "that region that faces its way. SOURCE and TARGET are OBJ files or rig\n"
                                 "folders (ICT FaceKit, Jeeliz: only the neutral is read).\n\n"
                                 "Writes MAPPING (binary, see host/mapping/mapping_io.h), which `facexfer transfer`\n"
                                 "reuses, and prints a report: coverage, points per region, points labelled by KNN,\n"
@@ -146,13 +148,13 @@ const Register reg({"map", "map every target vertex onto the source surface (the
                                 "  --knn K                    KNN relabel: labelled neighbours needed (default 2)\n"
                                 "  --normal-cos C             normal agreement of the projection, cos of the largest\n"
                                 "                             angle (default 0.3)\n") +
-                        kDisplacementHelp +
+                        kMappingChoiceHelp +
                         std::string(
                                 "  --compare                  also run the CPU reference: times side by side and parity\n"
                                 "  --brief                    leave the per-region counts out of the report\n") +
                         kDeviceHelp,
                     {"cpu", "compare", "brief"},
-                    {"output", "device", "knn", "normal-cos", "source-landmarks", "target-landmarks", "displacement-map",
+                    {"output", "device", "knn", "normal-cos", "source-landmarks", "target-landmarks", "carry", "displacement-map",
                      "displacement-scale"},
                     run_map});
 

@@ -88,11 +88,12 @@ int run_transfer(const Args& args) {
   transfer::TransferOptions options;
   if (args.flag("smooth") && args.flag("no-smooth")) return usage_error(self, "--smooth and --no-smooth together");
   options.smooth = args.flag("smooth");
-  auto disp = parse_displacement(args);
+  auto disp = parse_mapping_choice(args);
   if (!disp.ok()) return usage_error(self, disp.status().message());
   options.mapping.displacement_map =
       disp->affine ? mapping::DisplacementMap::kAffine : mapping::DisplacementMap::kSimilarity;
   options.mapping.displacement_scale = disp->scale;
+  options.mapping.carry = disp->super_triangle_carry ? mapping::Carry::kSuperTriangles : mapping::Carry::kThinPlate;
   auto levels = args.get_int("smooth-levels", options.smoothing.levels);
   auto iterations = args.get_int("smooth-iterations", options.smoothing.iterations);
   auto sigma = args.get_double("smooth-sigma", options.smoothing.sigma);
@@ -216,8 +217,8 @@ const Register reg(
                  "  --smooth                   smooth the transferred displacements (off by default: with one\n"
                  "                             rotation and scale for the whole face the field has no seams to\n"
                  "                             hide, and on the ground truth the smoothing only added error)\n"
-                 "  --no-smooth                no smoothing (the default)\n") + kDisplacementHelp + std::string(
-                 "                             (both ignored with --mapping: the mapping file holds its maps)\n"
+                 "  --no-smooth                no smoothing (the default)\n") + kMappingChoiceHelp + std::string(
+                 "                             (these three are ignored with --mapping: the file holds its maps)\n"
                  "  --smooth-levels L          neighbour rings (default 2)\n"
                  "  --smooth-sigma S           Gaussian width over rings (default 1)\n"
                  "  --smooth-lambda X          strength, relative to each shape's largest displacement (default 0.002)\n"
@@ -234,7 +235,7 @@ const Register reg(
      {"cpu", "smooth", "no-smooth"},
      {"source", "target", "output", "mapping", "shapes", "source-landmarks", "target-landmarks", "report",
       "smooth-levels", "smooth-sigma", "smooth-lambda", "smooth-iterations", "frames", "fps", "sequence-obj", "device",
-      "displacement-map", "displacement-scale"},
+      "carry", "displacement-map", "displacement-scale"},
      run_transfer});
 
 }  // namespace

@@ -101,6 +101,56 @@ double distance_to_triangle_2d(const Eigen::Vector2d& p, const Eigen::Vector2d& 
   return std::min({seg(a, b), seg(b, c), seg(c, a)});
 }
 
+// The 3D thin-plate (biharmonic, phi(r) = r) interpolant taking points a_i onto b_i exactly
+// (coincident a_i: the first one's b_i):
+// f(p) = c + M p + sum_i w_i |p - a_i|, with sum w_i = 0 and sum w_i a_i^T = 0.
+struct ThinPlate {
+  MatrixX3f centres;
+  Eigen::MatrixX3d weights;  // #centres x 3
+  Eigen::RowVector3d c;
+  Eigen::Matrix3d M;         // row k: d f / d p_k
+  Eigen::Vector3f apply(const Eigen::Vector3f& p) const {
+    Eigen::RowVector3d q = c + p.cast<double>().transpose() * M;
+    for (Eigen::Index i = 0; i < centres.rows(); ++i)
+      q += double((p.transpose() - centres.row(i)).norm()) * weights.row(i);
+    return q.transpose().cast<float>();
+  }
+};
+
+Result<ThinPlate> fit_thin_plate(const MatrixX3f& a_in, const MatrixX3f& b_in) {
+  // Coincident points (a closed mouth's upper and lower inner lip landmarks can be one surface
+  // point) would make the system singular: the first of them is kept.
+  const double spread = (a_in.colwise().maxCoeff() - a_in.colwise().minCoeff()).cast<double>().norm();
+  std::vector<Eigen::Index> keep;
+  for (Eigen::Index i = 0; i < a_in.rows(); ++i) {
+    bool dup = false;
+    for (Eigen::Index j : keep) dup = dup || (a_in.row(i) - a_in.row(j)).cast<double>().norm() <= 1e-6 * spread;
+    if (!dup) keep.push_back(i);
+  }
+  const auto n = static_cast<Eigen::Index>(keep.size());
+  MatrixX3f a(n, 3), b(n, 3);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    a.row(i) = a_in.row(keep[size_t(i)]);
+    b.row(i) = b_in.row(keep[size_t(i)]);
+  }
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n + 4, n + 4), rhs = Eigen::MatrixXd::Zero(n + 4, 3);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < n; ++j) K(i, j) = (a.row(i) - a.row(j)).cast<double>().norm();
+    K(i, n) = K(n, i) = 1;
+    for (int k = 0; k < 3; ++k) K(i, n + 1 + k) = K(n + 1 + k, i) = a(i, k);
+    rhs.row(i) = b.row(i).cast<double>();
+  }
+  const Eigen::FullPivLU<Eigen::MatrixXd> lu(K);
+  if (!lu.isInvertible()) return error("the landmarks are degenerate (coplanar or repeated): no thin-plate warp");
+  const Eigen::MatrixXd W = lu.solve(rhs);
+  ThinPlate t;
+  t.centres = a;
+  t.weights = W.topRows(n);
+  t.c = W.row(n);
+  t.M = W.bottomRows(3);
+  return t;
+}
+
 int64_t count_labelled(const std::vector<int32_t>& l) {
   return std::count_if(l.begin(), l.end(), [](int32_t x) { return x >= 0; });
 }
@@ -363,6 +413,24 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   const double diag = (sb.max - sb.min).cast<double>().norm();
   pr.tie_tolerance = static_cast<float>(std::pow(options.tie_relative * diag, 2));
   timer.lap("projection set-up");
+  if (options.carry == Carry::kThinPlate) {
+    // The points go into the source by the landmarks' thin-plate spline instead of the
+    // super-triangles' affine maps (MappingOptions::carry); the maps become the identity, and
+    // the normals turn with the canonical frames' similarity (map kNumSuperTriangles).
+    FX_ASSIGN_OR_RETURN(const ThinPlate warp, fit_thin_plate(tgt_lm, src_lm));
+    const float* nm = pr.maps.data() + static_cast<size_t>(kNumSuperTriangles) * ref::kProjectMapStride + 12;
+    for (Eigen::Index v = 0; v < pr.points.rows(); ++v) {
+      pr.points.row(v) = warp.apply(pr.points.row(v).transpose()).transpose();
+      const Eigen::Vector3f n = pr.normals.row(v).transpose();
+      for (int k = 0; k < 3; ++k) pr.normals(v, k) = nm[3 * k] * n(0) + nm[3 * k + 1] * n(1) + nm[3 * k + 2] * n(2);
+    }
+    for (int r = 0; r <= kNumSuperTriangles; ++r) {
+      float* dst = pr.maps.data() + static_cast<size_t>(r) * ref::kProjectMapStride;
+      std::fill(dst, dst + 21, 0.0f);
+      dst[0] = dst[5] = dst[10] = 1;    // point map, rows of 4
+      dst[12] = dst[16] = dst[20] = 1;  // normal map, rows of 3
+    }
+  }
   ref::ProjectResult res;
   if (device) {
     FX_RETURN_IF_ERROR(kernels::project(*device, pr, res));

@@ -52,7 +52,20 @@ struct DisplacementFrame {
 Result<DisplacementFrame> displacement_frame(const MatrixX3f& source_landmarks, const MatrixX3f& target_landmarks,
                                              double scale_option);
 
+// How a target point is carried into the source before its closest source point is taken.
+enum class Carry {
+  // The 3D thin-plate spline through the 68 landmark pairs: smooth across the super-triangles'
+  // edges and exact at the landmarks. The default: on the ground-truth fixture it cut e_disp
+  // from 15.4 / 20.9 / 15.2 / 18.0 % to 11.2 / 19.2 / 11.1 / 14.0 % (the four persons), and left
+  // the double transfer onto the shared meshes within 0.6 points.
+  kThinPlate,
+  // The paper's: the point's super-triangle's affine map (outside them, blended into the
+  // canonical frames' similarity, see blend_distance).
+  kSuperTriangles,
+};
+
 struct MappingOptions {
+  Carry carry = Carry::kThinPlate;
   DisplacementMap displacement_map = DisplacementMap::kSimilarity;
   double displacement_scale = kScaleAuto;  // > 0: a fixed factor; kScaleAuto; kScaleBySize
 

@@ -162,6 +162,27 @@ TEST(BuildMapping, OnlyVertexLandmarksArePinned) {
   EXPECT_TRUE(m->landmark_target_vertex.empty());
 }
 
+// The default carry (the landmarks' thin-plate spline) against the paper's super-triangle maps on
+// the same ground truth: it must find the points nearer their true places (measured: mean 3.86
+// against 7.12 mm over all vertices of the remeshed person).
+TEST(BuildMapping, ThinPlateCarryBeatsSuperTriangles) {
+  const LandmarkedMesh& ict = ict_neutral();
+  const Person& person = remeshed_person();
+  const mapping::Remeshed& re = person.remeshed;
+  const MatrixX3f truth = mapping::surface_points(ict.mesh, re.true_triangle, re.true_bary);
+  double mean[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    mapping::MappingOptions o;
+    o.carry = k == 0 ? mapping::Carry::kThinPlate : mapping::Carry::kSuperTriangles;
+    auto m = mapping::build_mapping(ict.mesh, ict.landmarks, re.mesh, person.landmarks, o, nullptr, nullptr);
+    ASSERT_TRUE(m.ok()) << m.status().message();
+    const MatrixX3f p = mapping::mapped_positions(*m, ict.mesh);
+    mean[k] = 10 * (p - truth).rowwise().norm().mean();
+  }
+  std::printf("mean distance to the true place: thin-plate %.2f mm, super-triangles %.2f mm\n", mean[0], mean[1]);
+  EXPECT_LT(mean[0], mean[1]);
+}
+
 // The ground truth across topology: a new ICT person (identity modes 000-004 at +-2), its skin
 // (face, head and neck: vertices 0-11247) resampled by rays to another topology and resolution,
 // each new vertex with its true place on the ICT topology. Mapping the generic ICT head onto it
