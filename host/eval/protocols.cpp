@@ -787,7 +787,8 @@ Result<OpeningsResult> run_openings(EvalInputs& in) {
     qi.source_landmarks = &src->landmarks;
     qi.target = &t->rig.neutral;
     qi.target_landmarks = &t->rig.landmarks;
-    qi.scale = transfer::face_scale(src->neutral, src->landmarks, t->rig.neutral, t->rig.landmarks);
+    FX_ASSIGN_OR_RETURN(const Mapping* fm, in.forward_mapping(*t));
+    qi.scale = transfer::displacement_scale(*fm);
     for (size_t k = 0; k < probes.size(); ++k) {
       const transfer::ShapeQuality q = transfer::compute_quality(qi, probes[k].e.name, fields[k], out[k]);
       if (q.gaps.size() != std::size(transfer::kGapPairs)) return error("openings: no gaps measured on " + t->name);
@@ -935,7 +936,8 @@ std::string to_markdown(const OpeningsResult& r) {
   std::string s = "## Openings: lid and lip gaps\n\n";
   s += "Gap between the upper and lower landmark after the expression, on the transferred target (target units "
        "and mm; non-cm meshes brought to mm through the eye-corner distance of ICT FaceKit) vs the source's gap "
-       "scaled by the face-size ratio. Target: lids within 0.5 mm of the source's. Device: " + r.device + ".\n\n";
+       "scaled as the mapping scales displacements (1 for faces in the same units). Target: lids within 0.5 mm "
+       "of the source's. Device: " + r.device + ".\n\n";
   s += "| target | expression | pair | source mm | target neutral mm | target (units) | target mm | expected mm | "
        "within 0.5 mm | crossed |\n|---|---|---|---|---|---|---|---|---|---|\n";
   for (const OpeningRow& w : r.rows)

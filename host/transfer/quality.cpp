@@ -66,6 +66,14 @@ double face_scale(const Mesh& source, const Landmarks& sl, const Mesh& target, c
   return s > 0 ? t / s : 1.0;
 }
 
+double displacement_scale(const Mapping& mapping) {
+  std::vector<double> s;
+  for (const Eigen::Matrix3f& A : mapping.region_maps) s.push_back(std::cbrt(std::abs(double(A.determinant()))));
+  if (s.empty()) return 1.0;
+  std::nth_element(s.begin(), s.begin() + s.size() / 2, s.end());
+  return s[s.size() / 2];
+}
+
 ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, const MatrixX3f& sd,
                              const MatrixX3f& td) {
   ShapeQuality q;

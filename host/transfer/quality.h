@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "host/mapping/mapping.h"
 #include "host/mesh/mesh.h"
 
 namespace facexfer::transfer {
@@ -51,7 +52,7 @@ struct QualityInputs {
   const Landmarks* source_landmarks = nullptr;
   const Mesh* target = nullptr;           // target neutral
   const Landmarks* target_landmarks = nullptr;
-  double scale = 1.0;                     // target size / source size (see mapping_scale)
+  double scale = 1.0;                     // the mapping's displacement_scale (below)
 };
 
 // The report of one shape: `source_delta` #Vs x 3 and `target_delta` #Vt x 3.
@@ -71,6 +72,12 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
 // target over that on the source, when both have landmarks; else the bounding-box diagonal ratio.
 double face_scale(const Mesh& source, const Landmarks& source_landmarks, const Mesh& target,
                   const Landmarks& target_landmarks);
+
+// The factor a mapping scales displacement lengths by: the median over its regions of
+// cbrt(|det A_r|) (one value for all regions with the default similarity, host/mapping/
+// build_mapping.h). What the quality report expects a target's gaps and largest displacement to
+// be scaled by; 1 for a mapping without maps.
+double displacement_scale(const Mapping& mapping);
 
 // The report as JSON text (an object {"shapes": [...]}), and a fixed-width table for stderr.
 std::string quality_json(const std::vector<ShapeQuality>& report);

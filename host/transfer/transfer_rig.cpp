@@ -156,7 +156,7 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
     const auto t0 = Clock::now();
     const Landmarks& sl = mapping.source_landmarks.empty() ? source.landmarks : mapping.source_landmarks;
     QualityInputs in{&source.neutral, &sl, &r.rig.neutral, &r.rig.landmarks, 1.0};
-    in.scale = face_scale(source.neutral, sl, r.rig.neutral, r.rig.landmarks);
+    in.scale = displacement_scale(mapping);
     for (size_t i = 0; i < picked.size(); ++i) {
       r.quality.push_back(compute_quality(in, r.rig.names[i], source.deltas[picked[i]], r.rig.deltas[i]));
       if (progress) progress("quality", i + 1, picked.size());
