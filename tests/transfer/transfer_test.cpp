@@ -251,5 +251,15 @@ TEST_F(TransferKernelTest, SavedGlbReloadsWithTheSameMorphTargets) {
   EXPECT_EQ(back->landmarks.points[30].vertex, ict.landmarks.points[30].vertex);
 }
 
+// The scale the quality report expects: the median of cbrt|det A_r| over the regions.
+TEST(Quality, DisplacementScaleIsTheMapsMedianScale) {
+  Mapping m;
+  EXPECT_EQ(transfer::displacement_scale(m), 1.0);
+  m.region_maps.assign(5, Eigen::Matrix3f::Identity() * 2.0f);
+  m.region_maps[0] = Eigen::Matrix3f::Identity() * 9.0f;  // one outlier region does not move the median
+  m.region_maps[1] = -Eigen::Matrix3f::Identity() * 2.0f;  // a reflection counts by its size
+  EXPECT_NEAR(transfer::displacement_scale(m), 2.0, 1e-6);
+}
+
 }  // namespace
 }  // namespace facexfer
