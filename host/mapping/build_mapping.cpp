@@ -49,8 +49,9 @@ MatrixX2f xy(const MatrixX3f& p) { return p.leftCols<2>(); }
 constexpr double kWeldTolerance = 1e-6;
 
 // 0 for vertices in a connected component that holds a landmark, 1 for the others (inner parts:
-// separate eyeballs, teeth, tongue...). Components are counted with seams welded. A landmark on a triangle marks the triangle's corners.
-// A vertex on no triangle is a stray point, not an inner part: 0.
+// separate eyeballs, teeth, tongue...). Components are counted with seams welded. A landmark on a
+// triangle marks the triangle's corners. A vertex on no triangle is a stray point, not an inner
+// part: 0.
 std::vector<int32_t> vertex_classes(const Mesh& mesh, const Landmarks& landmarks) {
   int32_t count = 0;
   const std::vector<int32_t> comp = welded_components(mesh, kWeldTolerance, &count);
@@ -362,10 +363,20 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
         src_lm_c.row(a).transpose().cast<double>() - m * tgt_lm_c.row(a).transpose().cast<double>();
     const Eigen::Matrix4d full = from_src_c * region * to_tgt_c;
     store(r, full);
-    const Eigen::Matrix3f affine_map = full.topLeftCorner<3, 3>().inverse().cast<float>();
-    if (options.displacement_map == DisplacementMap::kAffine) mapping.region_maps[r] = affine_map;
+    if (options.displacement_map == DisplacementMap::kAffine)
+      mapping.region_maps[r] = full.topLeftCorner<3, 3>().inverse().cast<float>();
   }
   store(kNumSuperTriangles, from_src_c * to_tgt_c);
+  // With the thin-plate carry the points arrive already carried (below): one more map, the
+  // identity on points and the similarity's normal map on normals, serves every point.
+  const bool thin_plate = options.carry == Carry::kThinPlate;
+  const int carried_map = kNumSuperTriangles + 1;
+  if (thin_plate) {
+    pr.maps.resize(static_cast<size_t>(carried_map + 1) * ref::kProjectMapStride, 0.0f);
+    float* dst = pr.maps.data() + static_cast<size_t>(carried_map) * ref::kProjectMapStride;
+    dst[0] = dst[5] = dst[10] = 1;  // point map, rows of 4
+    std::copy_n(pr.maps.data() + static_cast<size_t>(kNumSuperTriangles) * ref::kProjectMapStride + 12, 9, dst + 12);
+  }
   timer.lap("region maps");
 
   // 6. Projection.
@@ -378,7 +389,11 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   pr.blend.resize(nt);
   for (int32_t v = 0; v < target.num_vertices(); ++v) {
     pr.near_map[v] = tgt_label[v];
-    if (tgt_classified[v] >= 0) {
+    if (thin_plate) {
+      pr.list[v] = tgt_classified[v] >= 0 ? 2 * tgt_label[v] + tgt_class[v] : 2 * kNumSuperTriangles + tgt_class[v];
+      pr.near_map[v] = pr.far_map[v] = carried_map;
+      pr.blend[v] = 1;
+    } else if (tgt_classified[v] >= 0) {
       pr.list[v] = 2 * tgt_label[v] + tgt_class[v];
       pr.blend[v] = 1;
     } else {
@@ -412,25 +427,14 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   const Bounds sb = bounds(source.V);
   const double diag = (sb.max - sb.min).cast<double>().norm();
   pr.tie_tolerance = static_cast<float>(std::pow(options.tie_relative * diag, 2));
-  timer.lap("projection set-up");
-  if (options.carry == Carry::kThinPlate) {
+  if (thin_plate) {
     // The points go into the source by the landmarks' thin-plate spline instead of the
-    // super-triangles' affine maps (MappingOptions::carry); the maps become the identity, and
-    // the normals turn with the canonical frames' similarity (map kNumSuperTriangles).
+    // super-triangles' affine maps (MappingOptions::carry).
     FX_ASSIGN_OR_RETURN(const ThinPlate warp, fit_thin_plate(tgt_lm, src_lm));
-    const float* nm = pr.maps.data() + static_cast<size_t>(kNumSuperTriangles) * ref::kProjectMapStride + 12;
-    for (Eigen::Index v = 0; v < pr.points.rows(); ++v) {
+    for (Eigen::Index v = 0; v < pr.points.rows(); ++v)
       pr.points.row(v) = warp.apply(pr.points.row(v).transpose()).transpose();
-      const Eigen::Vector3f n = pr.normals.row(v).transpose();
-      for (int k = 0; k < 3; ++k) pr.normals(v, k) = nm[3 * k] * n(0) + nm[3 * k + 1] * n(1) + nm[3 * k + 2] * n(2);
-    }
-    for (int r = 0; r <= kNumSuperTriangles; ++r) {
-      float* dst = pr.maps.data() + static_cast<size_t>(r) * ref::kProjectMapStride;
-      std::fill(dst, dst + 21, 0.0f);
-      dst[0] = dst[5] = dst[10] = 1;    // point map, rows of 4
-      dst[12] = dst[16] = dst[20] = 1;  // normal map, rows of 3
-    }
   }
+  timer.lap("projection set-up");
   ref::ProjectResult res;
   if (device) {
     FX_RETURN_IF_ERROR(kernels::project(*device, pr, res));
