@@ -9,6 +9,7 @@
 #include <limits>
 #include <sstream>
 
+#include "cpu_reference/project.h"
 #include "host/cli/cli.h"
 #include "host/core/context.h"
 #include "host/core/file_util.h"
@@ -235,11 +236,10 @@ int run_landmarks(const Args& args) {
     const Mesh& drawn = skin_images ? skin_mesh_for_facing : mesh;
     const Eigen::Matrix3f R = cam->camera_from_world.linear();
     int64_t covered = 0, away = 0;
+    const MatrixX3f normals = ref::triangle_cross_normals(drawn.V, drawn.F);
     std::vector<char> faces_away(static_cast<size_t>(drawn.F.rows()));
-    for (Eigen::Index t = 0; t < drawn.F.rows(); ++t) {
-      const Eigen::Vector3f a = drawn.V.row(drawn.F(t, 0)), b = drawn.V.row(drawn.F(t, 1)), c = drawn.V.row(drawn.F(t, 2));
-      faces_away[static_cast<size_t>(t)] = (R * (b - a).cross(c - a)).z() < 0;
-    }
+    for (Eigen::Index t = 0; t < drawn.F.rows(); ++t)
+      faces_away[static_cast<size_t>(t)] = (R * normals.row(t).transpose()).z() < 0;
     for (int y = std::max(0, static_cast<int>(face.box.y0)); y < std::min(lift_images.height, static_cast<int>(face.box.y1)); ++y)
       for (int x = std::max(0, static_cast<int>(face.box.x0)); x < std::min(lift_images.width, static_cast<int>(face.box.x1)); ++x)
         if (const int32_t t = lift_images.triangle_at(x, y); t >= 0) {
