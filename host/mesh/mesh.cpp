@@ -93,25 +93,34 @@ Status validate_rig(const Rig& rig, const std::string& what) {
 }
 
 namespace {
+
 int32_t find_root(std::vector<int32_t>& parent, int32_t x) {
   while (parent[x] != x) x = parent[x] = parent[parent[x]];
   return x;
 }
-}  // namespace
 
-std::vector<int32_t> connected_components(const Mesh& mesh, int32_t* count) {
-  const auto nv = static_cast<int32_t>(mesh.num_vertices());
-  std::vector<int32_t> parent(nv);
+// Union-find over vertices: join keeps the lowest vertex as the root.
+void join(std::vector<int32_t>& parent, int32_t x, int32_t y) {
+  const int32_t a = find_root(parent, x), b = find_root(parent, y);
+  if (a != b) parent[std::max(a, b)] = std::min(a, b);
+}
+
+// The forest of the vertices joined along every triangle's edges.
+std::vector<int32_t> triangle_forest(const Mesh& mesh) {
+  std::vector<int32_t> parent(static_cast<size_t>(mesh.num_vertices()));
   std::iota(parent.begin(), parent.end(), 0);
   for (Eigen::Index t = 0; t < mesh.F.rows(); ++t)
-    for (int c = 1; c < 3; ++c) {
-      int32_t a = find_root(parent, mesh.F(t, 0)), b = find_root(parent, mesh.F(t, c));
-      if (a != b) parent[std::max(a, b)] = std::min(a, b);  // root = lowest vertex
-    }
+    for (int c = 1; c < 3; ++c) join(parent, mesh.F(t, 0), mesh.F(t, c));
+  return parent;
+}
+
+// Component ids 0.. numbered by each component's lowest vertex, and their count.
+std::vector<int32_t> label_components(std::vector<int32_t>& parent, int32_t* count) {
+  const auto nv = static_cast<int32_t>(parent.size());
   std::vector<int32_t> label(nv, -1), id_of_root(nv, -1);
   int32_t n = 0;
   for (int32_t v = 0; v < nv; ++v) {
-    int32_t r = find_root(parent, v);
+    const int32_t r = find_root(parent, v);
     if (id_of_root[r] < 0) id_of_root[r] = n++;
     label[v] = id_of_root[r];
   }
@@ -119,16 +128,16 @@ std::vector<int32_t> connected_components(const Mesh& mesh, int32_t* count) {
   return label;
 }
 
+}  // namespace
+
+std::vector<int32_t> connected_components(const Mesh& mesh, int32_t* count) {
+  std::vector<int32_t> parent = triangle_forest(mesh);
+  return label_components(parent, count);
+}
+
 std::vector<int32_t> welded_components(const Mesh& mesh, double tolerance, int32_t* count) {
+  std::vector<int32_t> parent = triangle_forest(mesh);
   const auto nv = static_cast<int32_t>(mesh.num_vertices());
-  std::vector<int32_t> parent(nv);
-  std::iota(parent.begin(), parent.end(), 0);
-  auto join = [&](int32_t x, int32_t y) {
-    const int32_t a = find_root(parent, x), b = find_root(parent, y);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  };
-  for (Eigen::Index t = 0; t < mesh.F.rows(); ++t)
-    for (int c = 1; c < 3; ++c) join(mesh.F(t, 0), mesh.F(t, c));
   if (nv > 0) {
     const Bounds b = bounds(mesh.V);
     const double cell = std::max(tolerance * double((b.max - b.min).norm()), 1e-30);
@@ -140,17 +149,9 @@ std::vector<int32_t> welded_components(const Mesh& mesh, double tolerance, int32
     }
     std::sort(keys.begin(), keys.end());
     for (size_t i = 1; i < keys.size(); ++i)
-      if (keys[i].first == keys[i - 1].first) join(keys[i].second, keys[i - 1].second);
+      if (keys[i].first == keys[i - 1].first) join(parent, keys[i].second, keys[i - 1].second);
   }
-  std::vector<int32_t> label(nv, -1), id_of_root(nv, -1);
-  int32_t n = 0;
-  for (int32_t v = 0; v < nv; ++v) {
-    const int32_t r = find_root(parent, v);
-    if (id_of_root[r] < 0) id_of_root[r] = n++;
-    label[v] = id_of_root[r];
-  }
-  if (count) *count = n;
-  return label;
+  return label_components(parent, count);
 }
 
 Bounds bounds(const MatrixX3f& V) {
