@@ -321,17 +321,26 @@ Result<std::vector<MatrixX3f>> carry(const Mesh& source, const Landmarks& source
 }
 }  // namespace
 
+namespace {
+// The targets of the double-transfer and openings protocols: every shared mesh, and (unless
+// --quick) the remeshed persons.
+Result<std::vector<const EvalTarget*>> targets_of(EvalInputs& in) {
+  std::vector<const EvalTarget*> targets;
+  FX_ASSIGN_OR_RETURN(const std::vector<EvalTarget>* shared, in.shared_targets());
+  for (const EvalTarget& t : *shared) targets.push_back(&t);
+  if (!in.options().quick) {
+    FX_ASSIGN_OR_RETURN(const std::vector<EvalTarget>* persons, in.persons());
+    for (const EvalTarget& t : *persons) targets.push_back(&t);
+  }
+  return targets;
+}
+}  // namespace
+
 Result<DoubleTransferResult> run_double_transfer(EvalInputs& in) {
   const EvalOptions& o = in.options();
   const auto t0 = Clock::now();
   FX_ASSIGN_OR_RETURN(const Rig* src, in.source());
-  std::vector<const EvalTarget*> targets;
-  FX_ASSIGN_OR_RETURN(const std::vector<EvalTarget>* shared, in.shared_targets());
-  for (const EvalTarget& t : *shared) targets.push_back(&t);
-  if (!o.quick) {
-    FX_ASSIGN_OR_RETURN(const std::vector<EvalTarget>* persons, in.persons());
-    for (const EvalTarget& t : *persons) targets.push_back(&t);
-  }
+  FX_ASSIGN_OR_RETURN(const std::vector<const EvalTarget*> targets, targets_of(in));
   std::vector<Expression> exprs = paper_expressions();
   if (o.quick) exprs = {exprs[0], exprs[5]};  // surprise (brows, lids, jaw) and smile (mouth corners)
   std::vector<MatrixX3f> fields;
@@ -752,13 +761,7 @@ Result<OpeningsResult> run_openings(EvalInputs& in) {
   const EvalOptions& o = in.options();
   const auto t0 = Clock::now();
   FX_ASSIGN_OR_RETURN(const Rig* src, in.source());
-  std::vector<const EvalTarget*> targets;
-  FX_ASSIGN_OR_RETURN(const std::vector<EvalTarget>* shared, in.shared_targets());
-  for (const EvalTarget& t : *shared) targets.push_back(&t);
-  if (!o.quick) {
-    FX_ASSIGN_OR_RETURN(const std::vector<EvalTarget>* persons, in.persons());
-    for (const EvalTarget& t : *persons) targets.push_back(&t);
-  }
+  FX_ASSIGN_OR_RETURN(const std::vector<const EvalTarget*> targets, targets_of(in));
   // Which kGapPairs each expression closes: eyeBlink_L the character's left lids (iBUG 42-47),
   // eyeBlink_R the right ones (36-41), mouthClose the inner lips. ARKit's mouthClose is meant to be
   // used with jawOpen (it closes the lips of an open jaw): on its own the ICT shape pushes the lips
