@@ -326,6 +326,14 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
     pr.candidates.items.insert(pr.candidates.items.end(), use.begin(), use.end());
     pr.candidates.offsets.push_back(static_cast<int32_t>(pr.candidates.items.size()));
   }
+  // Wide list of a class, index 2R + 2 + class: every source triangle of that class, for the
+  // region fallback (MappingOptions::region_fallback).
+  const int wide_list = num_lists;
+  for (int c = 0; c < 2; ++c) {
+    const std::vector<int32_t>& use = !class_all[c].empty() ? class_all[c] : all;
+    pr.candidates.items.insert(pr.candidates.items.end(), use.begin(), use.end());
+    pr.candidates.offsets.push_back(static_cast<int32_t>(pr.candidates.items.size()));
+  }
   timer.lap("candidate lists");
 
   // 5. Maps: per region r, target mesh -> canonical target -> (super-triangle r's affine map) ->
@@ -435,13 +443,57 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
       pr.points.row(v) = warp.apply(pr.points.row(v).transpose()).transpose();
   }
   timer.lap("projection set-up");
+  auto run_project = [&](const ref::ProjectProblem& problem, ref::ProjectResult& result) -> Status {
+    if (device) return kernels::project(*device, problem, result);
+    ref::project(problem, result);
+    return ok_status();
+  };
   ref::ProjectResult res;
-  if (device) {
-    FX_RETURN_IF_ERROR(kernels::project(*device, pr, res));
-  } else {
-    ref::project(pr, res);
-  }
+  FX_RETURN_IF_ERROR(run_project(pr, res));
   timer.lap("project");
+  if (options.region_fallback) {
+    // The points inside a region's list again, against every source triangle of their class;
+    // where the region's nearest is a detour (farther than detour_factor times the nearest of
+    // all plus detour_add), the nearest of all wins. On the ground-truth fixture ~2 % of the
+    // points (the sides of the jaw, which the XY classification of two differently curved faces
+    // puts in different super-triangles) landed 20-58 mm from their true place on the corner of
+    // a region that does not reach it. Lips and lids keep their region: across a closed mouth
+    // or eye the other side is within millimetres, never a detour.
+    std::vector<int32_t> sub;
+    for (int32_t v = 0; v < target.num_vertices(); ++v)
+      if (pr.list[v] < 2 * kNumSuperTriangles) sub.push_back(v);
+    ref::ProjectProblem wide = pr;
+    const auto ns = static_cast<Eigen::Index>(sub.size());
+    wide.points.resize(ns, 3);
+    wide.normals.resize(ns, 3);
+    wide.list.resize(sub.size());
+    wide.near_map.resize(sub.size());
+    wide.far_map.resize(sub.size());
+    wide.blend.resize(sub.size());
+    for (Eigen::Index i = 0; i < ns; ++i) {
+      const int32_t v = sub[size_t(i)];
+      wide.points.row(i) = pr.points.row(v);
+      wide.normals.row(i) = pr.normals.row(v);
+      wide.list[i] = wide_list + tgt_class[v];
+      wide.near_map[i] = pr.near_map[v];
+      wide.far_map[i] = pr.far_map[v];
+      wide.blend[i] = pr.blend[v];
+    }
+    ref::ProjectResult wres;
+    FX_RETURN_IF_ERROR(run_project(wide, wres));
+    for (Eigen::Index i = 0; i < ns; ++i) {
+      const int32_t v = sub[size_t(i)];
+      if (wres.triangle[i] < 0) continue;
+      const float d = res.distance[v], dw = wres.distance[i];
+      if (res.triangle[v] >= 0 && d * d <= pr.detour_factor2 * (dw * dw) + pr.detour_add2) continue;
+      res.triangle[v] = wres.triangle[i];
+      res.bary.row(v) = wres.bary.row(i);
+      res.offset[v] = wres.offset[i];
+      res.distance[v] = dw;
+      ++report.target_by_fallback;
+    }
+    timer.lap("region fallback");
+  }
 
   // 7. The mapping.
   mapping.num_source_vertices = source.num_vertices();
@@ -524,6 +576,8 @@ std::string MappingReport::format(bool per_region) const {
   add("target labelled by KNN: %lld (%.1f %%, %d passes), by nearest labelled point: %lld (%.1f %%)\n",
       (long long)target_by_knn, pct(target_by_knn, target_vertices), target_knn_passes, (long long)target_by_nearest,
       pct(target_by_nearest, target_vertices));
+  add("target points whose region was a detour (nearest of their class taken): %lld (%.1f %%)\n",
+      (long long)target_by_fallback, pct(target_by_fallback, target_vertices));
   add("source: classified %lld (%.1f %%), by KNN %lld (%d passes), by nearest %lld\n", (long long)source_classified,
       pct(source_classified, source_vertices), (long long)source_by_knn, source_knn_passes,
       (long long)source_by_nearest);

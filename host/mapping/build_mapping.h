@@ -84,6 +84,15 @@ struct MappingOptions {
   // all plus detour_add (template units, cm), when the nearest of all wins (ref::ProjectProblem).
   double detour_factor = 2.0;
   double detour_add = 0.5;
+  // Region fallback: a point whose region's candidates are all a detour by the rule above
+  // (farther than detour_factor times the nearest source triangle of its class, plus
+  // detour_add) takes that nearest triangle instead. Faces curve differently, so the XY
+  // classification of the two meshes can put the same place in different super-triangles near
+  // the silhouette; without this such a point lands on the corner of a region that does not
+  // reach its place (on the ground-truth fixture: 2 % of the points, 20-58 mm off). It took
+  // the mean e_disp of `facexfer evaluate --protocol groundtruth` from 11.2 / 19.2 / 11.1 / 14.0 %
+  // to 10.4 / 16.7 / 10.2 / 11.4 % (the four remeshed persons), for one more projection pass.
+  bool region_fallback = true;
   // Depth gate of the classification: only points with canonical z >= (the lowest landmark z of
   // that mesh) - depth_margin are classified (template units, cm; the jaw's landmarks 0 and 16
   // are the deepest, in front of the ears). Deeper points, the back of the head, the neck behind
@@ -137,6 +146,7 @@ struct MappingReport {
   std::string device;  // the Vulkan device, or "CPU reference"
   int64_t source_vertices = 0, source_triangles = 0, target_vertices = 0;
   int64_t target_classified = 0, target_by_knn = 0, target_by_nearest = 0;
+  int64_t target_by_fallback = 0;  // region candidates a detour: the nearest of the class taken
   int64_t source_classified = 0, source_by_knn = 0, source_by_nearest = 0;
   int32_t target_knn_passes = 0, source_knn_passes = 0;
   int64_t target_inner = 0;  // target vertices in components without a landmark

@@ -183,6 +183,49 @@ TEST(BuildMapping, ThinPlateCarryBeatsSuperTriangles) {
   EXPECT_LT(mean[0], mean[1]);
 }
 
+// The region fallback (MappingOptions::region_fallback) on the same ground truth: points whose
+// region's source triangles do not reach their place (the sides of the jaw) take the nearest
+// triangle of their class instead of a region's corner. Without it some points land over 20 mm
+// from their true place; with it the far tail shrinks and the mean falls.
+// The person and sampling of `facexfer evaluate --protocol groundtruth` (person-5k-face): the
+// identity pattern 3, -3, 3, -3, -3 and the face alone (vertices 0-9408), whose narrower jaw
+// shows the detours.
+TEST(BuildMapping, RegionFallbackMendsDetours) {
+  const LandmarkedMesh& ict = ict_neutral();
+  auto far_person = mapping::make_ict_person(data_path("ict-facekit"), {3, -3, 3, -3, -3});
+  ASSERT_TRUE(far_person.ok()) << far_person.status().message();
+  std::vector<char> keep(static_cast<size_t>(far_person->neutral.num_faces()), 0);
+  for (Eigen::Index t = 0; t < far_person->neutral.num_faces(); ++t)
+    keep[t] = far_person->neutral.F.row(t).maxCoeff() < 9409;
+  auto remeshed = mapping::remesh_by_rays(far_person->neutral, keep, {});
+  ASSERT_TRUE(remeshed.ok()) << remeshed.status().message();
+  const mapping::Remeshed& re = *remeshed;
+  const Landmarks landmarks =
+      mapping::landmarks_at(re.mesh, landmark_positions(far_person->neutral, far_person->landmarks));
+  const MatrixX3f truth = mapping::surface_points(ict.mesh, re.true_triangle, re.true_bary);
+  double mean[2] = {0, 0};
+  int64_t far[2] = {0, 0}, taken[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    mapping::MappingOptions o;
+    o.region_fallback = k == 1;
+    MappingReport rep;
+    auto m = mapping::build_mapping(ict.mesh, ict.landmarks, re.mesh, landmarks, o, nullptr, &rep);
+    ASSERT_TRUE(m.ok()) << m.status().message();
+    const MatrixX3f p = mapping::mapped_positions(*m, ict.mesh);
+    const Eigen::VectorXf e = 10 * (p - truth).rowwise().norm();
+    mean[k] = e.mean();
+    far[k] = (e.array() > 20.0f).count();
+    taken[k] = rep.target_by_fallback;
+  }
+  std::printf("mean distance to the true place: %.2f mm without the fallback, %.2f mm with it; points > 20 mm "
+              "off: %lld, %lld; points that took the fallback: %lld\n",
+              mean[0], mean[1], (long long)far[0], (long long)far[1], (long long)taken[1]);
+  EXPECT_EQ(taken[0], 0);
+  EXPECT_GT(taken[1], 0);
+  EXPECT_LT(mean[1], mean[0]);
+  EXPECT_LT(far[1], far[0]);
+}
+
 // The ground truth across topology: a new ICT person (identity modes 000-004 at +-2), its skin
 // (face, head and neck: vertices 0-11247) resampled by rays to another topology and resolution,
 // each new vertex with its true place on the ICT topology. Mapping the generic ICT head onto it
