@@ -9,6 +9,8 @@
 #include <limits>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "cpu_reference/project.h"
 #include "host/cli/cli.h"
 #include "host/core/context.h"
@@ -36,6 +38,41 @@ struct Group {
   int first, last;  // inclusive
 };
 constexpr Group kGroups[] = {{"jaw", 0, 16}, {"brows", 17, 26}, {"nose", 27, 35}, {"eyes", 36, 47}, {"lips", 48, 67}};
+
+// A hand annotation (--points): {"size": N, "points": [[x, y] x 68]}, pixel coordinates of the
+// front render at --size N (x = column, y = row, as `facexfer render --views front --size N` and
+// --debug-png show it). Taken in place of dlib's detection, with the points' bounding box as the
+// face box. For faces dlib does not know (an animal, a stylised character).
+Result<sfm::DetectedFace> read_points(const std::filesystem::path& path, int64_t size) {
+  FX_ASSIGN_OR_RETURN(const std::string text, io::read_file(path));
+  nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  const std::string where = path.string() + ": ";
+  if (j.is_discarded() || !j.is_object()) return error(where + "not a JSON object");
+  if (!j.contains("size") || !j["size"].is_number_integer())
+    return error(where + "needs \"size\", the render size in pixels the points were placed on");
+  if (j["size"].get<int64_t>() != size)
+    return error(where + "the points were placed on a " + std::to_string(j["size"].get<int64_t>()) +
+                 " px render; give --size " + std::to_string(j["size"].get<int64_t>()));
+  if (!j.contains("points") || !j["points"].is_array() || j["points"].size() != kNumLandmarks)
+    return error(where + "needs \"points\": 68 [x, y] pairs (iBUG order)");
+  sfm::DetectedFace face;
+  face.box = {std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(),
+              -std::numeric_limits<float>::infinity(), -std::numeric_limits<float>::infinity()};
+  for (int i = 0; i < kNumLandmarks; ++i) {
+    const nlohmann::json& p = j["points"][size_t(i)];
+    if (!p.is_array() || p.size() != 2 || !p[0].is_number() || !p[1].is_number())
+      return error(where + "point " + std::to_string(i) + " is not an [x, y] pair of numbers");
+    const float x = p[0].get<float>(), y = p[1].get<float>();
+    if (!(x >= 0 && y >= 0 && x < float(size) && y < float(size)))
+      return error(where + "point " + std::to_string(i) + " lies outside the " + std::to_string(size) + " px render");
+    face.landmarks[size_t(i)] = {x, y};
+    face.box.x0 = std::min(face.box.x0, x);
+    face.box.y0 = std::min(face.box.y0, y);
+    face.box.x1 = std::max(face.box.x1, x + 1);
+    face.box.y1 = std::max(face.box.y1, y + 1);
+  }
+  return face;
+}
 
 // Prints the 3D error per group, split into its part in the image plane (what dlib decided) and
 // along the view axis (where the lifted pixel met the surface).
@@ -142,14 +179,26 @@ int run_landmarks(const Args& args) {
   if (!images.ok()) return fail(kName, images.status());
   const auto t_render = Clock::now();
 
-  // Find the face.
-  sfm::FaceDetectorOptions dopt;
-  auto detector = sfm::FaceDetector::create(args.get_or("model", sfm::kDefaultShapePredictorPath), dopt);
-  if (!detector.ok()) return fail(kName, detector.status());
+  // Find the face: dlib, or the points given by hand.
+  std::optional<sfm::DetectedFace> given;
+  if (auto pf = args.get("points")) {
+    auto g = read_points(*pf, *size);
+    if (!g.ok()) return fail(kName, g.status());
+    given = std::move(*g);
+  }
+  std::vector<sfm::DetectedFace> faces;
   const auto t_model = Clock::now();
-  sfm::ImageRGB8 rgb{images->width, images->height, render::rgb_bytes(*images)};
-  auto faces = detector->detect_all(rgb);
-  if (!faces.ok()) return fail(kName, faces.status());
+  if (given) {
+    faces.push_back(*given);
+  } else {
+    sfm::FaceDetectorOptions dopt;
+    auto detector = sfm::FaceDetector::create(args.get_or("model", sfm::kDefaultShapePredictorPath), dopt);
+    if (!detector.ok()) return fail(kName, detector.status());
+    sfm::ImageRGB8 rgb{images->width, images->height, render::rgb_bytes(*images)};
+    auto found = detector->detect_all(rgb);
+    if (!found.ok()) return fail(kName, found.status());
+    faces = std::move(*found);
+  }
   const auto t_detect = Clock::now();
 
   const auto write_debug = [&](const std::vector<Eigen::Vector2f>& detected,
@@ -164,7 +213,7 @@ int run_landmarks(const Args& args) {
     return render::write_png(img, *path);
   };
 
-  if (faces->empty()) {
+  if (faces.empty()) {
     if (Status s = write_debug({}, {}); !s.ok()) return fail(kName, s);
     std::ostringstream msg;
     msg << "no face found in the frontal render of " << mesh_path.string() << " (" << *size << "x" << *size
@@ -172,14 +221,15 @@ int run_landmarks(const Args& args) {
         << args.get_or("up", "0,1,0")
         << "). dlib's detector finds human faces seen from the front; if the mesh faces another way, give "
            "--front/--up (check with `facexfer render`); an animal or strongly stylised face (e.g. the "
-           "Jeeliz fox) has no dlib face: give its 68 landmarks by hand in a landmarks JSON (format in "
-           "host/io/landmarks_json.h, vertex indices or triangle + barycentrics)";
+           "Jeeliz fox) has no dlib face: place its 68 points by hand on `facexfer render --views front "
+           "--size N` and give them with --points (or write a landmarks JSON directly, format in "
+           "host/io/landmarks_json.h)";
     return fail(kName, error(msg.str()));
   }
-  if (faces->size() > 1) {
-    std::cerr << "landmarks: " << faces->size() << " faces found in the render; using the largest\n";
+  if (faces.size() > 1) {
+    std::cerr << "landmarks: " << faces.size() << " faces found in the render; using the largest\n";
   }
-  const sfm::DetectedFace& face = faces->front();
+  const sfm::DetectedFace& face = faces.front();
 
   // Lift onto the skin only. Inner parts and small separate pieces (eyeballs, eyelashes, the
   // "eye occlusion" shells, teeth, tongue of ICT FaceKit) are seen through the eye and mouth
@@ -304,8 +354,7 @@ int run_landmarks(const Args& args) {
   std::cerr << std::fixed << std::setprecision(3) << "landmarks: wrote " << *output << " (face box "
             << face.box.x1 - face.box.x0 << " px wide in a " << *size << " px render); load " << seconds(t0, t_load)
             << " s, device " << seconds(t_load, t_device) << " s, render " << seconds(t_device, t_render)
-            << " s, dlib model " << seconds(t_render, t_model)
-            << " s, detect " << seconds(t_model, t_detect) << " s, lift+write " << seconds(t_detect, t_end) << " s\n";
+            << " s, " << (given ? "points given" : "detect") << " " << seconds(t_model, t_detect) << " s, lift+write " << seconds(t_detect, t_end) << " s\n";
   if (truth) print_comparison(mesh, *cam, result, *truth, *mm_per_unit);
   return kExitOk;
 }
@@ -319,7 +368,7 @@ const Register reg({kName, "find the 68 face landmarks of a mesh automatically (
                     "covered pixel. Writes the landmarks sidecar (triangle + barycentrics per point), which\n"
                     "load_rig picks up next to the mesh as <stem>.landmarks.json.\n\n"
                     "Fails (exit 1, nothing written) when no face is found: dlib knows human faces only; an\n"
-                    "animal face such as the Jeeliz fox needs its landmarks given by hand.\n\n"
+                    "animal face such as the Jeeliz fox needs its 68 points placed by hand (--points).\n\n"
                     "options:\n"
                     "  -o, --output FILE    the landmarks JSON to write (atomically)\n"
                     "  --front X,Y,Z        the direction the face looks (default 0,0,1)\n"
@@ -330,6 +379,9 @@ const Register reg({kName, "find the 68 face landmarks of a mesh automatically (
                     "  --no-snap            lift each point exactly where dlib put it; by default a point that\n"
                     "                       sees through an opening (eye, lips) or past the jaw outline moves\n"
                     "                       a few pixels onto the surface in front (lift.h)\n"
+                    "  --points FILE        68 points placed by hand instead of dlib's: JSON {\"size\": N,\n"
+                    "                       \"points\": [[x, y], ...]}, pixels of the front render at --size N\n"
+                    "                       (as `facexfer render --views front --size N` shows it)\n"
                     "  --debug-png FILE     the render with the detected points (red) and the lifted points\n"
                     "                       projected back (green)\n"
                     "  --compare FILE       known landmarks of MESH (e.g. ICT FaceKit's vertex_indices.json):\n"
@@ -340,7 +392,7 @@ const Register reg({kName, "find the 68 face landmarks of a mesh automatically (
                         ")\n"
                         "  --device X           Vulkan device: index or part of its name\n",
                     {"perspective", "no-snap"},
-                    {"output", "front", "up", "texture", "size", "debug-png", "compare", "mm-per-unit", "model",
+                    {"output", "front", "up", "texture", "size", "points", "debug-png", "compare", "mm-per-unit", "model",
                      "device"},
                     run_landmarks});
 

@@ -50,15 +50,16 @@ double eye_span(const Mesh& mesh, const Landmarks& lm) {
   return (landmark_position(mesh, lm.points[36]) - landmark_position(mesh, lm.points[45])).norm();
 }
 
-// The shared meshes that can be targets (folder, mesh file). The fox is left out: no landmarks
-// exist for it (dlib finds no face on it, DESIGN §6).
+// The shared meshes that can be targets (folder, mesh file), each with its landmark sidecar. The
+// fox's 68 points were placed by hand (dlib finds no face on it; tests/data/landmarks/README.md).
 struct SharedMesh {
   const char* folder;
   const char* file;
 };
 constexpr SharedMesh kSharedMeshes[] = {{"jeeliz-boy", "jeeliz-boy"},  // a folder rig: base.obj + its 11 morphs
                                         {"mediapipe", "mediapipe/canonical_face_model.obj"},
-                                        {"lee-perry-smith", "lee-perry-smith/LeePerrySmith.obj"}};
+                                        {"lee-perry-smith", "lee-perry-smith/LeePerrySmith.obj"},
+                                        {"jeeliz-fox", "jeeliz-fox/base.obj"}};
 
 Result<mapping::Remeshed> remesh_to(const Mesh& mesh, const std::vector<char>& keep, int vertices, uint32_t seed) {
   // A probe grid measures which fraction of the rays hits the kept part, then the grid is sized

@@ -62,7 +62,7 @@ class EvalInputs {
   const EvalOptions& options() const { return options_; }
   // The ICT FaceKit rig (57 expressions, its landmarks).
   Result<const Rig*> source();
-  // ICT FaceKit itself and every shared mesh with a landmark sidecar (not the fox: no face found).
+  // ICT FaceKit itself and every shared mesh with a landmark sidecar (the fox's placed by hand).
   Result<const std::vector<EvalTarget>*> shared_targets();
   // The far ICT person remeshed: for each size, a face-only sampling (mouth and eye openings
   // skipped) and a uniform one over face, scalp and neck. Quick: the ~5k face-only one only.

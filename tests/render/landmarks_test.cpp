@@ -145,17 +145,22 @@ constexpr Sidecar kSidecars[] = {
     {"jeeliz-boy.landmarks.json", "jeeliz-boy/base.obj", ""},
     {"mediapipe.landmarks.json", "mediapipe/canonical_face_model.obj", ""},
     {"lee-perry-smith.landmarks.json", "lee-perry-smith/LeePerrySmith.obj", "--texture @lee-perry-smith/Map-COL.jpg"},
+    // No dlib face: its 68 points were placed by hand on the 800 px front render.
+    {"jeeliz-fox.landmarks.json", "jeeliz-fox/base.obj",
+     "--size 800 --points ^tests/data/landmarks/jeeliz-fox.points.json --texture @jeeliz-fox/diffuse_fox.jpg"},
 };
 
 TEST(LandmarksCommand, CommittedSidecarsMatchAFreshRun) {
   const auto dir = testing::temp_dir("landmarks-sidecars");
   for (const Sidecar& s : kSidecars) {
     SCOPED_TRACE(s.file);
-    std::string options = s.options;
-    if (auto at = options.find('@'); at != std::string::npos) {
-      const auto end = options.find(' ', at);
-      const std::string rel = options.substr(at + 1, end == std::string::npos ? std::string::npos : end - at - 1);
-      options.replace(at, rel.size() + 1, quoted(testing::data_path(rel)));
+    // @rel: a path under the shared data; ^rel: a path in the source tree.
+    std::string options;
+    std::istringstream words(s.options);
+    for (std::string w; words >> w;) {
+      if (w[0] == '@') w = quoted(testing::data_path(w.substr(1)));
+      if (w[0] == '^') w = quoted(testing::source_dir() / w.substr(1));
+      options += " " + w;
     }
     const auto mesh_path = testing::data_path(s.mesh);
     const auto out = dir / s.file;
