@@ -459,9 +459,14 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
     // puts in different super-triangles) landed 20-58 mm from their true place on the corner of
     // a region that does not reach it. Lips and lids keep their region: across a closed mouth
     // or eye the other side is within millimetres, never a detour.
+    // Only a point whose region's nearest is farther than detour_add can be a detour (d^2 >
+    // f2 * d_all^2 + add2 needs d^2 > add2): the others keep their region without the scan, with
+    // the same result.
     std::vector<int32_t> sub;
     for (int32_t v = 0; v < target.num_vertices(); ++v)
-      if (pr.list[v] < 2 * kNumSuperTriangles) sub.push_back(v);
+      if (pr.list[v] < 2 * kNumSuperTriangles &&
+          (res.triangle[v] < 0 || res.distance[v] * res.distance[v] > pr.detour_add2))
+        sub.push_back(v);
     ref::ProjectProblem wide = pr;
     const auto ns = static_cast<Eigen::Index>(sub.size());
     wide.points.resize(ns, 3);
