@@ -135,6 +135,40 @@ TEST(LandmarksCommand, NoFaceIsAClearErrorAndWritesNothing) {
   }
 }
 
+// Hand-placed points (--points) that do not fit: a clear message naming the file, exit 1,
+// nothing written.
+TEST(LandmarksCommand, BadHandPointsAreClearErrors) {
+  const auto dir = testing::temp_dir("landmarks-points");
+  const auto mesh = quoted(testing::data_path("jeeliz-fox/base.obj"));
+  struct Case {
+    const char* name;
+    std::string json;
+    const char* says;
+  };
+  std::string pts67 = "[";
+  for (int i = 0; i < 67; ++i) pts67 += std::string(i ? "," : "") + "[300,300]";
+  pts67 += "]";
+  const Case cases[] = {
+      {"size.json", "{\"size\": 512, \"points\": " + pts67 + "}", "give --size 512"},
+      {"count.json", "{\"size\": 800, \"points\": " + pts67 + "}", "68 [x, y] pairs"},
+      {"outside.json", "{\"size\": 800, \"points\": " + pts67.substr(0, pts67.size() - 1) + ",[900,10]]}",
+       "outside the 800 px render"},
+      {"broken.json", "{\"size\": 800, \"points\": [", "not a JSON object"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const auto in = dir / c.name;
+    std::ofstream(in) << c.json;
+    const auto out = dir / (std::string(c.name) + ".landmarks.json");
+    const RunResult r =
+        run_facexfer("landmarks " + mesh + " -o " + quoted(out) + " --size 800 --points " + quoted(in));
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find(in.string()), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(c.says), std::string::npos) << r.output;
+    EXPECT_FALSE(std::filesystem::exists(out));
+  }
+}
+
 // The committed sidecars, each with the options it was made with (tests/data/landmarks/README.md).
 struct Sidecar {
   const char* file;
