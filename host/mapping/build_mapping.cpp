@@ -448,6 +448,8 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
     ref::project(problem, result);
     return ok_status();
   };
+  // The chunk boxes once, for both passes (the region fallback scans the same lists again).
+  if (options.region_fallback) pr.chunks = ref::project_chunks(pr);
   ref::ProjectResult res;
   FX_RETURN_IF_ERROR(run_project(pr, res));
   timer.lap("project");
