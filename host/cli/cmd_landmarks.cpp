@@ -187,13 +187,14 @@ int run_landmarks(const Args& args) {
     given = std::move(*g);
   }
   std::vector<sfm::DetectedFace> faces;
-  const auto t_model = Clock::now();
+  auto t_model = Clock::now();
   if (given) {
     faces.push_back(*given);
   } else {
     sfm::FaceDetectorOptions dopt;
     auto detector = sfm::FaceDetector::create(args.get_or("model", sfm::kDefaultShapePredictorPath), dopt);
     if (!detector.ok()) return fail(kName, detector.status());
+    t_model = Clock::now();
     sfm::ImageRGB8 rgb{images->width, images->height, render::rgb_bytes(*images)};
     auto found = detector->detect_all(rgb);
     if (!found.ok()) return fail(kName, found.status());
@@ -354,7 +355,10 @@ int run_landmarks(const Args& args) {
   std::cerr << std::fixed << std::setprecision(3) << "landmarks: wrote " << *output << " (face box "
             << face.box.x1 - face.box.x0 << " px wide in a " << *size << " px render); load " << seconds(t0, t_load)
             << " s, device " << seconds(t_load, t_device) << " s, render " << seconds(t_device, t_render)
-            << " s, " << (given ? "points given" : "detect") << " " << seconds(t_model, t_detect) << " s, lift+write " << seconds(t_detect, t_end) << " s\n";
+            << " s, ";
+  if (!given) std::cerr << "dlib model " << seconds(t_render, t_model) << " s, ";
+  std::cerr << (given ? "points given " : "detect ") << seconds(t_model, t_detect) << " s, lift+write "
+            << seconds(t_detect, t_end) << " s\n";
   if (truth) print_comparison(mesh, *cam, result, *truth, *mm_per_unit);
   return kExitOk;
 }
