@@ -50,6 +50,7 @@ int run_reconstruct(const Args& args) {
                    get_int("flow-frames", o.flow_frames), get_int("min-frames", o.min_frames),
                    get_double("threshold", o.neutral_threshold), get_double("grid-step", o.grid_step),
                    get_double("forehead", o.forehead), get_double("fb-threshold", o.fb_threshold),
+                   get_double("flow-highpass", o.flow_highpass),
                    get_double("min-rotation", o.min_rotation_deg), get_double("track-fraction", o.min_track_fraction)})
     if (!s.ok()) return usage_error(self, s.message());
   o.shape_predictor = args.get_or("model", o.shape_predictor);
@@ -111,6 +112,9 @@ const Register reg({kName, "reconstruct a 3D face (rest shape) from a video of i
                     "  --grid-step PX          spacing of the tracked points (default 2)\n"
                     "  --forehead F            forehead above the brows, fraction of face height (default 0.4)\n"
                     "  --fb-threshold PX       forward-backward flow check (default 0.75)\n"
+                    "  --flow-highpass F       run the flow on high-passed frames (Gaussian of F x the\n"
+                    "                          eye-corner distance subtracted), so that shading that moves\n"
+                    "                          with the head is not taken for motion (default 0.035; 0 = off)\n"
                     "  --track-fraction F      drop tracks seen in fewer of the tracked frames (default 0.6)\n"
                     "  --min-frames N          refuse with fewer neutral frames (default 8)\n"
                     "  --min-rotation DEG      refuse when the head turns less (default 4)\n"
@@ -123,7 +127,7 @@ const Register reg({kName, "reconstruct a 3D face (rest shape) from a video of i
                     "frames, too little head motion; nothing is written), 2 bad usage.\n",
                     {"pixels", "fill-mouth", "quiet"},
                     {"output", "report", "debug-dir", "stride", "start", "max-frames", "max-side", "detect-every",
-                     "threshold", "flow-frames", "grid-step", "forehead", "fb-threshold", "track-fraction",
+                     "threshold", "flow-frames", "grid-step", "forehead", "fb-threshold", "flow-highpass", "track-fraction",
                      "min-frames", "min-rotation", "model"},
                     run_reconstruct});
 

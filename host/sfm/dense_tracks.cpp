@@ -49,6 +49,17 @@ cv::Vec2f sample_bilinear(const cv::Mat& flow, float x, float y) {
 
 }  // namespace
 
+cv::Mat flow_image(const cv::Mat& gray, double sigma_px) {
+  if (!(sigma_px > 0)) return gray;
+  cv::Mat f, blur, out;
+  gray.convertTo(f, CV_32F);
+  cv::GaussianBlur(f, blur, cv::Size(0, 0), sigma_px);
+  // x2 keeps the texture's contrast in 8 bits (the high-passed skin spans about +-30 grey levels).
+  cv::Mat hp = (f - blur) * 2.0 + 128.0;
+  hp.convertTo(out, CV_8U);  // saturating
+  return out;
+}
+
 Result<DenseTracks> track_points_dense(const cv::Mat& ref, const Landmarks68& ref_lm,
                                        const std::vector<DenseTrackFrame>& frames,
                                        const std::vector<Eigen::Vector2f>& points, int num_landmarks,
@@ -71,6 +82,9 @@ Result<DenseTracks> track_points_dense(const cv::Mat& ref, const Landmarks68& re
   cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(options.preset);
   if (options.finest_scale >= 0) dis->setFinestScale(options.finest_scale);
   const double a2 = options.fb_threshold * options.fb_threshold;
+  if (!(options.highpass_sigma >= 0)) return error("dense tracks: highpass_sigma must be >= 0");
+  const double sigma_px = options.highpass_sigma * (ref_lm[36] - ref_lm[45]).norm();
+  const cv::Mat ref_flow = flow_image(ref, sigma_px);
   for (int i = 1; i < f; ++i) {
     const DenseTrackFrame& fr = frames[static_cast<size_t>(i - 1)];
     if (!fr.gray || fr.gray->size() != ref.size() || fr.gray->type() != CV_8UC1)
@@ -82,8 +96,9 @@ Result<DenseTracks> track_points_dense(const cv::Mat& ref, const Landmarks68& re
     cv::invertAffineTransform(T, Ti);
     cv::Mat fwd = affine_flow(T, ref.size());
     cv::Mat bwd = affine_flow(Ti, ref.size());
-    dis->calc(ref, *fr.gray, fwd);  // uses fwd as the initial flow (same size, CV_32FC2)
-    dis->calc(*fr.gray, ref, bwd);
+    const cv::Mat frame_flow = flow_image(*fr.gray, sigma_px);
+    dis->calc(ref_flow, frame_flow, fwd);  // uses fwd as the initial flow (same size, CV_32FC2)
+    dis->calc(frame_flow, ref_flow, bwd);
 
     int seen = 0;
     for (int j = 0; j < num_landmarks; ++j) {

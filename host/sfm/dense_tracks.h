@@ -25,6 +25,14 @@ struct DenseTrackOptions {
   // preset's (medium: 1, half resolution, then upscaled). Full resolution: on the synthetic Lee
   // Perry-Smith clip (tests/sfm/synthetic_video_test.cpp) e3D 5.2 -> 3.7 %, flow time about x2.
   int finest_scale = 0;
+  // The flow runs on high-passed images, I - Gaussian(I, sigma), with sigma this fraction of the
+  // reference frame's outer-eye-corner distance (landmarks 36-45); 0 runs it on the frames as they
+  // are. Why: a head turning under a fixed light changes its shading, and DIS (brightness
+  // constancy, per-patch mean normalisation) follows the shading as if it were motion; the shading
+  // is smooth, the skin's texture is not. On the synthetic Lee Perry-Smith clip (a light fixed to
+  // the camera) the tracks' error against the truth falls from 1.31 to 0.73 px and e3D from 3.7 to
+  // 1.7 %; sigma 2-5 px (at 80 px between the eye corners) all score 1.7-1.9 %.
+  double highpass_sigma = 0.035;
 };
 
 struct DenseTrackFrame {
@@ -49,6 +57,10 @@ Result<DenseTracks> track_points_dense(const cv::Mat& reference_gray, const Land
                                        const std::vector<DenseTrackFrame>& frames,
                                        const std::vector<Eigen::Vector2f>& points, int num_landmarks,
                                        const DenseTrackOptions& options = {}, std::vector<cv::Mat>* flow_out = nullptr);
+
+// The image the flow runs on (see DenseTrackOptions::highpass_sigma): I - Gaussian(I, sigma_px),
+// doubled, around grey 128, 8-bit; `gray` itself when sigma_px <= 0.
+cv::Mat flow_image(const cv::Mat& gray, double sigma_px);
 
 // A colour picture of a flow field (hue = direction, brightness = length, black = failed check).
 cv::Mat flow_to_color(const cv::Mat& flow);

@@ -170,10 +170,10 @@ Result<Reconstruction> reconstruct(const std::filesystem::path& video, const Rec
   if (opt.stride < 1 || opt.start < 0 || opt.max_frames < 0 || opt.max_side < 0 || opt.detect_every < 1 ||
       opt.flow_frames < 3 || !(opt.grid_step >= 1.0) || !(opt.neutral_threshold > 0) || opt.min_frames < 3 ||
       !(opt.forehead >= 0) || !(opt.fb_threshold > 0) || !(opt.min_track_fraction > 0 && opt.min_track_fraction <= 1) ||
-      !(opt.outlier_factor > 1))
+      !(opt.outlier_factor > 1) || !(opt.flow_highpass >= 0 && opt.flow_highpass < 1))
     return error("reconstruct options out of range: stride >= 1, detect-every >= 1, flow-frames >= 3, grid-step >= 1, "
                  "threshold > 0, min-frames >= 3, forehead >= 0, fb-threshold > 0, track fraction in (0, 1], "
-                 "outlier factor > 1");
+                 "outlier factor > 1, flow-highpass in [0, 1)");
 
   Reconstruction out;
   ReconstructReport& rep = out.report;
@@ -353,6 +353,7 @@ Result<Reconstruction> reconstruct(const std::filesystem::path& video, const Rec
   }
   DenseTrackOptions dto;
   dto.fb_threshold = opt.fb_threshold;
+  dto.highpass_sigma = opt.flow_highpass;
   std::vector<cv::Mat> flows;
   FX_ASSIGN_OR_RETURN(DenseTracks tracks, track_points_dense(ref.gray, ref_vertices, track_frames, points, kNumLandmarks,
                                                              dto, opt.debug_dir.empty() ? nullptr : &flows));

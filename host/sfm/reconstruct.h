@@ -52,6 +52,7 @@ struct ReconstructOptions {
   double grid_step = 2.0;
   double forehead = 0.4;          // see FaceMaskOptions
   double fb_threshold = 0.75;     // px, see DenseTrackOptions
+  double flow_highpass = 0.035;   // see DenseTrackOptions::highpass_sigma (0 = off)
   double min_track_fraction = 0.6;  // a grid track seen in fewer of the tracked frames is dropped
   // Tracks whose RMS reprojection residual is above max(outlier_factor * median, 1 px) are dropped
   // and the factorization is run again (tracks that slid onto the background or the hair).

@@ -55,6 +55,69 @@ render::Camera camera() {
   return c;
 }
 
+// A reconstruction against the truth: the surface point each output vertex sees in the reference
+// frame, in the head's own coordinates (the pose moves the head, the surface point is in mesh
+// coordinates), after a similarity.
+struct Score {
+  Eigen::Index seen = 0;   // vertices that see the head in the reference frame
+  Eigen::MatrixXd truth;   // their true points (seen x 3)
+  double e3d = 0;          // % as the paper's: per vertex |X - T| / |T|, origin at the head's centre
+  double rel = 0;          // RMS error / RMS spread (independent of the origin)
+  double depth_err = 0;    // mean |depth error|, mesh units
+  double slope = 0;        // aligned depth regressed on the true depth: > 1 too deep, < 1 too flat
+};
+
+Score score(const sfm::Reconstruction& rec, const Mesh& mesh, render::Renderer& renderer,
+            const render::GpuMesh& gpu_mesh, const render::Camera& cam) {
+  Score sc;
+  render::RenderOptions ref_o;
+  ref_o.model = head_pose(rec.report.reference_frame);
+  auto ref_img = renderer.render(gpu_mesh, cam, ref_o);
+  EXPECT_TRUE(ref_img.ok()) << ref_img.status().message();
+  if (!ref_img.ok()) return sc;
+  const MatrixX3f& X = rec.rig.neutral.V;
+  std::vector<Eigen::Index> rows;
+  std::vector<Eigen::Vector3d> truth;
+  for (Eigen::Index v = 0; v < X.rows(); ++v) {
+    const int x = int(std::lround(rec.reference_pixels(v, 0))), y = int(std::lround(rec.reference_pixels(v, 1)));
+    if (!ref_img->inside(x, y)) continue;
+    const SurfacePoint p = ref_img->surface_point(x, y);
+    if (p.triangle < 0) continue;
+    Eigen::Vector3d q = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 3; ++k) q += double(p.bary(k)) * mesh.V.row(mesh.F(p.triangle, k)).transpose().cast<double>();
+    rows.push_back(v);
+    truth.push_back(q);
+  }
+  const auto n = static_cast<Eigen::Index>(rows.size());
+  sc.seen = n;
+  if (n < 3) return sc;
+  Eigen::MatrixXd A(n, 3), aligned;
+  sc.truth.resize(n, 3);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    A.row(i) = X.row(rows[size_t(i)]).cast<double>();
+    sc.truth.row(i) = truth[size_t(i)].transpose();
+  }
+  const Eigen::MatrixXd& B = sc.truth;
+  sc.rel = sfm::similarity_aligned_error(A, B, &aligned);
+  const Bounds b = bounds(mesh.V);  // the mesh's origin is its bounding-box centre here
+  const Eigen::RowVector3d centre = (0.5 * (b.min + b.max)).cast<double>().transpose();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    sc.e3d += (aligned.row(i) - B.row(i)).norm() / (B.row(i) - centre).norm();
+    sc.depth_err += std::abs(aligned(i, 2) - B(i, 2));
+  }
+  sc.e3d *= 100.0 / double(n);
+  sc.depth_err /= double(n);
+  // The similarity fixes one scale for all axes, so the slope shows a face too deep or too flat.
+  const double mz = aligned.col(2).mean(), tz = B.col(2).mean();
+  double cov = 0, var = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    cov += (aligned(i, 2) - mz) * (B(i, 2) - tz);
+    var += (B(i, 2) - tz) * (B(i, 2) - tz);
+  }
+  sc.slope = cov / var;
+  return sc;
+}
+
 class SfmSyntheticVideo : public testing::VulkanTest {};
 
 TEST_F(SfmSyntheticVideo, LeePerrySmithUnderKnownMotion) {
@@ -98,52 +161,21 @@ TEST_F(SfmSyntheticVideo, LeePerrySmithUnderKnownMotion) {
               rep.max_rotation_deg, rep.nose_depth_cm);
   ASSERT_GE(rep.reference_frame, 0);
 
-  // The truth: the surface point each output vertex sees in the reference frame, in the head's
-  // own coordinates (the pose moves the head, the surface point is in mesh coordinates).
-  render::RenderOptions ref_o;
-  ref_o.model = head_pose(rep.reference_frame);
-  auto ref_img = renderer->render(*gpu_mesh, cam, ref_o);
-  ASSERT_TRUE(ref_img.ok()) << ref_img.status().message();
-  const MatrixX3f& X = rec->rig.neutral.V;
-  std::vector<Eigen::Index> rows;
-  std::vector<Eigen::Vector3d> truth;
-  for (Eigen::Index v = 0; v < X.rows(); ++v) {
-    const int x = int(std::lround(rec->reference_pixels(v, 0))), y = int(std::lround(rec->reference_pixels(v, 1)));
-    if (!ref_img->inside(x, y)) continue;
-    const SurfacePoint p = ref_img->surface_point(x, y);
-    if (p.triangle < 0) continue;
-    Eigen::Vector3d q = Eigen::Vector3d::Zero();
-    for (int k = 0; k < 3; ++k) q += double(p.bary(k)) * mesh->V.row(mesh->F(p.triangle, k)).transpose().cast<double>();
-    rows.push_back(v);
-    truth.push_back(q);
-  }
-  const auto n = static_cast<Eigen::Index>(rows.size());
-  std::printf("%lld of %lld vertices see the head in the reference frame\n", (long long)n, (long long)X.rows());
-  ASSERT_GT(n, X.rows() * 9 / 10);
-  Eigen::MatrixXd A(n, 3), B(n, 3), aligned;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    A.row(i) = X.row(rows[size_t(i)]).cast<double>();
-    B.row(i) = truth[size_t(i)].transpose();
-  }
-  const double rel = sfm::similarity_aligned_error(A, B, &aligned);
-  // e3D as the paper's: per vertex |X - T| / |T|, the origin at the head's centre (the mesh's
-  // bounding-box centre, its origin here). Beside it the RMS error over the RMS spread, which does
-  // not depend on where the origin is.
-  const Bounds b = bounds(mesh->V);
-  const Eigen::RowVector3d centre = (0.5 * (b.min + b.max)).cast<double>().transpose();
-  double e3d = 0, depth_err = 0;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    e3d += (aligned.row(i) - B.row(i)).norm() / (B.row(i) - centre).norm();
-    depth_err += std::abs(aligned(i, 2) - B(i, 2));
-  }
-  e3d *= 100.0 / double(n);
+  const Score sc = score(*rec, *mesh, *renderer, *gpu_mesh, cam);
+  const Eigen::Index n = sc.seen;
+  const Eigen::MatrixXd& B = sc.truth;
+  std::printf("%lld of %lld vertices see the head in the reference frame\n", (long long)n,
+              (long long)rec->rig.neutral.V.rows());
+  ASSERT_GT(n, rec->rig.neutral.V.rows() * 9 / 10);
   const double diag = (mesh->V.colwise().maxCoeff() - mesh->V.colwise().minCoeff()).norm();
   std::printf("after Procrustes: e3D %.2f %%, RMS error / RMS spread %.3f, mean |depth error| %.3f units "
-              "(head diagonal %.1f)\n",
-              e3d, rel, depth_err / double(n), diag);
+              "(head diagonal %.1f), depth slope (reconstructed / true) %.3f\n",
+              sc.e3d, sc.rel, sc.depth_err, diag, sc.slope);
   {
     // The same points with exact tracks (each true point projected under every frame's pose):
     // what the factorization's camera model leaves, without any tracking error.
+    const Bounds b = bounds(mesh->V);
+    const Eigen::RowVector3d centre = (0.5 * (b.min + b.max)).cast<double>().transpose();
     const int nf = kFrames / 2;
     Eigen::MatrixXd W(2 * nf, n);
     for (int f = 0; f < nf; ++f) {
@@ -172,30 +204,21 @@ TEST_F(SfmSyntheticVideo, LeePerrySmithUnderKnownMotion) {
     std::printf("exact tracks, %d frames: e3D %.2f %%, RMS error / RMS spread %.3f\n", nf, 100 * e / double(n),
                 rel_exact);
   }
-  // Depth against width: the aligned depth regressed on the true depth. The similarity fixes one
-  // scale for all axes, so a slope above 1 is a face reconstructed too deep, below 1 too flat.
-  double mz = 0, tz = 0;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    mz += aligned(i, 2) / double(n);
-    tz += B(i, 2) / double(n);
-  }
-  double cov = 0, var = 0;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    cov += (aligned(i, 2) - mz) * (B(i, 2) - tz);
-    var += (B(i, 2) - tz) * (B(i, 2) - tz);
-  }
-  const double slope = cov / var;
-  std::printf("depth slope (reconstructed / true, after the similarity) %.3f\n", slope);
-  EXPECT_GT(slope, 0.9);
-  EXPECT_LT(slope, 1.1);
-  // The issue's target is e3D <= 2 %; measured 3.7 % (5.2 % before the flow ran at full
-  // resolution), almost all of it depth error: the middle of the face comes out ~0.1 units too
-  // far forward and the rim ~0.15 too far back (the flow near the silhouette is pulled towards
-  // the static background). With exact tracks the same factorization gives 0.4 % (printed
-  // above), so the tracking is what is left. Open in the video issue; bounded here at the
-  // measured level so that it cannot grow unnoticed.
-  EXPECT_LE(e3d, 4.0);
-  EXPECT_LE(rel, 0.12);
+  // The same clip with the flow on the frames as they are (no high-pass): the head turns under a
+  // light fixed to the camera, and the flow follows the shading. Measured: 3.7 % against 1.7 %.
+  sfm::ReconstructOptions raw = ro;
+  raw.flow_highpass = 0;
+  auto rec_raw = sfm::reconstruct(video, raw);
+  ASSERT_TRUE(rec_raw.ok()) << rec_raw.status().message();
+  const Score sc_raw = score(*rec_raw, *mesh, *renderer, *gpu_mesh, cam);
+  std::printf("flow without the high-pass: e3D %.2f %%, RMS error / RMS spread %.3f, depth slope %.3f\n", sc_raw.e3d,
+              sc_raw.rel, sc_raw.slope);
+
+  // The issue's target.
+  EXPECT_LE(sc.e3d, 2.0);
+  EXPECT_GT(sc.slope, 0.9);
+  EXPECT_LT(sc.slope, 1.1);
+  EXPECT_LT(sc.e3d, sc_raw.e3d);
   fs::remove_all(dir);
 }
 
