@@ -51,7 +51,8 @@ int run_reconstruct(const Args& args) {
                    get_double("threshold", o.neutral_threshold), get_double("grid-step", o.grid_step),
                    get_double("forehead", o.forehead), get_double("fb-threshold", o.fb_threshold),
                    get_double("flow-highpass", o.flow_highpass),
-                   get_double("min-rotation", o.min_rotation_deg), get_double("track-fraction", o.min_track_fraction)})
+                   get_double("min-rotation", o.min_rotation_deg), get_double("track-fraction", o.min_track_fraction),
+                   get_double("late-fraction", o.min_late_fraction)})
     if (!s.ok()) return usage_error(self, s.message());
   o.shape_predictor = args.get_or("model", o.shape_predictor);
   o.scale_to_cm = !args.flag("pixels");
@@ -115,7 +116,10 @@ const Register reg({kName, "reconstruct a 3D face (rest shape) from a video of i
                     "  --flow-highpass F       run the flow on high-passed frames (Gaussian of F x the\n"
                     "                          eye-corner distance subtracted), so that shading that moves\n"
                     "                          with the head is not taken for motion (default 0.035; 0 = off)\n"
-                    "  --track-fraction F      drop tracks seen in fewer of the tracked frames (default 0.6)\n"
+                    "  --track-fraction F      leave tracks seen in fewer of the tracked frames out of the\n"
+                    "                          factorization (default 0.6)...\n"
+                    "  --late-fraction F       ...and place those seen in at least this fraction under its\n"
+                    "                          cameras afterwards, drop the rest (default 0.4)\n"
                     "  --min-frames N          refuse with fewer neutral frames (default 8)\n"
                     "  --min-rotation DEG      refuse when the head turns less (default 4)\n"
                     "  --model FILE            dlib 68-point shape predictor\n"
@@ -128,7 +132,7 @@ const Register reg({kName, "reconstruct a 3D face (rest shape) from a video of i
                     {"pixels", "fill-mouth", "quiet"},
                     {"output", "report", "debug-dir", "stride", "start", "max-frames", "max-side", "detect-every",
                      "threshold", "flow-frames", "grid-step", "forehead", "fb-threshold", "flow-highpass", "track-fraction",
-                     "min-frames", "min-rotation", "model"},
+                     "late-fraction", "min-frames", "min-rotation", "model"},
                     run_reconstruct});
 
 }  // namespace

@@ -261,6 +261,30 @@ void reflect_depth(Factorization& f) {
   f.cameras.col(2) *= -1;
 }
 
+bool triangulate_track(const Factorization& f, const Eigen::VectorXd& w, const std::vector<bool>& visible,
+                       double min_depth_ratio, Eigen::Vector3d& point, double* rms) {
+  const auto nf = static_cast<int>(f.cameras.rows() / 2);
+  if (static_cast<int>(visible.size()) != nf || w.size() != 2 * nf) return false;
+  int seen = 0;
+  for (bool v : visible) seen += v ? 1 : 0;
+  if (seen < 3) return false;
+  MatrixXd A(2 * seen, 3);
+  Eigen::VectorXd b(2 * seen);
+  int r = 0;
+  for (int i = 0; i < nf; ++i) {
+    if (!visible[static_cast<size_t>(i)]) continue;
+    A.middleRows<2>(2 * r) = f.cameras.middleRows<2>(2 * i);
+    b.segment<2>(2 * r) = w.segment<2>(2 * i) - f.translation.segment<2>(2 * i);
+    ++r;
+  }
+  Eigen::JacobiSVD<MatrixXd> svd(A, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  const Eigen::Vector3d sv = svd.singularValues();
+  if (!(sv(2) >= min_depth_ratio * sv(0))) return false;
+  point = svd.solve(b);
+  if (rms) *rms = std::sqrt((A * point - b).squaredNorm() / seen);
+  return true;
+}
+
 Eigen::Vector2d reprojection_residual(const Factorization& f, const MatrixXd& W, int frame, int point) {
   Eigen::Vector2d p = f.cameras.middleRows<2>(2 * frame) * f.points.row(point).transpose() +
                       f.translation.segment<2>(2 * frame);

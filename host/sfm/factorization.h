@@ -53,6 +53,17 @@ Result<Factorization> factorize_rigid(const Eigen::MatrixXd& W, const MatrixXb& 
 // third column negated, so that every projection stays the same.
 void reflect_depth(Factorization& f);
 
+// One more track placed under the cameras of `f` (fixed): the 3D point minimising its squared
+// reprojection residual over the frames where `visible` (f entries) is true, in the points' frame.
+// For tracks seen in too few frames to take part in the factorization: they then cannot bend the
+// cameras, and the shape gets their points anyway. Returns false (and leaves `point` alone) when
+// the visible frames do not fix the depth: fewer than 3 of them, or a smallest singular value of
+// the stacked camera rows below `min_depth_ratio` times the largest (the head hardly turns among
+// them). `rms` (optional) receives the RMS residual over the visible frames (W units).
+//   w: 2f, the track's W column (entries of invisible frames ignored).
+bool triangulate_track(const Factorization& f, const Eigen::VectorXd& w, const std::vector<bool>& visible,
+                       double min_depth_ratio, Eigen::Vector3d& point, double* rms = nullptr);
+
 // Reprojection residual of point j in frame i (2-vector).
 Eigen::Vector2d reprojection_residual(const Factorization& f, const Eigen::MatrixXd& W, int frame, int point);
 

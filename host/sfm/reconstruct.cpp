@@ -170,10 +170,13 @@ Result<Reconstruction> reconstruct(const std::filesystem::path& video, const Rec
   if (opt.stride < 1 || opt.start < 0 || opt.max_frames < 0 || opt.max_side < 0 || opt.detect_every < 1 ||
       opt.flow_frames < 3 || !(opt.grid_step >= 1.0) || !(opt.neutral_threshold > 0) || opt.min_frames < 3 ||
       !(opt.forehead >= 0) || !(opt.fb_threshold > 0) || !(opt.min_track_fraction > 0 && opt.min_track_fraction <= 1) ||
+      !(opt.min_late_fraction > 0 && opt.min_late_fraction <= 1) ||
+      !(opt.late_depth_ratio >= 0 && opt.late_depth_ratio < 1) ||
       !(opt.outlier_factor > 1) || !(opt.flow_highpass >= 0 && opt.flow_highpass < 1))
     return error("reconstruct options out of range: stride >= 1, detect-every >= 1, flow-frames >= 3, grid-step >= 1, "
                  "threshold > 0, min-frames >= 3, forehead >= 0, fb-threshold > 0, track fraction in (0, 1], "
-                 "outlier factor > 1, flow-highpass in [0, 1)");
+                 "outlier factor > 1, flow-highpass in [0, 1), late fraction in (0, 1], late depth ratio "
+                 "in [0, 1)");
 
   Reconstruction out;
   ReconstructReport& rep = out.report;
@@ -360,12 +363,17 @@ Result<Reconstruction> reconstruct(const std::filesystem::path& video, const Rec
   timer.lap("optical flow");
 
   // Keep the landmarks and the grid tracks seen in enough frames.
-  std::vector<int> keep;
+  // Those seen in fewer, but in at least opt.min_late_fraction, are placed afterwards under the
+  // cameras of the others (step 5b).
+  std::vector<int> keep, late;
   for (int j = 0; j < static_cast<int>(points.size()); ++j) {
     double frac = static_cast<double>(tracks.visible.col(j).count()) / static_cast<double>(chosen.size());
-    if (j < kNumLandmarks || frac >= opt.min_track_fraction) keep.push_back(j);
+    if (j < kNumLandmarks || frac >= opt.min_track_fraction)
+      keep.push_back(j);
+    else if (frac >= opt.min_late_fraction)
+      late.push_back(j);
   }
-  rep.tracks_dropped_visibility = static_cast<int>(points.size() - keep.size());
+  rep.tracks_dropped_visibility = static_cast<int>(points.size() - keep.size() - late.size());
 
   // --- 5. Factorization, repeated without the outliers: tracks that slid onto the background or
   //        the hair, and frames whose landmarks are off (motion blur, a lost fit). -----------------
@@ -375,6 +383,7 @@ Result<Reconstruction> reconstruct(const std::filesystem::path& video, const Rec
   Eigen::MatrixXd W;
   MatrixXb vis;
   std::vector<double> frame_lm_rms;
+  double track_limit = std::numeric_limits<double>::infinity();
   for (int round = 0;; ++round) {
     const int n = static_cast<int>(keep.size()), f = static_cast<int>(rows.size());
     W.resize(2 * f, n);
@@ -423,7 +432,7 @@ Result<Reconstruction> reconstruct(const std::filesystem::path& video, const Rec
       std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
       return v[v.size() / 2];
     };
-    const double track_limit = std::max(opt.outlier_factor * median(track_rms), 1.0);
+    track_limit = std::max(opt.outlier_factor * median(track_rms), 1.0);
     // Frames are judged more strictly than tracks: a frame whose landmarks sit 2x further from the
     // rigid fit than the typical frame is a lost fit or motion blur, and it bends every track.
     const double frame_limit = std::max(2.0 * median(frame_lm_rms), 1.5);
@@ -446,6 +455,36 @@ Result<Reconstruction> reconstruct(const std::filesystem::path& video, const Rec
     rows.swap(next_rows);
   }
   const int f = static_cast<int>(rows.size());
+
+  // --- 5b. The tracks seen in too few frames for the factorization (near the silhouette, where a
+  //         turning head hides them), each placed under the cameras now fixed, so that the face
+  //         has no hole there and they cannot bend the cameras. Kept when the frames that see
+  //         them fix the depth and they fit within half the outlier limit. ----------------------
+  {
+    Eigen::VectorXd w(2 * f);
+    std::vector<bool> seen(static_cast<size_t>(f));
+    std::vector<Eigen::Vector3d> placed;
+    for (int j : late) {
+      for (int r = 0; r < f; ++r) {
+        const int i = rows[static_cast<size_t>(r)];
+        seen[static_cast<size_t>(r)] = tracks.visible(i, j);
+        w(2 * r) = seen[static_cast<size_t>(r)] ? tracks.W(2 * i, j) : 0.0;
+        w(2 * r + 1) = seen[static_cast<size_t>(r)] ? tracks.W(2 * i + 1, j) : 0.0;
+      }
+      Eigen::Vector3d p;
+      double rms = 0;
+      if (triangulate_track(fac, w, seen, opt.late_depth_ratio, p, &rms) && rms <= 0.5 * track_limit) {
+        keep.push_back(j);
+        placed.push_back(p);
+      }
+    }
+    rep.tracks_placed_late = static_cast<int>(placed.size());
+    rep.tracks_dropped_visibility += static_cast<int>(late.size() - placed.size());
+    const auto n0 = fac.points.rows();
+    fac.points.conservativeResize(n0 + static_cast<Eigen::Index>(placed.size()), 3);
+    for (size_t k = 0; k < placed.size(); ++k)
+      fac.points.row(n0 + static_cast<Eigen::Index>(k)) = placed[k].transpose();
+  }
   rep.reprojection_rms_px = fac.rms;
   rep.singular_ratio = fac.singular_ratio;
   rep.max_rotation_deg = fac.max_rotation_deg;
@@ -599,7 +638,8 @@ std::string report_to_json(const ReconstructReport& r) {
   j["reference_residual"] = r.reference_residual;
   j["neutral_threshold"] = r.neutral_threshold;
   j["tracks"] = {{"grid_points", r.grid_points}, {"dropped_low_visibility", r.tracks_dropped_visibility},
-                 {"dropped_outliers", r.tracks_dropped_outlier}, {"missing_fraction", r.missing_fraction}};
+                 {"dropped_outliers", r.tracks_dropped_outlier}, {"placed_after_factorization", r.tracks_placed_late},
+                 {"missing_fraction", r.missing_fraction}};
   j["frames"]["tracked_then_dropped_as_outliers"] = r.frames_dropped_outlier;
   j["mesh"] = {{"vertices", r.vertices}, {"triangles", r.triangles}, {"units", r.units}, {"units_per_px", r.px_to_output}};
   j["reprojection_rms_px"] = r.reprojection_rms_px;

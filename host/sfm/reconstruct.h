@@ -53,7 +53,18 @@ struct ReconstructOptions {
   double forehead = 0.4;          // see FaceMaskOptions
   double fb_threshold = 0.75;     // px, see DenseTrackOptions
   double flow_highpass = 0.035;   // see DenseTrackOptions::highpass_sigma (0 = off)
-  double min_track_fraction = 0.6;  // a grid track seen in fewer of the tracked frames is dropped
+  double min_track_fraction = 0.6;  // a grid track seen in fewer of the tracked frames is left out
+                                    // of the factorization...
+  // ...and placed afterwards under its cameras when seen in at least min_late_fraction of them,
+  // when those frames turn enough to fix its depth (smallest singular value of their stacked camera
+  // rows at least late_depth_ratio times the largest), and when it fits them within half the
+  // outlier limit below; else dropped. Why: with the flow on high-passed frames the sample clip
+  // loses ~840 of 5,200 tracks to the 0.6 rule, mostly on the cheek that turns away, which left a
+  // hole there. Taking them into the factorization instead (min_track_fraction 0.4) bends the
+  // cameras: synthetic clip 1.72 -> 1.92 % e3D. Placed afterwards: 467 of them come back on the
+  // sample clip (372 dropped), and the synthetic clip scores 1.77 %.
+  double min_late_fraction = 0.4;
+  double late_depth_ratio = 0.1;
   // Tracks whose RMS reprojection residual is above max(outlier_factor * median, 1 px) are dropped
   // and the factorization is run again (tracks that slid onto the background or the hair).
   double outlier_factor = 3.0;
@@ -103,6 +114,7 @@ struct ReconstructReport {
   double neutral_threshold = 0;
   int detections = 0;         // face-detector runs (the rest were box carry-overs)
   int grid_points = 0, tracks_dropped_visibility = 0, tracks_dropped_outlier = 0;
+  int tracks_placed_late = 0;  // seen in too few frames for the factorization, placed afterwards
   int frames_dropped_outlier = 0;  // tracked frames dropped for their landmark residual
   double missing_fraction = 0;  // share of the W entries that were imputed
   int vertices = 0, triangles = 0;

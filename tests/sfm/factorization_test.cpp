@@ -153,6 +153,46 @@ TEST(SfmFactorization, MissingTracksWithoutNoiseAreExact) {
   EXPECT_LT(err, 1e-4);
 }
 
+TEST(SfmFactorization, TriangulateTrackPlacesALeftOutTrack) {
+  // Factorize without the last 20 points, then place each of them, seen in 6 of the 15 frames,
+  // under the cameras found: noise-free they land where the full factorization puts them.
+  Scene s = make_scene(15, 220, 25, 0.0, 0.0, 8);
+  auto full = factorize_rigid(s.W, s.visible);
+  ASSERT_TRUE(full.ok()) << full.status().message();
+  auto part = factorize_rigid(s.W.leftCols(200), s.visible.leftCols(200));
+  ASSERT_TRUE(part.ok()) << part.status().message();
+  // The two factorizations agree up to a similarity (and the reflection): find it on the 200.
+  Eigen::MatrixXd a = part->points, b = full->points.topRows(200);
+  if (similarity_aligned_error(a, b) > 1e-6) reflect_depth(*part);
+  Eigen::Matrix4d T = Eigen::umeyama(part->points.transpose(), b.transpose(), true);
+  double worst = 0;
+  for (int j = 200; j < 220; ++j) {
+    std::vector<bool> seen(15, false);
+    for (int i = 0; i < 15; i += 1 + (j % 2)) seen[static_cast<size_t>(i)] = i < 12;  // 6 or 12 frames
+    Eigen::Vector3d p;
+    double rms = -1;
+    ASSERT_TRUE(triangulate_track(*part, s.W.col(j), seen, 0.05, p, &rms));
+    EXPECT_LT(rms, 1e-6);
+    Eigen::Vector3d q = T.topLeftCorner<3, 3>() * p + T.topRightCorner<3, 1>();
+    worst = std::max(worst, (q - full->points.row(j).transpose()).norm());
+  }
+  std::printf("20 tracks placed afterwards: largest distance to the full factorization's point %.3g\n", worst);
+  EXPECT_LT(worst, 1e-5);
+  // Frames that do not turn away from each other do not fix the depth: refused, point untouched.
+  std::vector<bool> only_reference(15, false);
+  only_reference[0] = only_reference[1] = only_reference[2] = true;
+  Factorization still = *part;
+  for (int i = 0; i < 15; ++i) still.cameras.middleRows<2>(2 * i) = part->cameras.middleRows<2>(0);
+  Eigen::Vector3d untouched(1, 2, 3);
+  EXPECT_FALSE(triangulate_track(still, s.W.col(210), only_reference, 0.05, untouched));
+  EXPECT_EQ(untouched, Eigen::Vector3d(1, 2, 3));
+  // Fewer than three frames, or a visibility of the wrong length: refused.
+  std::vector<bool> two(15, false);
+  two[0] = two[5] = true;
+  EXPECT_FALSE(triangulate_track(*part, s.W.col(210), two, 0.05, untouched));
+  EXPECT_FALSE(triangulate_track(*part, s.W.col(210), std::vector<bool>(14, true), 0.05, untouched));
+}
+
 TEST(SfmFactorization, ReflectDepthKeepsEveryProjection) {
   Scene s = make_scene(8, 100, 20, 0.2, 0.0, 5);
   auto fac = factorize_rigid(s.W, s.visible);
