@@ -56,6 +56,7 @@ int run_evaluate(const Args& args) {
   o.landmarks_dir = args.get_or("landmarks-dir", "tests/data/landmarks");
   o.quick = args.flag("quick");
   o.transfer.smooth = args.flag("smooth");
+  o.transfer.fit_lids = args.flag("fit-lids");
   o.peer_dir = args.get_or("peer", "");
   o.export_dir = args.get_or("export", "");
   if (auto w = args.get("person-weights")) {
@@ -142,9 +143,10 @@ const Register reg(
          "  --json OUT.json       all results as JSON\n"
          "  --markdown OUT.md     all tables as Markdown\n"
          "  --quick               a small run (few expressions, one target) for tests\n"
-         "  --smooth              smooth the transferred displacements (as `transfer --smooth`)\n") +
+         "  --smooth              smooth the transferred displacements (as `transfer --smooth`)\n"
+         "  --fit-lids            fit the lids (as `transfer --fit-lids`)\n") +
          kDeviceHelp,
-     {"cpu", "quick", "smooth"},
+     {"cpu", "quick", "smooth", "fit-lids"},
      {"protocol", "source", "data", "landmarks-dir", "person-weights", "peer", "export", "json", "markdown",
       "device"},
      run_evaluate});

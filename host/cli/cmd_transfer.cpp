@@ -88,6 +88,7 @@ int run_transfer(const Args& args) {
   transfer::TransferOptions options;
   if (args.flag("smooth") && args.flag("no-smooth")) return usage_error(self, "--smooth and --no-smooth together");
   options.smooth = args.flag("smooth");
+  options.fit_lids = args.flag("fit-lids");
   auto disp = parse_mapping_choice(args);
   if (!disp.ok()) return usage_error(self, disp.status().message());
   options.mapping.displacement_map =
@@ -165,8 +166,10 @@ int run_transfer(const Args& args) {
       // Mesh frames: each frame's displacement goes through the mapping itself (on-line transfer).
       std::vector<MatrixX3f> fields;
       for (const auto& f : perf->source_frames) fields.push_back(f - source->neutral.V);
+      transfer::TransferOptions frame_options = options;
+      frame_options.lid_fit = r->lid_fit;  // the rig's lid fit: frames close the lids as its shapes do
       auto fr = transfer::transfer_fields(source->neutral, source->landmarks, r->rig.neutral, r->mapping, fields,
-                                          options, device);
+                                          frame_options, device);
       if (!fr.ok()) return fail("transfer", fr.status().with_context("--frames"));
       frame_deltas = std::move(fr->fields);
     } else {
@@ -217,7 +220,10 @@ const Register reg(
                  "  --smooth                   smooth the transferred displacements (off by default: with one\n"
                  "                             rotation and scale for the whole face the field has no seams to\n"
                  "                             hide, and on the ground truth the smoothing only added error)\n"
-                 "  --no-smooth                no smoothing (the default)\n") + kMappingChoiceHelp + std::string(
+                 "  --no-smooth                no smoothing (the default)\n"
+                 "  --fit-lids                 scale the motion around each eye so that a lid the source\n"
+                 "                             closes closes on the target too (off by default: it trades\n"
+                 "                             accuracy elsewhere around the eyes for closed lids)\n") + kMappingChoiceHelp + std::string(
                  "                             (these three are ignored with --mapping: the file holds its maps)\n"
                  "  --smooth-levels L          neighbour rings (default 2)\n"
                  "  --smooth-sigma S           Gaussian width over rings (default 1)\n"
@@ -232,7 +238,7 @@ const Register reg(
                  "  --sequence-obj DIR         also write the target's performance as OBJ frames (mesh frames are\n"
                  "                             transferred frame by frame, CSV frames mixed from the morphs)\n") +
          kDeviceHelp,
-     {"cpu", "smooth", "no-smooth"},
+     {"cpu", "smooth", "no-smooth", "fit-lids"},
      {"source", "target", "output", "mapping", "shapes", "source-landmarks", "target-landmarks", "report",
       "smooth-levels", "smooth-sigma", "smooth-lambda", "smooth-iterations", "frames", "fps", "sequence-obj", "device",
       "carry", "displacement-map", "displacement-scale"},

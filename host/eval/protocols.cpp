@@ -295,26 +295,41 @@ transfer::TransferOptions transfer_options(const EvalOptions& o) {
   return t;
 }
 
+// The transfer options with the lid fit of ICT FaceKit onto a target (as transfer_rig makes it:
+// the source's most closed lids over all its shapes), when lids are fitted.
+Result<transfer::TransferOptions> forward_options(const EvalOptions& o, const Rig& src, const Mesh& target,
+                                                  const Landmarks& target_lm, const Mapping& m) {
+  transfer::TransferOptions t = transfer_options(o);
+  if (t.fit_lids) {
+    FX_ASSIGN_OR_RETURN(t.lid_fit, transfer::fit_lids(src.neutral, src.landmarks, src.deltas, target, target_lm, m));
+  }
+  return t;
+}
+
 // Fields of the source carried onto `target` through the shared forward mapping.
 Result<std::vector<MatrixX3f>> carry_forward(EvalInputs& in, const EvalTarget& target,
                                              const std::vector<MatrixX3f>& fields) {
   FX_ASSIGN_OR_RETURN(const Rig* src, in.source());
   FX_ASSIGN_OR_RETURN(const Mapping* m, in.forward_mapping(target));
+  FX_ASSIGN_OR_RETURN(transfer::TransferOptions topt,
+                      forward_options(in.options(), *src, target.rig.neutral, target.rig.landmarks, *m));
   FX_ASSIGN_OR_RETURN(transfer::FieldsResult r,
-                      transfer::transfer_fields(src->neutral, src->landmarks, target.rig.neutral, *m, fields,
-                                                transfer_options(in.options()), in.options().device));
+                      transfer::transfer_fields(src->neutral, src->landmarks, target.rig.neutral, *m, fields, topt,
+                                                in.options().device));
   return std::move(r.fields);
 }
 
-// Fields of `source` carried onto `target` through a mapping built here.
-Result<std::vector<MatrixX3f>> carry(const Mesh& source, const Landmarks& source_lm, const Mesh& target,
-                                     const Landmarks& target_lm, const std::vector<MatrixX3f>& fields,
-                                     const EvalOptions& o, double* seconds = nullptr) {
+// Fields of ICT FaceKit carried onto `target` through a mapping built here.
+Result<std::vector<MatrixX3f>> carry(const Rig& src, const Mesh& target, const Landmarks& target_lm,
+                                     const std::vector<MatrixX3f>& fields, const EvalOptions& o,
+                                     double* seconds = nullptr) {
   const auto t0 = Clock::now();
-  const transfer::TransferOptions topt = transfer_options(o);
+  const Mesh& source = src.neutral;
+  const Landmarks& source_lm = src.landmarks;
   mapping::MappingReport report;
-  FX_ASSIGN_OR_RETURN(Mapping m, mapping::build_mapping(source, source_lm, target, target_lm, topt.mapping, o.device,
-                                                        &report));
+  FX_ASSIGN_OR_RETURN(Mapping m, mapping::build_mapping(source, source_lm, target, target_lm, o.transfer.mapping,
+                                                        o.device, &report));
+  FX_ASSIGN_OR_RETURN(const transfer::TransferOptions topt, forward_options(o, src, target, target_lm, m));
   FX_ASSIGN_OR_RETURN(transfer::FieldsResult r,
                       transfer::transfer_fields(source, source_lm, target, m, fields, topt, o.device));
   if (seconds) *seconds = seconds_since(t0);
@@ -359,11 +374,26 @@ Result<DoubleTransferResult> run_double_transfer(EvalInputs& in) {
     const EvalTarget& t = *targets[ti];
     say(o, "[evaluate] double transfer: ICT FaceKit -> " + t.name + " -> back (" +
                std::to_string(t.rig.neutral.num_vertices()) + " vertices)");
-    FX_ASSIGN_OR_RETURN(std::vector<MatrixX3f> fwd, carry_forward(in, t, fields));
+    // The blinks ride along (and are dropped after): on the way back they are the target's closing
+    // shapes, from which the lid fit back onto ICT FaceKit is made.
+    std::vector<MatrixX3f> with_blinks = fields;
+    if (o.transfer.fit_lids)
+      for (const char* blink : {"eyeBlink_L", "eyeBlink_R"}) {
+        FX_ASSIGN_OR_RETURN(MatrixX3f f, compose(*src, Expression{blink, {{blink, 1}}}));
+        with_blinks.push_back(std::move(f));
+      }
+    FX_ASSIGN_OR_RETURN(std::vector<MatrixX3f> fwd, carry_forward(in, t, with_blinks));
+    const std::vector<MatrixX3f> target_blinks(fwd.begin() + std::ptrdiff_t(fields.size()), fwd.end());
+    fwd.resize(fields.size());
     FX_ASSIGN_OR_RETURN(const Mapping* bm, in.backward_mapping(t));
+    transfer::TransferOptions back_opt = transfer_options(o);
+    if (back_opt.fit_lids) {
+      FX_ASSIGN_OR_RETURN(back_opt.lid_fit, transfer::fit_lids(t.rig.neutral, t.rig.landmarks, target_blinks,
+                                                               src->neutral, src->landmarks, *bm));
+    }
     FX_ASSIGN_OR_RETURN(transfer::FieldsResult back_r,
-                        transfer::transfer_fields(t.rig.neutral, t.rig.landmarks, src->neutral, *bm, fwd,
-                                                  transfer_options(o), o.device));
+                        transfer::transfer_fields(t.rig.neutral, t.rig.landmarks, src->neutral, *bm, fwd, back_opt,
+                                                  o.device));
     const std::vector<MatrixX3f>& back = back_r.fields;
     for (size_t ei = 0; ei < exprs.size(); ++ei) {
       const MatrixX3f Sa = S0 + fields[ei];
@@ -730,7 +760,7 @@ Result<JeelizResult> run_jeeliz(EvalInputs& in) {
   say(o, "[evaluate] jeeliz: ICT FaceKit -> the Jeeliz boy (" + std::to_string(boy.neutral.num_vertices()) +
              " vertices), " + std::to_string(fields.size()) + " morphs");
   FX_ASSIGN_OR_RETURN(std::vector<MatrixX3f> ours,
-                      carry(src->neutral, src->landmarks, boy.neutral, boy.landmarks, fields, o));
+                      carry(*src, boy.neutral, boy.landmarks, fields, o));
   FX_ASSIGN_OR_RETURN(mapping::Similarity cf, mapping::canonical_frame(landmark_positions(boy.neutral, boy.landmarks)));
   const MatrixX3f canon = cf.apply(boy.neutral.V);
   const MatrixX3f& N = boy.neutral.V;

@@ -100,6 +100,11 @@ Result<FieldsResult> transfer_fields(const Mesh& source, const Landmarks& source
   FieldsResult r;
   auto t0 = Clock::now();
   FX_ASSIGN_OR_RETURN(ref::TransferMap map, pack_transfer_map(mapping, source, source_landmarks));
+  for (int32_t v : options.lid_fit.vertex)
+    if (v < 0 || v >= map.num_target_vertices())
+      return error("the lid fit names target vertex " + std::to_string(v) + ", the target has " +
+                   std::to_string(map.num_target_vertices()));
+  apply_lid_fit(options.lid_fit, map);
   r.pack_ms = ms_since(t0);
   if (progress) progress("transfer", 0, fields.size());
   t0 = Clock::now();
@@ -136,9 +141,17 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
   deltas.reserve(picked.size());
   for (size_t k : picked) deltas.push_back(source.deltas[k]);
 
+  TransferOptions topt = options;
+  const Landmarks target_landmarks = result_landmarks(mapping, target.landmarks);
+  const Landmarks& source_landmarks = mapping.source_landmarks.empty() ? source.landmarks : mapping.source_landmarks;
+  if (options.fit_lids && options.lid_fit.empty() && !source_landmarks.empty() && !target_landmarks.empty()) {
+    FX_ASSIGN_OR_RETURN(topt.lid_fit, fit_lids(source.neutral, source_landmarks, source.deltas, target.neutral,
+                                               target_landmarks, mapping));
+  }
   FX_ASSIGN_OR_RETURN(FieldsResult f, transfer_fields(source.neutral, source.landmarks, target.neutral, mapping, deltas,
-                                                      options, device, progress));
+                                                      topt, device, progress));
   TransferResult r;
+  r.lid_fit = topt.lid_fit;
   r.device = device ? device->info().name : "CPU reference";
   r.timings.pack_ms = f.pack_ms;
   r.timings.transfer_ms = f.transfer_ms;

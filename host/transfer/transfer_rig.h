@@ -12,6 +12,7 @@
 #include "host/mapping/build_mapping.h"
 #include "host/mapping/mapping.h"
 #include "host/mesh/mesh.h"
+#include "host/transfer/lid_fit.h"
 #include "host/transfer/quality.h"
 
 namespace facexfer::transfer {
@@ -28,6 +29,15 @@ struct TransferOptions {
   bool quality = true;              // compute the per-shape quality report
   bool keep_unsmoothed = false;     // also return the fields before smoothing
   mapping::MappingOptions mapping;  // used when no mapping is given
+  // Fit the lids (lid_fit.h): transfer_rig* computes the fit from the rigs (the closing shapes
+  // among all the source's shapes) unless `lid_fit` is already given. transfer_fields, which sees
+  // fields rather than rigs, applies `lid_fit` as given (empty: none). Off by default: on the
+  // shared meshes it brings 12 of 36 lid gaps after a blink within 0.5 mm of the source's (5
+  // without), but on the ground-truth persons, whose true blink does not close their lids, it
+  // raises e_disp from 10.4 to 16.1 % (person-5k-face) and from 2.1 to 7.8 % with the true
+  // correspondence (`facexfer evaluate --fit-lids`).
+  bool fit_lids = false;
+  LidFit lid_fit;
 };
 
 struct TransferTimings {  // wall-clock milliseconds of each stage (uploads and downloads included)
@@ -40,6 +50,7 @@ struct TransferResult {
   std::vector<MatrixX3f> unsmoothed;  // when keep_unsmoothed: the fields before smoothing
   std::vector<double> energy_before, energy_after;  // smoothing energy per shape (empty when not smoothed)
   std::vector<ShapeQuality> quality;  // per shape, when options.quality
+  LidFit lid_fit;                     // the lid fit applied (empty: none), for later frames
   TransferTimings timings;
   std::string device;  // what ran the kernels: the Vulkan device's name or "CPU reference"
   mapping::MappingReport mapping_report;  // when the mapping was built here

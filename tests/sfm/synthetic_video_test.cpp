@@ -205,7 +205,7 @@ TEST_F(SfmSyntheticVideo, LeePerrySmithUnderKnownMotion) {
                 rel_exact);
   }
   // The same clip with the flow on the frames as they are (no high-pass): the head turns under a
-  // light fixed to the camera, and the flow follows the shading. Measured: 3.7 % against 1.7 %.
+  // light fixed to the camera, and the flow follows the shading. Measured: 3.7 % against 1.8 %.
   sfm::ReconstructOptions raw = ro;
   raw.flow_highpass = 0;
   auto rec_raw = sfm::reconstruct(video, raw);

@@ -1,0 +1,167 @@
+#include "host/transfer/lid_fit.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "host/transfer/quality.h"
+#include "host/transfer/transfer_map.h"
+
+namespace facexfer::transfer {
+
+namespace {
+
+// A field's value at a surface point (barycentric interpolation, or the vertex's row).
+Eigen::Vector3f at(const MatrixX3f& X, const MatrixX3i& F, const SurfacePoint& p) {
+  if (p.vertex >= 0) return X.row(p.vertex).transpose();
+  Eigen::Vector3f x = Eigen::Vector3f::Zero();
+  for (int k = 0; k < 3; ++k) x += p.bary[k] * X.row(F(p.triangle, k)).transpose();
+  return x;
+}
+
+// A vertex the surface point lies on (its component is the point's component).
+int32_t vertex_of(const MatrixX3i& F, const SurfacePoint& p) { return p.vertex >= 0 ? p.vertex : F(p.triangle, 0); }
+
+double gap(const MatrixX3f& X, const MatrixX3i& F, const Landmarks& l, const LandmarkPair& pair) {
+  return double((at(X, F, l.points[size_t(pair.upper)]) - at(X, F, l.points[size_t(pair.lower)])).norm());
+}
+
+// One eye: its two lid pairs (indices into kGapPairs) and its corners, outer first.
+struct Eye {
+  int outer_pair, inner_pair;
+  int outer_corner, inner_corner;
+  int first_landmark;  // 36 or 42: the eye's six landmarks
+};
+constexpr Eye kEyes[] = {{0, 1, 36, 39, 36}, {3, 2, 45, 42, 42}};
+
+// Why these sizes, in units of the eye's corner-to-corner width W: the bump is flat (factor = the
+// ratio) out to half its radii and falls to 1 smoothly at them. Across the eye it reaches 0.2 W
+// past each corner (not the nose bridge); up, half a width (the lid crease, not the brow, which
+// sits about 0.6 W above the eye's middle), or 1.2 x the eye's opening when that is more; in
+// depth half a width either way.
+constexpr double kRadiusAcross = 0.7, kRadiusUp = 0.5, kRadiusDepth = 0.5;
+
+}  // namespace
+
+Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vector<MatrixX3f>& shapes,
+                        const Mesh& target, const Landmarks& tl, const Mapping& mapping) {
+  if (sl.empty() || tl.empty()) return error("lid fit: both faces need their 68 landmarks");
+  for (size_t k = 0; k < shapes.size(); ++k)
+    if (shapes[k].rows() != source.V.rows())
+      return error("lid fit: shape " + std::to_string(k) + " has " + std::to_string(shapes[k].rows()) +
+                   " rows, the source " + std::to_string(source.V.rows()) + " vertices");
+  FX_RETURN_IF_ERROR(validate_mapping(mapping, source, target, "lid fit: the mapping"));
+  const double scale = displacement_scale(mapping);
+  LidFit fit;
+  // The closing shape of each pair, and its closed gap on the source.
+  std::array<int, 4> closing{-1, -1, -1, -1};
+  LidGaps closed{-1, -1, -1, -1};
+  for (int i = 0; i < 4; ++i) {
+    const LandmarkPair& pair = kGapPairs[i];
+    const double neutral = gap(source.V, source.F, sl, pair);
+    for (size_t k = 0; k < shapes.size(); ++k) {
+      const double g = double((at(source.V, source.F, sl.points[size_t(pair.upper)]) +
+                               at(shapes[k], source.F, sl.points[size_t(pair.upper)]) -
+                               at(source.V, source.F, sl.points[size_t(pair.lower)]) -
+                               at(shapes[k], source.F, sl.points[size_t(pair.lower)]))
+                                  .norm());
+      if (g < 0.25 * neutral && (closing[size_t(i)] < 0 || g < closed[size_t(i)])) {
+        closing[size_t(i)] = static_cast<int>(k);
+        closed[size_t(i)] = g;
+      }
+    }
+  }
+  std::vector<int> distinct;
+  for (int k : closing)
+    if (k >= 0 && std::find(distinct.begin(), distinct.end(), k) == distinct.end()) distinct.push_back(k);
+  if (distinct.empty()) return fit;
+  // The closing shapes as the transfer carries them.
+  FX_ASSIGN_OR_RETURN(ref::TransferMap map, pack_transfer_map(mapping, source, sl));
+  FX_RETURN_IF_ERROR(ref::validate_transfer_map(map, "lid fit"));
+  std::vector<MatrixX3f> picked;
+  for (int k : distinct) picked.push_back(shapes[size_t(k)]);
+  const std::vector<MatrixX3f> carried = ref::transfer(map, picked);
+  for (int i = 0; i < 4; ++i) {
+    if (closing[size_t(i)] < 0) continue;
+    const MatrixX3f& d = carried[size_t(std::find(distinct.begin(), distinct.end(), closing[size_t(i)]) - distinct.begin())];
+    const LandmarkPair& pair = kGapPairs[i];
+    const SurfacePoint &u = tl.points[size_t(pair.upper)], &l = tl.points[size_t(pair.lower)];
+    const Eigen::Vector3d g0 = (at(target.V, target.F, u) - at(target.V, target.F, l)).cast<double>();
+    const Eigen::Vector3d dg = (at(d, target.F, u) - at(d, target.F, l)).cast<double>();
+    fit.carried_gap[size_t(i)] = (g0 + dg).norm();
+    // |g0 + a dg| = want: the smallest positive root, else the nearest approach.
+    const double want = scale * closed[size_t(i)];
+    const double qa = dg.squaredNorm(), qb = 2 * g0.dot(dg), qc = g0.squaredNorm() - want * want;
+    if (!(qa > 0)) continue;
+    const double disc = qb * qb - 4 * qa * qc;
+    double a = -qb / (2 * qa);
+    if (disc >= 0) {
+      const double r1 = (-qb - std::sqrt(disc)) / (2 * qa), r2 = (-qb + std::sqrt(disc)) / (2 * qa);
+      a = r1 > 0 ? r1 : r2;
+    }
+    if (!(a > 0)) continue;
+    fit.ratio[size_t(i)] = std::clamp(a, 0.1, 4.0);
+    fit.fitted_gap[size_t(i)] = (g0 + fit.ratio[size_t(i)] * dg).norm();
+  }
+
+  int32_t num_components = 0;
+  const std::vector<int32_t> component = welded_components(target, 1e-6, &num_components);
+  std::vector<float> factor(size_t(target.num_vertices()), 1.0f);
+  for (const Eye& eye : kEyes) {
+    const bool has_outer = fit.fitted_gap[size_t(eye.outer_pair)] >= 0, has_inner = fit.fitted_gap[size_t(eye.inner_pair)] >= 0;
+    if (!has_outer && !has_inner) continue;
+    const double r_outer = fit.ratio[size_t(has_outer ? eye.outer_pair : eye.inner_pair)];
+    const double r_inner = fit.ratio[size_t(has_inner ? eye.inner_pair : eye.outer_pair)];
+    if (std::abs(r_outer - 1) < 0.01 && std::abs(r_inner - 1) < 0.01) continue;
+    auto P = [&](int k) { return at(target.V, target.F, tl.points[size_t(k)]).cast<double>().eval(); };
+    const Eigen::Vector3d outer = P(eye.outer_corner), inner = P(eye.inner_corner);
+    const double width = (inner - outer).norm();
+    if (!(width > 0)) continue;
+    const Eigen::Vector3d across = (inner - outer) / width;
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 6; ++k) centre += P(eye.first_landmark + k) / 6.0;
+    const LandmarkPair& po = kGapPairs[eye.outer_pair];
+    const LandmarkPair& pi = kGapPairs[eye.inner_pair];
+    Eigen::Vector3d up = 0.5 * (P(po.upper) + P(pi.upper)) - 0.5 * (P(po.lower) + P(pi.lower));
+    up -= up.dot(across) * across;
+    if (!(up.norm() > 0)) up = across.unitOrthogonal();
+    up.normalize();
+    const Eigen::Vector3d depth = across.cross(up);
+    // A wide-open eye (a cartoon's) has its lids farther up and down than half a width: the bump
+    // reaches past them, so that they are inside its flat part.
+    const double opening = std::max((P(po.upper) - P(po.lower)).norm(), (P(pi.upper) - P(pi.lower)).norm()) / width;
+    const double radius_up = std::max(kRadiusUp, 1.2 * opening);
+    std::set<int32_t> parts;
+    for (int k = 0; k < 6; ++k) parts.insert(component[size_t(vertex_of(target.F, tl.points[size_t(eye.first_landmark + k)]))]);
+    for (Eigen::Index v = 0; v < target.V.rows(); ++v) {
+      if (!parts.count(component[size_t(v)])) continue;
+      const Eigen::Vector3d p = target.V.row(v).cast<double>().transpose() - centre;
+      const double x = p.dot(across) / width, y = p.dot(up) / width, z = p.dot(depth) / width;
+      const double rho = std::sqrt(x * x / (kRadiusAcross * kRadiusAcross) + y * y / (radius_up * radius_up) +
+                                   z * z / (kRadiusDepth * kRadiusDepth));
+      if (rho >= 1) continue;
+      const double s = std::min(1.0, 2.0 * (1.0 - rho));  // 1 inside rho 0.5, 0 at rho 1
+      const double w = s * s * (3 - 2 * s);
+      // Along the eye: the outer pair's ratio over its outer third, the inner's over the inner.
+      const double t = std::clamp(((inner - outer).dot(p + centre - outer) / (width * width) - 1.0 / 3.0) * 3.0, 0.0, 1.0);
+      const double ratio = r_outer + t * (r_inner - r_outer);
+      factor[size_t(v)] *= static_cast<float>(1 + w * (ratio - 1));
+    }
+  }
+  for (Eigen::Index v = 0; v < target.V.rows(); ++v)
+    if (factor[size_t(v)] != 1.0f) {
+      fit.vertex.push_back(static_cast<int32_t>(v));
+      fit.factor.push_back(factor[size_t(v)]);
+    }
+  return fit;
+}
+
+void apply_lid_fit(const LidFit& fit, ref::TransferMap& map) {
+  for (size_t k = 0; k < fit.vertex.size(); ++k) {
+    const auto v = static_cast<size_t>(fit.vertex[k]);
+    map.maps.push_back(map.maps[size_t(map.region[v])] * fit.factor[k]);
+    map.region[v] = static_cast<int32_t>(map.maps.size() - 1);
+  }
+}
+
+}  // namespace facexfer::transfer

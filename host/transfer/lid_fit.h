@@ -1,0 +1,59 @@
+// Lids that close in the source close on the target (issue 4). The transfer carries the source's
+// displacements as they are, so a blink that moves the source's upper lid 7 mm down leaves a
+// target with a wider eye open, and drives the lid of a narrower eye (the Jeeliz boy's opens
+// 3.3 mm) through the lower one. The lid fit scales the displacements around each eye so that the
+// source's range of openings, from its neutral gap to its most closed one, lands on the target's
+// range, from its own neutral gap to the source's closed gap (scaled): a closed source lid is a
+// closed target lid, and every other shape moves the lids in proportion.
+//
+// The correction is a per-vertex scalar on the transferred displacement: 1 outside the eyes, a
+// smooth bump around each eye (on the eye's own connected part, so eyeballs are left alone), its
+// height there the ratio of the two ranges, interpolated between the eye's outer and inner lid
+// pair. It is folded into the transfer map's linear maps (apply_lid_fit), so the GPU kernel and
+// the CPU reference run it unchanged.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "cpu_reference/transfer.h"
+#include "host/core/status.h"
+#include "host/mapping/mapping.h"
+#include "host/mesh/mesh.h"
+
+namespace facexfer::transfer {
+
+// The four lid pairs of kGapPairs (quality.h), in that order: right outer (37/41), right inner
+// (38/40), left inner (43/47), left outer (44/46).
+using LidGaps = std::array<double, 4>;
+
+struct LidFit {
+  std::vector<int32_t> vertex;  // target vertices whose displacement is scaled...
+  std::vector<float> factor;    // ...by this (> 0), same length
+  // Per lid pair: the factor there (1 for a pair left alone), and the source's closing shape's
+  // gap on the target as carried without the fit and with it (target units; -1 when none).
+  LidGaps ratio{1, 1, 1, 1};
+  LidGaps carried_gap{-1, -1, -1, -1}, fitted_gap{-1, -1, -1, -1};
+  bool empty() const { return vertex.empty(); }
+};
+
+// The fit for carrying `source_shapes` (displacement fields of `source`, each #Vs x 3) onto
+// `target` through `mapping` (both faces with their 68 landmarks). Per lid pair the closing
+// shape is the one of `source_shapes` with the smallest gap there, if it closes the pair below a
+// quarter of its neutral gap (none: the pair is left alone). Its carried gap on the target is
+// measured (the transfer's CPU reference, on that shape only), and the factor chosen that makes
+// it the source's closed gap times displacement_scale(mapping) (the smallest factor that does,
+// or the one that comes nearest), clamped to [0.1, 4]. An eye with one pair fitted takes its
+// factor for both; an eye whose factors are within 1 % of 1 is left alone. Errors: landmarks
+// missing, shapes of the wrong size, a mapping of other meshes.
+Result<LidFit> fit_lids(const Mesh& source, const Landmarks& source_landmarks,
+                        const std::vector<MatrixX3f>& source_shapes, const Mesh& target,
+                        const Landmarks& target_landmarks, const Mapping& mapping);
+
+// Folds the fit into `map`: each fitted vertex gets its own copy of its region's linear map,
+// scaled by its factor (a few thousand 3x3 maps at most: the eyes are a small part of a face).
+// Precondition: the fit's vertices are in range of the map.
+void apply_lid_fit(const LidFit& fit, ref::TransferMap& map);
+
+}  // namespace facexfer::transfer
