@@ -7,12 +7,14 @@
 
 namespace facexfer {
 
-Eigen::Vector3f landmark_position(const Mesh& mesh, const SurfacePoint& p) {
-  if (p.triangle < 0) return mesh.V.row(p.vertex).transpose();
+Eigen::Vector3f value_at(const MatrixX3f& X, const MatrixX3i& F, const SurfacePoint& p) {
+  if (p.triangle < 0) return X.row(p.vertex).transpose();
   Eigen::Vector3f x = Eigen::Vector3f::Zero();
-  for (int c = 0; c < 3; ++c) x += p.bary[c] * mesh.V.row(mesh.F(p.triangle, c)).transpose();
+  for (int c = 0; c < 3; ++c) x += p.bary[c] * X.row(F(p.triangle, c)).transpose();
   return x;
 }
+
+Eigen::Vector3f landmark_position(const Mesh& mesh, const SurfacePoint& p) { return value_at(mesh.V, mesh.F, p); }
 
 MatrixX3f landmark_positions(const Mesh& mesh, const Landmarks& landmarks) {
   MatrixX3f P(static_cast<Eigen::Index>(landmarks.points.size()), 3);

@@ -64,6 +64,9 @@ struct Landmarks {
   bool empty() const { return points.empty(); }
 };
 
+// A per-vertex quantity X (#V x 3: positions, a displacement field) at a surface point of the
+// mesh with triangles F: the vertex's row, or the barycentric blend of the triangle's corners.
+Eigen::Vector3f value_at(const MatrixX3f& X, const MatrixX3i& F, const SurfacePoint& p);
 // Position of a landmark on `mesh` (precondition: valid for that mesh, see validate_landmarks).
 Eigen::Vector3f landmark_position(const Mesh& mesh, const SurfacePoint& p);
 // #L x 3 positions of all landmarks.

@@ -11,19 +11,11 @@ namespace facexfer::transfer {
 
 namespace {
 
-// A field's value at a surface point (barycentric interpolation, or the vertex's row).
-Eigen::Vector3f at(const MatrixX3f& X, const MatrixX3i& F, const SurfacePoint& p) {
-  if (p.vertex >= 0) return X.row(p.vertex).transpose();
-  Eigen::Vector3f x = Eigen::Vector3f::Zero();
-  for (int k = 0; k < 3; ++k) x += p.bary[k] * X.row(F(p.triangle, k)).transpose();
-  return x;
-}
-
 // A vertex the surface point lies on (its component is the point's component).
 int32_t vertex_of(const MatrixX3i& F, const SurfacePoint& p) { return p.vertex >= 0 ? p.vertex : F(p.triangle, 0); }
 
 double gap(const MatrixX3f& X, const MatrixX3i& F, const Landmarks& l, const LandmarkPair& pair) {
-  return double((at(X, F, l.points[size_t(pair.upper)]) - at(X, F, l.points[size_t(pair.lower)])).norm());
+  return double((value_at(X, F, l.points[size_t(pair.upper)]) - value_at(X, F, l.points[size_t(pair.lower)])).norm());
 }
 
 // One eye: its two lid pairs (indices into kGapPairs) and its corners, outer first.
@@ -60,10 +52,10 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vect
     const LandmarkPair& pair = kGapPairs[i];
     const double neutral = gap(source.V, source.F, sl, pair);
     for (size_t k = 0; k < shapes.size(); ++k) {
-      const double g = double((at(source.V, source.F, sl.points[size_t(pair.upper)]) +
-                               at(shapes[k], source.F, sl.points[size_t(pair.upper)]) -
-                               at(source.V, source.F, sl.points[size_t(pair.lower)]) -
-                               at(shapes[k], source.F, sl.points[size_t(pair.lower)]))
+      const double g = double((value_at(source.V, source.F, sl.points[size_t(pair.upper)]) +
+                               value_at(shapes[k], source.F, sl.points[size_t(pair.upper)]) -
+                               value_at(source.V, source.F, sl.points[size_t(pair.lower)]) -
+                               value_at(shapes[k], source.F, sl.points[size_t(pair.lower)]))
                                   .norm());
       if (g < 0.25 * neutral && (closing[size_t(i)] < 0 || g < closed[size_t(i)])) {
         closing[size_t(i)] = static_cast<int>(k);
@@ -86,8 +78,8 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vect
     const MatrixX3f& d = carried[size_t(std::find(distinct.begin(), distinct.end(), closing[size_t(i)]) - distinct.begin())];
     const LandmarkPair& pair = kGapPairs[i];
     const SurfacePoint &u = tl.points[size_t(pair.upper)], &l = tl.points[size_t(pair.lower)];
-    const Eigen::Vector3d g0 = (at(target.V, target.F, u) - at(target.V, target.F, l)).cast<double>();
-    const Eigen::Vector3d dg = (at(d, target.F, u) - at(d, target.F, l)).cast<double>();
+    const Eigen::Vector3d g0 = (value_at(target.V, target.F, u) - value_at(target.V, target.F, l)).cast<double>();
+    const Eigen::Vector3d dg = (value_at(d, target.F, u) - value_at(d, target.F, l)).cast<double>();
     fit.carried_gap[size_t(i)] = (g0 + dg).norm();
     // |g0 + a dg| = want: the smallest positive root, else the nearest approach.
     const double want = scale * closed[size_t(i)];
@@ -113,7 +105,7 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vect
     const double r_outer = fit.ratio[size_t(has_outer ? eye.outer_pair : eye.inner_pair)];
     const double r_inner = fit.ratio[size_t(has_inner ? eye.inner_pair : eye.outer_pair)];
     if (std::abs(r_outer - 1) < 0.01 && std::abs(r_inner - 1) < 0.01) continue;
-    auto P = [&](int k) { return at(target.V, target.F, tl.points[size_t(k)]).cast<double>().eval(); };
+    auto P = [&](int k) { return value_at(target.V, target.F, tl.points[size_t(k)]).cast<double>().eval(); };
     const Eigen::Vector3d outer = P(eye.outer_corner), inner = P(eye.inner_corner);
     const double width = (inner - outer).norm();
     if (!(width > 0)) continue;

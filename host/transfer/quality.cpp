@@ -9,20 +9,13 @@ namespace facexfer::transfer {
 
 namespace {
 
-Eigen::Vector3f point_of(const MatrixX3f& V, const MatrixX3i& F, const SurfacePoint& p) {
-  if (p.vertex >= 0) return V.row(p.vertex).transpose();
-  Eigen::Vector3f x = Eigen::Vector3f::Zero();
-  for (int k = 0; k < 3; ++k) x += p.bary[k] * V.row(F(p.triangle, k)).transpose();
-  return x;
-}
-
 // Unit up axis of a face (see compute_quality), and the eye line's length.
 struct FaceFrame {
   Eigen::Vector3f up;
   double eye_width;
 };
 FaceFrame face_frame(const Mesh& m, const Landmarks& l) {
-  auto P = [&](int i) { return point_of(m.V, m.F, l.points[i]); };
+  auto P = [&](int i) { return value_at(m.V, m.F, l.points[i]); };
   Eigen::Vector3f eyes = Eigen::Vector3f::Zero();
   for (int i = 36; i <= 47; ++i) eyes += P(i) / 12.0f;
   Eigen::Vector3f right = P(45) - P(36);
@@ -57,8 +50,8 @@ double max_norm(const MatrixX3f& D) { return D.rows() ? double(D.rowwise().norm(
 
 double face_scale(const Mesh& source, const Landmarks& sl, const Mesh& target, const Landmarks& tl) {
   if (!sl.empty() && !tl.empty()) {
-    const double s = (point_of(source.V, source.F, sl.points[45]) - point_of(source.V, source.F, sl.points[36])).norm();
-    const double t = (point_of(target.V, target.F, tl.points[45]) - point_of(target.V, target.F, tl.points[36])).norm();
+    const double s = (value_at(source.V, source.F, sl.points[45]) - value_at(source.V, source.F, sl.points[36])).norm();
+    const double t = (value_at(target.V, target.F, tl.points[45]) - value_at(target.V, target.F, tl.points[36])).norm();
     if (s > 0 && t > 0) return t / s;
   }
   const Bounds bs = bounds(source.V), bt = bounds(target.V);
@@ -107,12 +100,12 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
     g.name = pair.name;
     g.upper = pair.upper;
     g.lower = pair.lower;
-    const Eigen::Vector3f tu = point_of(Ts, T.F, TL.points[pair.upper]), tlo = point_of(Ts, T.F, TL.points[pair.lower]);
-    const Eigen::Vector3f su = point_of(Ss, S.F, SL.points[pair.upper]), slo = point_of(Ss, S.F, SL.points[pair.lower]);
+    const Eigen::Vector3f tu = value_at(Ts, T.F, TL.points[pair.upper]), tlo = value_at(Ts, T.F, TL.points[pair.lower]);
+    const Eigen::Vector3f su = value_at(Ss, S.F, SL.points[pair.upper]), slo = value_at(Ss, S.F, SL.points[pair.lower]);
     const double source_neutral_gap =
-        (point_of(S.V, S.F, SL.points[pair.upper]) - point_of(S.V, S.F, SL.points[pair.lower])).norm();
+        (value_at(S.V, S.F, SL.points[pair.upper]) - value_at(S.V, S.F, SL.points[pair.lower])).norm();
     g.gap = (tu - tlo).norm();
-    g.neutral_gap = (point_of(T.V, T.F, TL.points[pair.upper]) - point_of(T.V, T.F, TL.points[pair.lower])).norm();
+    g.neutral_gap = (value_at(T.V, T.F, TL.points[pair.upper]) - value_at(T.V, T.F, TL.points[pair.lower])).norm();
     g.source_gap = (su - slo).norm();
     g.source_neutral_gap = source_neutral_gap;
     g.expected_gap = g.source_gap * in.scale;
