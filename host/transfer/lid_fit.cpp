@@ -48,18 +48,20 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vect
   // The closing shape of each pair, and its closed gap on the source.
   std::array<int, 4> closing{-1, -1, -1, -1};
   LidGaps closed{-1, -1, -1, -1};
+  std::array<Eigen::Vector3f, 4> closed_vector;  // upper - lower on the source's closing shape
   for (int i = 0; i < 4; ++i) {
     const LandmarkPair& pair = kGapPairs[i];
     const double neutral = gap(source.V, source.F, sl, pair);
     for (size_t k = 0; k < shapes.size(); ++k) {
-      const double g = double((value_at(source.V, source.F, sl.points[size_t(pair.upper)]) +
-                               value_at(shapes[k], source.F, sl.points[size_t(pair.upper)]) -
-                               value_at(source.V, source.F, sl.points[size_t(pair.lower)]) -
-                               value_at(shapes[k], source.F, sl.points[size_t(pair.lower)]))
-                                  .norm());
+      const Eigen::Vector3f gv = value_at(source.V, source.F, sl.points[size_t(pair.upper)]) +
+                                 value_at(shapes[k], source.F, sl.points[size_t(pair.upper)]) -
+                                 value_at(source.V, source.F, sl.points[size_t(pair.lower)]) -
+                                 value_at(shapes[k], source.F, sl.points[size_t(pair.lower)]);
+      const double g = double(gv.norm());
       if (g < 0.25 * neutral && (closing[size_t(i)] < 0 || g < closed[size_t(i)])) {
         closing[size_t(i)] = static_cast<int>(k);
         closed[size_t(i)] = g;
+        closed_vector[size_t(i)] = gv;
       }
     }
   }
@@ -73,6 +75,7 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vect
   std::vector<MatrixX3f> picked;
   for (int k : distinct) picked.push_back(shapes[size_t(k)]);
   const std::vector<MatrixX3f> carried = ref::transfer(map, picked);
+  std::array<Eigen::Vector3f, 4> goals;
   for (int i = 0; i < 4; ++i) {
     if (closing[size_t(i)] < 0) continue;
     const MatrixX3f& d = carried[size_t(std::find(distinct.begin(), distinct.end(), closing[size_t(i)]) - distinct.begin())];
@@ -93,7 +96,14 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vect
     }
     if (!(a > 0)) continue;
     fit.ratio[size_t(i)] = std::clamp(a, 0.1, 4.0);
-    fit.fitted_gap[size_t(i)] = (g0 + fit.ratio[size_t(i)] * dg).norm();
+    const Eigen::Vector3d scaled = g0 + fit.ratio[size_t(i)] * dg;
+    fit.fitted_gap[size_t(i)] = scaled.norm();
+    // The closed gap as the source has it, in the target's frame (the displacement map there).
+    const Eigen::Vector3d goal = (map.maps[size_t(map.region[size_t(vertex_of(target.F, u))])] * closed_vector[size_t(i)]).cast<double>();
+    goals[size_t(i)] = goal.cast<float>();
+    fit.move[size_t(i)] = (goal - scaled).cast<float>();
+    fit.source_neutral[size_t(i)] = gap(source.V, source.F, sl, pair);
+    fit.source_closed[size_t(i)] = closed[size_t(i)];
   }
 
   int32_t num_components = 0;
@@ -104,11 +114,14 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vect
     if (!has_outer && !has_inner) continue;
     const double r_outer = fit.ratio[size_t(has_outer ? eye.outer_pair : eye.inner_pair)];
     const double r_inner = fit.ratio[size_t(has_inner ? eye.inner_pair : eye.outer_pair)];
-    if (std::abs(r_outer - 1) < 0.01 && std::abs(r_inner - 1) < 0.01) continue;
     auto P = [&](int k) { return value_at(target.V, target.F, tl.points[size_t(k)]).cast<double>().eval(); };
     const Eigen::Vector3d outer = P(eye.outer_corner), inner = P(eye.inner_corner);
     const double width = (inner - outer).norm();
     if (!(width > 0)) continue;
+    const bool moves = std::max(fit.move[size_t(eye.outer_pair)].norm(), fit.move[size_t(eye.inner_pair)].norm()) >
+                       0.01 * width;
+    const bool scales = std::abs(r_outer - 1) >= 0.01 || std::abs(r_inner - 1) >= 0.01;
+    if (!moves && !scales) continue;
     const Eigen::Vector3d across = (inner - outer) / width;
     Eigen::Vector3d centre = Eigen::Vector3d::Zero();
     for (int k = 0; k < 6; ++k) centre += P(eye.first_landmark + k) / 6.0;
@@ -123,6 +136,8 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vect
     // reaches past them, so that they are inside its flat part.
     const double opening = std::max((P(po.upper) - P(po.lower)).norm(), (P(pi.upper) - P(pi.lower)).norm()) / width;
     const double radius_up = std::max(kRadiusUp, 1.2 * opening);
+    // The upper lid: above the eye's middle line, fading in over the middle half of the opening.
+    const double half_band = 0.25 * 0.5 * ((P(po.upper) - P(po.lower)).norm() + (P(pi.upper) - P(pi.lower)).norm());
     std::set<int32_t> parts;
     for (int k = 0; k < 6; ++k) parts.insert(component[size_t(vertex_of(target.F, tl.points[size_t(eye.first_landmark + k)]))]);
     for (Eigen::Index v = 0; v < target.V.rows(); ++v) {
@@ -137,7 +152,16 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vect
       // Along the eye: the outer pair's ratio over its outer third, the inner's over the inner.
       const double t = std::clamp(((inner - outer).dot(p + centre - outer) / (width * width) - 1.0 / 3.0) * 3.0, 0.0, 1.0);
       const double ratio = r_outer + t * (r_inner - r_outer);
-      factor[size_t(v)] *= static_cast<float>(1 + w * (ratio - 1));
+      if (scales) factor[size_t(v)] *= static_cast<float>(1 + w * (ratio - 1));
+      const double yu = p.dot(up);
+      const double side = half_band > 0 ? std::clamp((yu + half_band) / (2 * half_band), 0.0, 1.0) : (yu > 0 ? 1.0 : 0.0);
+      const double wu = w * side * side * (3 - 2 * side);
+      if (moves && wu > 0) {
+        fit.move_vertex.push_back(static_cast<int32_t>(v));
+        fit.move_eye.push_back(static_cast<int8_t>(&eye == &kEyes[0] ? 0 : 1));
+        fit.move_weight.push_back(static_cast<float>(wu));
+        fit.move_outer.push_back(static_cast<float>(has_inner ? (has_outer ? 1 - t : 0.0) : 1.0));
+      }
     }
   }
   for (Eigen::Index v = 0; v < target.V.rows(); ++v)
@@ -145,7 +169,57 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vect
       fit.vertex.push_back(static_cast<int32_t>(v));
       fit.factor.push_back(factor[size_t(v)]);
     }
+  // The moves were aimed as if the landmarks took them whole; they take them through their
+  // triangles' corners, some of which lie outside the upper lid's band. Re-aim on the closing
+  // shapes as transferred with the fit, a few fixed-point steps (each takes the gap the rest of
+  // the way it measures; the landmarks take between half and all of a move, so this converges).
+  if (!fit.move_vertex.empty()) {
+    ref::TransferMap fitted_map = map;
+    apply_lid_fit(fit, fitted_map);
+    const std::vector<MatrixX3f> scaled = ref::transfer(fitted_map, picked);
+    for (int step = 0; step < 4; ++step) {
+      std::vector<MatrixX3f> now = scaled;
+      add_lid_moves(fit, source, sl, picked, now);
+      for (int i = 0; i < 4; ++i) {
+        if (closing[size_t(i)] < 0 || fit.fitted_gap[size_t(i)] < 0) continue;
+        const MatrixX3f& d = now[size_t(std::find(distinct.begin(), distinct.end(), closing[size_t(i)]) - distinct.begin())];
+        const LandmarkPair& pair = kGapPairs[i];
+        const SurfacePoint &u = tl.points[size_t(pair.upper)], &l = tl.points[size_t(pair.lower)];
+        const Eigen::Vector3f g0 = value_at(target.V, target.F, u) - value_at(target.V, target.F, l);
+        const Eigen::Vector3f g = g0 + value_at(d, target.F, u) - value_at(d, target.F, l);
+        fit.move[size_t(i)] += goals[size_t(i)] - g;
+      }
+    }
+  }
   return fit;
+}
+
+void add_lid_moves(const LidFit& fit, const Mesh& source, const Landmarks& sl,
+                   const std::vector<MatrixX3f>& source_fields, std::vector<MatrixX3f>& target_fields) {
+  if (fit.move_vertex.empty() || sl.empty()) return;
+  for (size_t s = 0; s < source_fields.size() && s < target_fields.size(); ++s) {
+    // How far this field closes each pair, 0 (not at all, or opens it) to 1 (the closing shape).
+    std::array<float, 4> closure{0, 0, 0, 0};
+    for (int i = 0; i < 4; ++i) {
+      const double g0 = fit.source_neutral[size_t(i)], gc = fit.source_closed[size_t(i)];
+      if (gc < 0 || !(g0 - gc > 0)) continue;
+      const LandmarkPair& pair = kGapPairs[i];
+      const double g = double((value_at(source.V, source.F, sl.points[size_t(pair.upper)]) +
+                               value_at(source_fields[s], source.F, sl.points[size_t(pair.upper)]) -
+                               value_at(source.V, source.F, sl.points[size_t(pair.lower)]) -
+                               value_at(source_fields[s], source.F, sl.points[size_t(pair.lower)]))
+                                  .norm());
+      closure[size_t(i)] = static_cast<float>(std::clamp((g0 - g) / (g0 - gc), 0.0, 1.0));
+    }
+    const Eigen::Vector3f m[2][2] = {{closure[0] * fit.move[0], closure[1] * fit.move[1]},
+                                     {closure[3] * fit.move[3], closure[2] * fit.move[2]}};  // [eye][outer, inner]
+    MatrixX3f& d = target_fields[s];
+    for (size_t k = 0; k < fit.move_vertex.size(); ++k) {
+      const auto& em = m[fit.move_eye[k]];
+      const float o = fit.move_outer[k];
+      d.row(fit.move_vertex[k]) += fit.move_weight[k] * (o * em[0] + (1 - o) * em[1]).transpose();
+    }
+  }
 }
 
 void apply_lid_fit(const LidFit& fit, ref::TransferMap& map) {

@@ -6,11 +6,14 @@
 // range, from its own neutral gap to the source's closed gap (scaled): a closed source lid is a
 // closed target lid, and every other shape moves the lids in proportion.
 //
-// The correction is a per-vertex scalar on the transferred displacement: 1 outside the eyes, a
-// smooth bump around each eye (on the eye's own connected part, so eyeballs are left alone), its
-// height there the ratio of the two ranges, interpolated between the eye's outer and inner lid
-// pair. It is folded into the transfer map's linear maps (apply_lid_fit), so the GPU kernel and
-// the CPU reference run it unchanged.
+// Two corrections, both confined to a smooth bump around each eye (on the eye's own connected
+// part, so eyeballs are left alone) and blended between the eye's outer and inner lid pair:
+//  - a per-vertex scale of the transferred displacement, the one that brings the closing shape's
+//    gap nearest the source's closed gap. It is folded into the transfer map's linear maps
+//    (apply_lid_fit), so the GPU kernel and the CPU reference run it unchanged;
+//  - what a scale cannot reach where the carried motion runs across the gap rather than along it
+//    (MediaPipe, the Jeeliz boy): a move of the upper lid, added after the kernel
+//    (add_lid_moves) to each shape in proportion to how far it closes the source's lid.
 #pragma once
 
 #include <array>
@@ -35,7 +38,19 @@ struct LidFit {
   // gap on the target as carried without the fit and with it (target units; -1 when none).
   LidGaps ratio{1, 1, 1, 1};
   LidGaps carried_gap{-1, -1, -1, -1}, fitted_gap{-1, -1, -1, -1};
-  bool empty() const { return vertex.empty(); }
+  // What the scale cannot reach, where the carried motion runs across the gap rather than along
+  // it: per lid pair, the move of the upper lid (target units) that takes the closing shape's
+  // scaled gap to the closed gap along the neutral gap's direction. A shape gets it in proportion
+  // to how far it closes that pair in the source (its gap between the source's neutral and
+  // closed ones), spread over the upper lid (move_vertex, move_weight) and blended between the
+  // eye's two pairs (move_outer: the outer pair's share). Zero for a pair left alone.
+  std::array<Eigen::Vector3f, 4> move{Eigen::Vector3f::Zero(), Eigen::Vector3f::Zero(), Eigen::Vector3f::Zero(),
+                                      Eigen::Vector3f::Zero()};
+  LidGaps source_neutral{-1, -1, -1, -1}, source_closed{-1, -1, -1, -1};
+  std::vector<int32_t> move_vertex;
+  std::vector<int8_t> move_eye;  // 0 right (pairs 0, 1), 1 left (pairs 3, 2)
+  std::vector<float> move_weight, move_outer;
+  bool empty() const { return vertex.empty() && move_vertex.empty(); }
 };
 
 // The fit for carrying `source_shapes` (displacement fields of `source`, each #Vs x 3) onto
@@ -50,6 +65,13 @@ struct LidFit {
 Result<LidFit> fit_lids(const Mesh& source, const Landmarks& source_landmarks,
                         const std::vector<MatrixX3f>& source_shapes, const Mesh& target,
                         const Landmarks& target_landmarks, const Mapping& mapping);
+
+// Adds the closing moves to `target_fields` (one per source field, as the transfer made them):
+// each source field's closure of each lid pair, measured on `source` with `source_landmarks` (the
+// landmarks the fit was made with), times that pair's move. Preconditions: the fields match the
+// meshes the fit was made for, one target field per source field.
+void add_lid_moves(const LidFit& fit, const Mesh& source, const Landmarks& source_landmarks,
+                   const std::vector<MatrixX3f>& source_fields, std::vector<MatrixX3f>& target_fields);
 
 // Folds the fit into `map`: each fitted vertex gets its own copy of its region's linear map,
 // scaled by its factor (a few thousand 3x3 maps at most: the eyes are a small part of a face).

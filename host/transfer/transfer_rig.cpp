@@ -100,10 +100,11 @@ Result<FieldsResult> transfer_fields(const Mesh& source, const Landmarks& source
   FieldsResult r;
   auto t0 = Clock::now();
   FX_ASSIGN_OR_RETURN(ref::TransferMap map, pack_transfer_map(mapping, source, source_landmarks));
-  for (int32_t v : options.lid_fit.vertex)
-    if (v < 0 || v >= map.num_target_vertices())
-      return error("the lid fit names target vertex " + std::to_string(v) + ", the target has " +
-                   std::to_string(map.num_target_vertices()));
+  for (const auto* list : {&options.lid_fit.vertex, &options.lid_fit.move_vertex})
+    for (int32_t v : *list)
+      if (v < 0 || v >= map.num_target_vertices())
+        return error("the lid fit names target vertex " + std::to_string(v) + ", the target has " +
+                     std::to_string(map.num_target_vertices()));
   apply_lid_fit(options.lid_fit, map);
   r.pack_ms = ms_since(t0);
   if (progress) progress("transfer", 0, fields.size());
@@ -114,6 +115,8 @@ Result<FieldsResult> transfer_fields(const Mesh& source, const Landmarks& source
     FX_RETURN_IF_ERROR(ref::validate_transfer_map(map, "transfer map"));
     r.fields = ref::transfer(map, fields);
   }
+  add_lid_moves(options.lid_fit, source, mapping.source_landmarks.empty() ? source_landmarks : mapping.source_landmarks,
+                fields, r.fields);
   r.transfer_ms = ms_since(t0);
   if (progress) progress("transfer", fields.size(), fields.size());
   if (options.keep_unsmoothed) r.unsmoothed = r.fields;

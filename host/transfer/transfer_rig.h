@@ -31,11 +31,11 @@ struct TransferOptions {
   mapping::MappingOptions mapping;  // used when no mapping is given
   // Fit the lids (lid_fit.h): transfer_rig* computes the fit from the rigs (the closing shapes
   // among all the source's shapes) unless `lid_fit` is already given. transfer_fields, which sees
-  // fields rather than rigs, applies `lid_fit` as given (empty: none). Off by default: on the
-  // shared meshes it brings 12 of 36 lid gaps after a blink within 0.5 mm of the source's (5
-  // without), but on the ground-truth persons, whose true blink does not close their lids, it
-  // raises e_disp from 10.4 to 16.1 % (person-5k-face) and from 2.1 to 7.8 % with the true
-  // correspondence (`facexfer evaluate --fit-lids`).
+  // fields rather than rigs, applies `lid_fit` as given (empty: none). Off by default: with it
+  // every shared mesh closes its lids after a blink within 0.5 mm of the source's gap (32 of 36
+  // lid gaps in `facexfer evaluate --protocol openings --fit-lids`, 5 without), but on the
+  // ground-truth persons, whose true blink does not close their lids, it raises e_disp from 10.4
+  // to 17.7 % (person-5k-face), and from 2.1 to 9.5 % with the true correspondence.
   bool fit_lids = false;
   LidFit lid_fit;
 };

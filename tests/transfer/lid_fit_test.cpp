@@ -1,6 +1,6 @@
 // The lid fit (host/transfer/lid_fit.h): ICT FaceKit's blinks onto shared meshes whose eyes open
-// differently from ICT's. With the fit the lid gaps after a blink come nearer the source's closed
-// gap at every lid pair; the fit runs through the transfer kernel's maps, so the GPU path gives
+// differently from ICT's. With the fit the lid gaps after a blink come within 0.5 mm of the
+// source's closed gap at every lid pair; the fit runs through the transfer kernel's maps, so the GPU path gives
 // what the CPU reference gives; a face onto itself is left alone.
 #include <gtest/gtest.h>
 
@@ -71,6 +71,7 @@ TEST_F(LidFitTest, BlinksCloseNearerTheSourcesGap) {
                   path.c_str(), k, 100 * before[k] / eye * 0.89, 100 * after[k] / eye * 0.89,
                   fitted->lid_fit.ratio[k]);
       EXPECT_LE(after[k], before[k] + 1e-6) << path << " pair " << k;
+      EXPECT_LE(89 * after[k] / eye, 0.5) << path << " pair " << k;  // the 0.5 mm
       sum_before += before[k];
       sum_after += after[k];
     }
