@@ -197,6 +197,16 @@ int main(int argc, char** argv) {
         m = subdivide_midpoint(m);
       }
       targets.push_back({"ict-facekit (itself)", src.neutral, src.landmarks});
+      // The 2k series jumps from 489k to 1.9M; a ~4k remesh subdivided four times lands at ~1M,
+      // the top of the range.
+      if (max_vertices >= 1'000'000) {
+        eval::EvalTarget base4 = check(eval::remeshed_person(person, 4100, true, 3), "remesh");
+        const MatrixX3f lm4 = landmark_positions(base4.rig.neutral, base4.rig.landmarks);
+        Mesh m4 = base4.rig.neutral;
+        for (int level = 0; level < 4; ++level) m4 = subdivide_midpoint(m4);
+        if (m4.num_vertices() <= max_vertices)
+          targets.push_back({"person (remeshed ~4k, uniform) x4 subdivided", m4, mapping::landmarks_at(m4, lm4)});
+      }
     }
     std::sort(targets.begin(), targets.end(),
               [](const Target& a, const Target& b) { return a.mesh.num_vertices() < b.mesh.num_vertices(); });
