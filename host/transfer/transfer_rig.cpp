@@ -164,7 +164,7 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
   r.unsmoothed = std::move(f.unsmoothed);
 
   r.rig.neutral = target.neutral;
-  r.rig.landmarks = result_landmarks(mapping, target.landmarks);
+  r.rig.landmarks = target_landmarks;
   for (size_t i = 0; i < picked.size(); ++i) r.rig.names.push_back(source.names[picked[i]]);
   r.rig.deltas = std::move(f.fields);
 
