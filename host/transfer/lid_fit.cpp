@@ -14,8 +14,9 @@ namespace {
 // A vertex the surface point lies on (its component is the point's component).
 int32_t vertex_of(const MatrixX3i& F, const SurfacePoint& p) { return p.vertex >= 0 ? p.vertex : F(p.triangle, 0); }
 
-double gap(const MatrixX3f& X, const MatrixX3i& F, const Landmarks& l, const LandmarkPair& pair) {
-  return double((value_at(X, F, l.points[size_t(pair.upper)]) - value_at(X, F, l.points[size_t(pair.lower)])).norm());
+// Upper minus lower landmark of a pair in X (positions, or a displacement field: it is linear).
+Eigen::Vector3f gap_vector(const MatrixX3f& X, const MatrixX3i& F, const Landmarks& l, const LandmarkPair& pair) {
+  return value_at(X, F, l.points[size_t(pair.upper)]) - value_at(X, F, l.points[size_t(pair.lower)]);
 }
 
 // One eye: its two lid pairs (indices into kGapPairs) and its corners, outer first.
@@ -51,12 +52,10 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vect
   std::array<Eigen::Vector3f, 4> closed_vector;  // upper - lower on the source's closing shape
   for (int i = 0; i < 4; ++i) {
     const LandmarkPair& pair = kGapPairs[i];
-    const double neutral = gap(source.V, source.F, sl, pair);
+    const Eigen::Vector3f g0 = gap_vector(source.V, source.F, sl, pair);
+    const double neutral = double(g0.norm());
     for (size_t k = 0; k < shapes.size(); ++k) {
-      const Eigen::Vector3f gv = value_at(source.V, source.F, sl.points[size_t(pair.upper)]) +
-                                 value_at(shapes[k], source.F, sl.points[size_t(pair.upper)]) -
-                                 value_at(source.V, source.F, sl.points[size_t(pair.lower)]) -
-                                 value_at(shapes[k], source.F, sl.points[size_t(pair.lower)]);
+      const Eigen::Vector3f gv = g0 + gap_vector(shapes[k], source.F, sl, pair);
       const double g = double(gv.norm());
       if (g < 0.25 * neutral && (closing[size_t(i)] < 0 || g < closed[size_t(i)])) {
         closing[size_t(i)] = static_cast<int>(k);
@@ -80,9 +79,9 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vect
     if (closing[size_t(i)] < 0) continue;
     const MatrixX3f& d = carried[size_t(std::find(distinct.begin(), distinct.end(), closing[size_t(i)]) - distinct.begin())];
     const LandmarkPair& pair = kGapPairs[i];
-    const SurfacePoint &u = tl.points[size_t(pair.upper)], &l = tl.points[size_t(pair.lower)];
-    const Eigen::Vector3d g0 = (value_at(target.V, target.F, u) - value_at(target.V, target.F, l)).cast<double>();
-    const Eigen::Vector3d dg = (value_at(d, target.F, u) - value_at(d, target.F, l)).cast<double>();
+    const SurfacePoint& u = tl.points[size_t(pair.upper)];
+    const Eigen::Vector3d g0 = gap_vector(target.V, target.F, tl, pair).cast<double>();
+    const Eigen::Vector3d dg = gap_vector(d, target.F, tl, pair).cast<double>();
     fit.carried_gap[size_t(i)] = (g0 + dg).norm();
     // |g0 + a dg| = want: the smallest positive root, else the nearest approach.
     const double want = scale * closed[size_t(i)];
@@ -102,7 +101,7 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vect
     const Eigen::Vector3d goal = (map.maps[size_t(map.region[size_t(vertex_of(target.F, u))])] * closed_vector[size_t(i)]).cast<double>();
     goals[size_t(i)] = goal.cast<float>();
     fit.move[size_t(i)] = (goal - scaled).cast<float>();
-    fit.source_neutral[size_t(i)] = gap(source.V, source.F, sl, pair);
+    fit.source_neutral[size_t(i)] = double(gap_vector(source.V, source.F, sl, pair).norm());
     fit.source_closed[size_t(i)] = closed[size_t(i)];
   }
 
@@ -184,9 +183,8 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vect
         if (closing[size_t(i)] < 0 || fit.fitted_gap[size_t(i)] < 0) continue;
         const MatrixX3f& d = now[size_t(std::find(distinct.begin(), distinct.end(), closing[size_t(i)]) - distinct.begin())];
         const LandmarkPair& pair = kGapPairs[i];
-        const SurfacePoint &u = tl.points[size_t(pair.upper)], &l = tl.points[size_t(pair.lower)];
-        const Eigen::Vector3f g0 = value_at(target.V, target.F, u) - value_at(target.V, target.F, l);
-        const Eigen::Vector3f g = g0 + value_at(d, target.F, u) - value_at(d, target.F, l);
+        const Eigen::Vector3f g =
+            gap_vector(target.V, target.F, tl, pair) + gap_vector(d, target.F, tl, pair);
         fit.move[size_t(i)] += goals[size_t(i)] - g;
       }
     }
@@ -204,11 +202,8 @@ void add_lid_moves(const LidFit& fit, const Mesh& source, const Landmarks& sl,
       const double g0 = fit.source_neutral[size_t(i)], gc = fit.source_closed[size_t(i)];
       if (gc < 0 || !(g0 - gc > 0)) continue;
       const LandmarkPair& pair = kGapPairs[i];
-      const double g = double((value_at(source.V, source.F, sl.points[size_t(pair.upper)]) +
-                               value_at(source_fields[s], source.F, sl.points[size_t(pair.upper)]) -
-                               value_at(source.V, source.F, sl.points[size_t(pair.lower)]) -
-                               value_at(source_fields[s], source.F, sl.points[size_t(pair.lower)]))
-                                  .norm());
+      const double g =
+          double((gap_vector(source.V, source.F, sl, pair) + gap_vector(source_fields[s], source.F, sl, pair)).norm());
       closure[size_t(i)] = static_cast<float>(std::clamp((g0 - g) / (g0 - gc), 0.0, 1.0));
     }
     const Eigen::Vector3f m[2][2] = {{closure[0] * fit.move[0], closure[1] * fit.move[1]},
