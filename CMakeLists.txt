@@ -37,8 +37,15 @@ file(GLOB FACEXFER_CORE_SOURCES CONFIGURE_DEPENDS
   host/core/*.cpp host/mesh/*.cpp kernels/*.cpp cpu_reference/*.cpp)
 add_library(facexfer_core STATIC ${FACEXFER_CORE_SOURCES})
 target_include_directories(facexfer_core PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(facexfer_core PUBLIC Vulkan::Vulkan Eigen3::Eigen facexfer_shaders
+find_package(Threads REQUIRED)
+target_link_libraries(facexfer_core PUBLIC Vulkan::Vulkan Eigen3::Eigen facexfer_shaders Threads::Threads
   PRIVATE facexfer_warnings)
+# The CPU reference's loops over fields are written to vectorise (cpu_reference/tv_smooth.cpp):
+# -O3 lets GCC do it, -fno-math-errno lets sqrt be the instruction, -fno-trapping-math lets a
+# select stand for a branch around a division. None changes a float result (no -ffast-math:
+# rounding, NaNs, infinities and signed zeros keep IEEE semantics).
+set_source_files_properties(cpu_reference/tv_smooth.cpp PROPERTIES
+  COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-trapping-math")
 
 # --- the rest of the host: I/O, stages, SfM, CLI ---------------------------------------------
 foreach(dir host/io host/mapping host/transfer host/render host/sfm host/eval host/cli)

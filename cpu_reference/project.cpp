@@ -1,5 +1,7 @@
 #include "cpu_reference/project.h"
 
+#include "cpu_reference/parallel.h"
+
 #include <algorithm>
 #include <cassert>
 #include <cmath>
@@ -115,6 +117,29 @@ ProjectChunks project_chunks(const ProjectProblem& pr) {
       }
     }
   }
+  c.group_base.assign(lists + 1, 0);
+  for (size_t l = 0; l < lists; ++l) {
+    const int32_t chunks = c.base[l + 1] - c.base[l];
+    c.group_base[l + 1] = c.group_base[l] + (chunks + kProjectGroup - 1) / kProjectGroup;
+  }
+  c.group_boxes.resize(static_cast<size_t>(c.group_base[lists]) * 6);
+  for (size_t l = 0; l < lists; ++l) {
+    const int32_t chunks = c.base[l + 1] - c.base[l];
+    for (int32_t g = 0; g * kProjectGroup < chunks; ++g) {
+      float* box = c.group_boxes.data() + static_cast<size_t>(c.group_base[l] + g) * 6;
+      for (int a = 0; a < 3; ++a) {
+        box[a] = std::numeric_limits<float>::infinity();
+        box[3 + a] = -std::numeric_limits<float>::infinity();
+      }
+      for (int32_t k = g * kProjectGroup; k < std::min(chunks, (g + 1) * kProjectGroup); ++k) {
+        const float* cb = c.boxes.data() + static_cast<size_t>(c.base[l] + k) * 6;
+        for (int a = 0; a < 3; ++a) {
+          box[a] = std::min(box[a], cb[a]);
+          box[3 + a] = std::max(box[3 + a], cb[3 + a]);
+        }
+      }
+    }
+  }
   return c;
 }
 
@@ -139,75 +164,126 @@ void project(const ProjectProblem& pr, ProjectResult& out) {
   auto corner = [&](int32_t t, int k) -> Eigen::Vector3f { return pr.source_V.row(pr.source_F(t, k)); };
   const ProjectChunks built = pr.chunks.base.empty() ? project_chunks(pr) : ProjectChunks{};
   const ProjectChunks& chunks = pr.chunks.base.empty() ? built : pr.chunks;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const int32_t list = pr.list[i];
-    const float* near = pr.maps.data() + static_cast<size_t>(pr.near_map[i]) * kProjectMapStride;
-    const float* far = pr.maps.data() + static_cast<size_t>(pr.far_map[i]) * kProjectMapStride;
-    const Eigen::Vector3f p = pr.points.row(i).transpose(), np = pr.normals.row(i).transpose();
-    const float w = pr.blend[i];
-    const Eigen::Vector3f q_far = apply_rows(far, 4, p, true), m_far = apply_rows(far + 12, 3, np, false);
-    const Eigen::Vector3f dq = apply_rows(near, 4, p, true) - q_far;
-    const Eigen::Vector3f dm = apply_rows(near + 12, 3, np, false) - m_far;
-    const Eigen::Vector3f q = q_far + w * dq, m = m_far + w * dm;
-    const float mm = dot3(m, m);
-    const int32_t begin = pr.candidates.offsets[list], end = pr.candidates.offsets[list + 1];
-    auto candidate = [&](int32_t t, bool use_filter) {
-      const Eigen::Vector3f nt = pr.source_normals.row(t);
-      const float nn = dot3(nt, nt);
-      if (nn == 0) return false;
-      if (!use_filter) return true;
-      const float d = dot3(m, nt);
-      return d > 0 && d * d >= pr.cos2 * (mm * nn);
-    };
-    auto dist2 = [&](int32_t t, Eigen::Vector3f* foot, Eigen::Vector3f* bary) {
-      *foot = closest_point_on_triangle(q, corner(t, 0), corner(t, 1), corner(t, 2), bary);
-      const Eigen::Vector3f d = q - *foot;
-      return dot3(d, d);
-    };
-    Eigen::Vector3f foot, bary;
-    const int32_t chunk0 = chunks.base[static_cast<size_t>(list)];
-    auto box_d2 = [&](int32_t e) {
-      return box_distance2(chunks.boxes.data() + static_cast<size_t>(chunk0 + (e - begin) / kProjectChunk) * 6, q);
-    };
-    // One scan for the nearest agreeing candidate and the nearest of all. A chunk is skipped
-    // when it can improve neither: farther than the nearest of all so far, and farther than
-    // the nearest agreeing one so far or than the detour limit (an agreeing candidate beyond
-    // that cannot make the filter hold, nor be the nearest agreeing one when it holds).
-    float best_agree = inf, best_all = inf;
-    for (int32_t e = begin; e < end; e += kProjectChunk) {
-      const float limit = std::max(best_all, std::min(best_agree, pr.detour_factor2 * best_all + pr.detour_add2));
-      if (skip_chunk(box_d2(e), limit, pr.tie_tolerance)) continue;
-      for (int32_t k = e; k < std::min(end, e + kProjectChunk); ++k) {
-        const int32_t t = pr.candidates.items[k];
-        if (!candidate(t, false)) continue;
-        const float d = dist2(t, &foot, &bary);
-        if (d < best_all) best_all = d;
-        if (candidate(t, true) && d < best_agree) best_agree = d;
-      }
-    }
-    const bool filter = best_agree != inf && best_agree <= pr.detour_factor2 * best_all + pr.detour_add2;
-    const float best = filter ? best_agree : best_all;
-    if (best == inf) continue;
-    const float threshold = best + pr.tie_tolerance;
-    bool found = false;
-    for (int32_t e = begin; e < end && !found; e += kProjectChunk) {
-      if (skip_chunk(box_d2(e), threshold, pr.tie_tolerance)) continue;
-      for (int32_t k = e; k < std::min(end, e + kProjectChunk); ++k) {
-        const int32_t t = pr.candidates.items[k];
-        if (!candidate(t, filter)) continue;
-        if (dist2(t, &foot, &bary) <= threshold) {
-          out.triangle[i] = t;
-          out.bary.row(i) = bary.transpose();
-          const Eigen::Vector3f nt = pr.source_normals.row(t);
-          const Eigen::Vector3f d = q - foot;
-          out.offset[i] = dot3(d, nt) / std::sqrt(dot3(nt, nt));
-          out.distance[i] = std::sqrt(dot3(d, d));
-          found = true;
-          break;
+  parallel_for(n, 1024, [&](int64_t first, int64_t last) {
+    for (Eigen::Index i = first; i < last; ++i) {
+      const int32_t list = pr.list[i];
+      const float* near = pr.maps.data() + static_cast<size_t>(pr.near_map[i]) * kProjectMapStride;
+      const float* far = pr.maps.data() + static_cast<size_t>(pr.far_map[i]) * kProjectMapStride;
+      const Eigen::Vector3f p = pr.points.row(i).transpose(), np = pr.normals.row(i).transpose();
+      const float w = pr.blend[i];
+      const Eigen::Vector3f q_far = apply_rows(far, 4, p, true), m_far = apply_rows(far + 12, 3, np, false);
+      const Eigen::Vector3f dq = apply_rows(near, 4, p, true) - q_far;
+      const Eigen::Vector3f dm = apply_rows(near + 12, 3, np, false) - m_far;
+      const Eigen::Vector3f q = q_far + w * dq, m = m_far + w * dm;
+      const float mm = dot3(m, m);
+      const int32_t begin = pr.candidates.offsets[list], end = pr.candidates.offsets[list + 1];
+      auto candidate = [&](int32_t t, bool use_filter) {
+        const Eigen::Vector3f nt = pr.source_normals.row(t);
+        const float nn = dot3(nt, nt);
+        if (nn == 0) return false;
+        if (!use_filter) return true;
+        const float d = dot3(m, nt);
+        return d > 0 && d * d >= pr.cos2 * (mm * nn);
+      };
+      auto dist2 = [&](int32_t t, Eigen::Vector3f* foot, Eigen::Vector3f* bary) {
+        *foot = closest_point_on_triangle(q, corner(t, 0), corner(t, 1), corner(t, 2), bary);
+        const Eigen::Vector3f d = q - *foot;
+        return dot3(d, d);
+      };
+      Eigen::Vector3f foot, bary;
+      const int32_t chunk0 = chunks.base[static_cast<size_t>(list)];
+      const int32_t group0 = chunks.group_base[static_cast<size_t>(list)];
+      const int32_t num_chunks = chunks.base[static_cast<size_t>(list) + 1] - chunk0;
+      // Chunk c (0-based in the list) covers entries begin + c * kProjectChunk ...; group g its
+      // chunks g * kProjectGroup ... A group's box holds its chunks', so a group is skipped
+      // exactly when all of its chunks would be.
+      auto chunk_d2 = [&](int32_t c) {
+        return box_distance2(chunks.boxes.data() + static_cast<size_t>(chunk0 + c) * 6, q);
+      };
+      auto group_d2 = [&](int32_t g) {
+        return box_distance2(chunks.group_boxes.data() + static_cast<size_t>(group0 + g) * 6, q);
+      };
+      const int32_t num_groups = (num_chunks + kProjectGroup - 1) / kProjectGroup;
+      auto group_end = [&](int32_t g) { return std::min(num_chunks, (g + 1) * kProjectGroup); };
+      // One scan for the nearest agreeing candidate and the nearest of all. A chunk is skipped
+      // when it can improve neither: farther than the nearest of all so far, and farther than
+      // the nearest agreeing one so far or than the detour limit (an agreeing candidate beyond
+      // that cannot make the filter hold, nor be the nearest agreeing one when it holds). The
+      // bounds only tighten, so the outcome does not depend on the order chunks are scanned in:
+      // a seed chunk goes first (the nearest chunk of the nearest group, the first of equally
+      // near ones), so that the others meet tight bounds, then the rest.
+      float best_agree = inf, best_all = inf;
+      auto scan = [&](int32_t c) {
+        const int32_t e = begin + c * kProjectChunk;
+        for (int32_t k = e; k < std::min(end, e + kProjectChunk); ++k) {
+          const int32_t t = pr.candidates.items[k];
+          if (!candidate(t, false)) continue;
+          const float d = dist2(t, &foot, &bary);
+          if (d < best_all) best_all = d;
+          if (candidate(t, true) && d < best_agree) best_agree = d;
+        }
+      };
+      int32_t seed = -1, seed_group = -1;
+      float seed_d2 = inf;
+      for (int32_t g = 0; g < num_groups; ++g) {
+        const float b = group_d2(g);
+        if (b < seed_d2) {
+          seed_d2 = b;
+          seed_group = g;
         }
       }
+      seed_d2 = inf;
+      for (int32_t c = seed_group * kProjectGroup; seed_group >= 0 && c < group_end(seed_group); ++c) {
+        const float b = chunk_d2(c);
+        if (b < seed_d2) {
+          seed_d2 = b;
+          seed = c;
+        }
+      }
+      if (seed >= 0) scan(seed);
+      for (int32_t g = 0; g < num_groups; ++g) {
+        auto limit = [&] {
+          return std::max(best_all, std::min(best_agree, pr.detour_factor2 * best_all + pr.detour_add2));
+        };
+        if (skip_chunk(group_d2(g), limit(), pr.tie_tolerance)) continue;
+        for (int32_t c = g * kProjectGroup; c < group_end(g); ++c) {
+          if (c == seed || skip_chunk(chunk_d2(c), limit(), pr.tie_tolerance)) continue;
+          scan(c);
+        }
+      }
+      const bool filter = best_agree != inf && best_agree <= pr.detour_factor2 * best_all + pr.detour_add2;
+      const float best = filter ? best_agree : best_all;
+      if (best == inf) continue;  // next point
+      const float threshold = best + pr.tie_tolerance;
+      // Every chunk that can hold a candidate within the threshold; the lowest id wins.
+      int32_t chosen = -1;
+      for (int32_t g = 0; g < num_groups; ++g) {
+        if (skip_chunk(group_d2(g), threshold, pr.tie_tolerance)) continue;
+        for (int32_t c = g * kProjectGroup; c < group_end(g); ++c) {
+          if (skip_chunk(chunk_d2(c), threshold, pr.tie_tolerance)) continue;
+          const int32_t e = begin + c * kProjectChunk;
+          for (int32_t k = e; k < std::min(end, e + kProjectChunk); ++k) {
+            const int32_t t = pr.candidates.items[k];
+            if (chosen >= 0 && t > chosen) continue;
+            if (!candidate(t, filter)) continue;
+            Eigen::Vector3f f, b;
+            if (dist2(t, &f, &b) <= threshold) {
+              chosen = t;
+              foot = f;
+              bary = b;
+            }
+          }
+        }
+      }
+      if (chosen < 0) continue;  // (cannot happen: the best one is within the threshold)
+      out.triangle[i] = chosen;
+      out.bary.row(i) = bary.transpose();
+      const Eigen::Vector3f nt = pr.source_normals.row(chosen);
+      const Eigen::Vector3f d = q - foot;
+      out.offset[i] = dot3(d, nt) / std::sqrt(dot3(nt, nt));
+      out.distance[i] = std::sqrt(dot3(d, d));
     }
-  }
+  });
 }
 
 }  // namespace facexfer::ref

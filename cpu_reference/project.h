@@ -16,7 +16,11 @@ namespace facexfer::ref {
 // (ProjectChunks). The result is exactly that of scanning every candidate; only the work falls
 // (on the 40k-vertex uniform ground-truth target the scalp and neck points scan ~16k triangles
 // each).
-constexpr int kProjectChunk = 32;
+constexpr int kProjectChunk = 8;
+// Chunks are grouped in turn, this many consecutive ones per group with the union of their boxes:
+// a long list (the ~16k triangles outside the face that points beyond every super-triangle
+// scan) is ruled out a group at a time, not a box at a time.
+constexpr int kProjectGroup = 8;
 
 // Floats per region in ProjectProblem::maps: the 3 x 4 affine point map (row-major, 12), the
 // 3 x 3 normal map (row-major, 9), 3 unused.
@@ -26,9 +30,13 @@ constexpr int kProjectMapStride = 24;
 // [offsets[l] + k * kProjectChunk, ... + kProjectChunk) (the last one shorter) and is chunk
 // base[l] + k; boxes holds 6 floats per chunk (min x, y, z, max x, y, z of the corners of its
 // non-degenerate triangles; an all-degenerate chunk gets an empty box, min > max, never scanned).
+// Groups likewise: list l's group g covers its chunks [g * kProjectGroup, (g + 1) * kProjectGroup)
+// and is group group_base[l] + g, its box the union of theirs.
 struct ProjectChunks {
-  std::vector<int32_t> base;  // #lists + 1
-  std::vector<float> boxes;   // #chunks * 6
+  std::vector<int32_t> base;        // #lists + 1
+  std::vector<float> boxes;         // #chunks * 6
+  std::vector<int32_t> group_base;  // #lists + 1
+  std::vector<float> group_boxes;   // #groups * 6
 };
 // Everything project reads. Built by host/mapping/build_mapping.cpp; the kernel takes the same.
 struct ProjectProblem {
@@ -44,7 +52,11 @@ struct ProjectProblem {
   // #maps * kProjectMapStride: per map, q = M p + t (target mesh -> source mesh coordinates) and
   // the normal map (M^-T), which carries a target normal into the source.
   std::vector<float> maps;
-  // The candidate lists (#lists = offsets.size() - 1): source triangle ids, ascending in each.
+  // The candidate lists (#lists = offsets.size() - 1): source triangle ids, each once per list,
+  // in any order. The order changes only the work, not the result (the tie rule below names ids):
+  // build_mapping puts each list in the Morton order of the triangles' centroids, so that a chunk
+  // covers a compact patch and its box rules it out for most points.
+
   Csr candidates;
   // Their chunk boxes (project_chunks); empty: project builds them.
   ProjectChunks chunks;
@@ -62,7 +74,7 @@ struct ProjectProblem {
   float detour_factor2 = 4;
   float detour_add2 = 0;
   // Tie rule: of the candidates whose squared distance is <= (the smallest) + tie_tolerance, the
-  // first in list order (the lowest triangle id). An absolute tolerance in squared source units,
+  // lowest triangle id. An absolute tolerance in squared source units,
   // so that points equally near two triangles in exact arithmetic (a shared edge or vertex) pick
   // the same one on CPU and GPU despite the divisions' rounding.
   float tie_tolerance = 0;

@@ -1,5 +1,7 @@
 #include "cpu_reference/transfer.h"
 
+#include "cpu_reference/parallel.h"
+
 #include <cassert>
 #include <string>
 
@@ -26,28 +28,31 @@ Status validate_transfer_map(const TransferMap& map, const std::string& what) {
 
 std::vector<MatrixX3f> transfer(const TransferMap& map, const std::vector<MatrixX3f>& deltas) {
   const int64_t nt = map.num_target_vertices();
-  std::vector<MatrixX3f> out;
-  out.reserve(deltas.size());
-  for (const MatrixX3f& delta : deltas) {
-    assert(delta.rows() == map.num_source_vertices);
-    MatrixX3f d(nt, 3);
-    for (int64_t p = 0; p < nt; ++p) {
-      float s[3];
-      for (int c = 0; c < 3; ++c) {
-        s[c] = map.weights(p, 0) * delta(map.corners(p, 0), c);
-        s[c] += map.weights(p, 1) * delta(map.corners(p, 1), c);
-        s[c] += map.weights(p, 2) * delta(map.corners(p, 2), c);
-      }
-      const RowMatrix3f& A = map.maps[map.region[p]];
-      for (int r = 0; r < 3; ++r) {
-        float v = A(r, 0) * s[0];
-        v += A(r, 1) * s[1];
-        v += A(r, 2) * s[2];
-        d(p, r) = v;
+  std::vector<MatrixX3f> out(deltas.size());
+  // One field per thread at a time; each output element is written by one (field, vertex).
+  parallel_for(static_cast<int64_t>(deltas.size()), 1, [&](int64_t first, int64_t last) {
+    for (int64_t f = first; f < last; ++f) {
+      const MatrixX3f& delta = deltas[static_cast<size_t>(f)];
+      assert(delta.rows() == map.num_source_vertices);
+      MatrixX3f& d = out[static_cast<size_t>(f)];
+      d.resize(nt, 3);
+      for (int64_t p = 0; p < nt; ++p) {
+        float s[3];
+        for (int c = 0; c < 3; ++c) {
+          s[c] = map.weights(p, 0) * delta(map.corners(p, 0), c);
+          s[c] += map.weights(p, 1) * delta(map.corners(p, 1), c);
+          s[c] += map.weights(p, 2) * delta(map.corners(p, 2), c);
+        }
+        const RowMatrix3f& A = map.maps[map.region[p]];
+        for (int r = 0; r < 3; ++r) {
+          float v = A(r, 0) * s[0];
+          v += A(r, 1) * s[1];
+          v += A(r, 2) * s[2];
+          d(p, r) = v;
+        }
       }
     }
-    out.push_back(std::move(d));
-  }
+  });
   return out;
 }
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <string>
 
+#include "cpu_reference/parallel.h"
 #include "host/mesh/adjacency.h"
 
 namespace facexfer::ref {
@@ -85,64 +86,182 @@ std::vector<TvFieldParams> tv_field_params(const std::vector<MatrixX3f>& d0, con
   return p;
 }
 
-void tv_iterate(const TvNeighbours& nbrs, const std::vector<uint8_t>& fixed, const std::vector<TvFieldParams>& params,
-                const std::vector<MatrixX3f>& d0, const std::vector<MatrixX3f>& in, std::vector<MatrixX3f>& out) {
-  const int64_t nv = static_cast<int64_t>(fixed.size());
-  out.resize(in.size());
-  for (size_t s = 0; s < in.size(); ++s) {
-    assert(in[s].rows() == nv && d0[s].rows() == nv);
-    const MatrixX3f& d = in[s];
-    MatrixX3f& o = out[s];
-    o.resize(nv, 3);
-    const float two_lambda = 2.0f * params[s].lambda, eps = params[s].eps;
-    for (int64_t i = 0; i < nv; ++i) {
-      if (fixed[i] || two_lambda == 0.0f) {
-        o.row(i) = d0[s].row(i);
-        continue;
-      }
-      const float xi = d(i, 0), yi = d(i, 1), zi = d(i, 2);
-      float sc = 0.0f, ax = 0.0f, ay = 0.0f, az = 0.0f;
-      for (int32_t k = nbrs.offsets[i]; k < nbrs.offsets[i + 1]; ++k) {
-        const int32_t j = nbrs.items[k];
-        const float xj = d(j, 0), yj = d(j, 1), zj = d(j, 2);
-        const float dx = xj - xi, dy = yj - yi, dz = zj - zi;
-        const float r = std::sqrt(dx * dx + dy * dy + dz * dz);
-        const float c = two_lambda * nbrs.weights[k] / std::max(r, eps);
-        sc += c;
-        ax += c * xj;
-        ay += c * yj;
-        az += c * zj;
-      }
-      const float inv = 1.0f / (1.0f + sc);
-      o(i, 0) = (d0[s](i, 0) + ax) * inv;
-      o(i, 1) = (d0[s](i, 1) + ay) * inv;
-      o(i, 2) = (d0[s](i, 2) + az) * inv;
+std::vector<float> pack_fields(const std::vector<MatrixX3f>& fields) {
+  const size_t ns = fields.size();
+  const int64_t nv = ns ? fields[0].rows() : 0;
+  std::vector<float> p(static_cast<size_t>(nv) * 3 * ns);
+  for (size_t s = 0; s < ns; ++s) {
+    assert(fields[s].rows() == nv);
+    for (int64_t i = 0; i < nv; ++i)
+      for (int c = 0; c < 3; ++c) p[(3 * static_cast<size_t>(i) + c) * ns + s] = fields[s](i, c);
+  }
+  return p;
+}
+
+std::vector<MatrixX3f> unpack_fields(const std::vector<float>& p, int64_t nv, size_t ns) {
+  assert(p.size() == static_cast<size_t>(nv) * 3 * ns);
+  std::vector<MatrixX3f> out(ns, MatrixX3f(nv, 3));
+  for (size_t s = 0; s < ns; ++s)
+    for (int64_t i = 0; i < nv; ++i)
+      for (int c = 0; c < 3; ++c) out[s](i, c) = p[(3 * static_cast<size_t>(i) + c) * ns + s];
+  return out;
+}
+
+namespace {
+
+// Vertices per thread below which one thread does the work (a few hundred microseconds).
+constexpr int64_t kGrain = 2048;
+
+struct PackedParams {
+  std::vector<float> two_lambda, lambda, eps;
+  explicit PackedParams(const std::vector<TvFieldParams>& params) {
+    for (const TvFieldParams& p : params) {
+      lambda.push_back(p.lambda);
+      two_lambda.push_back(2.0f * p.lambda);
+      eps.push_back(p.eps);
     }
   }
+};
+
+}  // namespace
+
+// The loops over fields (s) are the inner ones and written to vectorise (plain functions of
+// pointers, no branches but selects): the same operations per (vertex, field) as the shader,
+// lane by lane. Built with -fno-math-errno so that sqrt is the instruction; IEEE sqrt and
+// division either way.
+namespace {
+
+// On x86-64 the hot loops are also built for AVX2 and picked at load time (8 lanes instead of
+// SSE2's 4). AVX2 without FMA: the same IEEE operations, the same bits.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define FX_LANES __attribute__((target_clones("avx2", "default")))
+#else
+#define FX_LANES
+#endif
+
+// acc (sc, ax, ay, az; 4 * ns) += the terms of neighbour j (xj: its 3 * ns floats) of vertex i.
+FX_LANES void iterate_neighbour(size_t ns, float w, const float* __restrict xi, const float* __restrict xj,
+                       const float* __restrict tl, const float* __restrict ep, float* __restrict acc) {
+  float* __restrict sc = acc;
+  float* __restrict ax = acc + ns;
+  float* __restrict ay = acc + 2 * ns;
+  float* __restrict az = acc + 3 * ns;
+  for (size_t s = 0; s < ns; ++s) {
+    const float x = xj[s], y = xj[ns + s], z = xj[2 * ns + s];
+    const float dx = x - xi[s], dy = y - xi[ns + s], dz = z - xi[2 * ns + s];
+    const float r = std::sqrt(dx * dx + dy * dy + dz * dz);
+    const float e = ep[s];
+    const float c = tl[s] * w / (r < e ? e : r);  // std::max(r, e)
+    sc[s] += c;
+    ax[s] += c * x;
+    ay[s] += c * y;
+    az[s] += c * z;
+  }
+}
+
+void iterate_finish(size_t ns, const float* __restrict x0, const float* __restrict acc, const float* __restrict tl,
+                    float* __restrict xo) {
+  for (size_t s = 0; s < ns; ++s) {
+    const float inv = 1.0f / (1.0f + acc[s]);
+    const bool keep = tl[s] == 0.0f;
+    const float a = x0[s], b = x0[ns + s], c = x0[2 * ns + s];
+    const float na = (a + acc[ns + s]) * inv, nb = (b + acc[2 * ns + s]) * inv, nc = (c + acc[3 * ns + s]) * inv;
+    xo[s] = keep ? a : na;
+    xo[ns + s] = keep ? b : nb;
+    xo[2 * ns + s] = keep ? c : nc;
+  }
+}
+
+// tv (ns) += w phi(|d_j - d_i|) per field.
+FX_LANES void energy_neighbour(size_t ns, float w, const float* __restrict xi, const float* __restrict xj,
+                      const float* __restrict ep, float* __restrict tv) {
+  for (size_t s = 0; s < ns; ++s) {
+    const float dx = xj[s] - xi[s], dy = xj[ns + s] - xi[ns + s], dz = xj[2 * ns + s] - xi[2 * ns + s];
+    const float r = std::sqrt(dx * dx + dy * dy + dz * dz);
+    const float e = ep[s];
+    const float huber = r * r / (2.0f * e) + 0.5f * e;
+    tv[s] += w * (r >= e ? r : huber);
+  }
+}
+
+void energy_finish(size_t ns, const float* __restrict xi, const float* __restrict x0, const float* __restrict tv,
+                   const float* __restrict la, float* __restrict t) {
+  for (size_t s = 0; s < ns; ++s) {
+    const float ex = xi[s] - x0[s], ey = xi[ns + s] - x0[ns + s], ez = xi[2 * ns + s] - x0[2 * ns + s];
+    t[s] = 0.5f * (ex * ex + ey * ey + ez * ez) + la[s] * tv[s];
+  }
+}
+
+}  // namespace
+
+void tv_iterate_packed(const TvNeighbours& nbrs, const std::vector<uint8_t>& fixed,
+                       const std::vector<TvFieldParams>& params, const std::vector<float>& d0,
+                       const std::vector<float>& in, std::vector<float>& out) {
+  const int64_t nv = static_cast<int64_t>(fixed.size());
+  const size_t ns = params.size();
+  assert(in.size() == static_cast<size_t>(nv) * 3 * ns && d0.size() == in.size());
+  out.resize(in.size());
+  if (ns == 0) return;
+  const PackedParams pp(params);
+  const float* const din = in.data();
+  const float* const dd0 = d0.data();
+  float* const dout = out.data();
+  parallel_for(nv, kGrain, [&](int64_t begin, int64_t end) {
+    std::vector<float> acc(4 * ns);
+    for (int64_t i = begin; i < end; ++i) {
+      const size_t oi = 3 * static_cast<size_t>(i) * ns;
+      if (fixed[i]) {
+        std::copy_n(dd0 + oi, 3 * ns, dout + oi);
+        continue;
+      }
+      std::fill(acc.begin(), acc.end(), 0.0f);
+      for (int32_t k = nbrs.offsets[i]; k < nbrs.offsets[i + 1]; ++k)
+        iterate_neighbour(ns, nbrs.weights[k], din + oi, din + 3 * static_cast<size_t>(nbrs.items[k]) * ns,
+                          pp.two_lambda.data(), pp.eps.data(), acc.data());
+      iterate_finish(ns, dd0 + oi, acc.data(), pp.two_lambda.data(), dout + oi);
+    }
+  });
+}
+
+void tv_iterate(const TvNeighbours& nbrs, const std::vector<uint8_t>& fixed, const std::vector<TvFieldParams>& params,
+                const std::vector<MatrixX3f>& d0, const std::vector<MatrixX3f>& in, std::vector<MatrixX3f>& out) {
+  std::vector<float> o;
+  tv_iterate_packed(nbrs, fixed, params, pack_fields(d0), pack_fields(in), o);
+  out = unpack_fields(o, static_cast<int64_t>(fixed.size()), in.size());
+}
+
+std::vector<double> tv_energy_packed(const TvNeighbours& nbrs, const std::vector<TvFieldParams>& params,
+                                     const std::vector<float>& d0, const std::vector<float>& d) {
+  const size_t ns = params.size();
+  std::vector<double> e(ns, 0.0);
+  const int64_t nv = static_cast<int64_t>(nbrs.offsets.size()) - 1;
+  if (ns == 0 || nv <= 0) return e;
+  assert(d.size() == static_cast<size_t>(nv) * 3 * ns && d0.size() == d.size());
+  const PackedParams pp(params);
+  // The float terms per (vertex, field) in parallel, then summed in vertex order: the same
+  // double sums on any number of threads.
+  std::vector<float> terms(static_cast<size_t>(nv) * ns);
+  const float* const dd = d.data();
+  const float* const dd0 = d0.data();
+  parallel_for(nv, kGrain, [&](int64_t begin, int64_t end) {
+    std::vector<float> tv(ns);
+    for (int64_t i = begin; i < end; ++i) {
+      const size_t oi = 3 * static_cast<size_t>(i) * ns;
+      std::fill(tv.begin(), tv.end(), 0.0f);
+      for (int32_t k = nbrs.offsets[i]; k < nbrs.offsets[i + 1]; ++k)
+        energy_neighbour(ns, nbrs.weights[k], dd + oi, dd + 3 * static_cast<size_t>(nbrs.items[k]) * ns,
+                         pp.eps.data(), tv.data());
+      energy_finish(ns, dd + oi, dd0 + oi, tv.data(), pp.lambda.data(), terms.data() + static_cast<size_t>(i) * ns);
+    }
+  });
+  for (int64_t i = 0; i < nv; ++i)
+    for (size_t s = 0; s < ns; ++s) e[s] += static_cast<double>(terms[static_cast<size_t>(i) * ns + s]);
+  return e;
 }
 
 std::vector<double> tv_energy(const TvNeighbours& nbrs, const std::vector<TvFieldParams>& params,
                               const std::vector<MatrixX3f>& d0, const std::vector<MatrixX3f>& d) {
-  std::vector<double> e(d.size(), 0.0);
-  const int64_t nv = static_cast<int64_t>(nbrs.offsets.size()) - 1;
-  for (size_t s = 0; s < d.size(); ++s) {
-    const float lambda = params[s].lambda, eps = params[s].eps;
-    double sum = 0.0;
-    for (int64_t i = 0; i < nv; ++i) {
-      const float ex = d[s](i, 0) - d0[s](i, 0), ey = d[s](i, 1) - d0[s](i, 1), ez = d[s](i, 2) - d0[s](i, 2);
-      float tv = 0.0f;
-      for (int32_t k = nbrs.offsets[i]; k < nbrs.offsets[i + 1]; ++k) {
-        const int32_t j = nbrs.items[k];
-        const float dx = d[s](j, 0) - d[s](i, 0), dy = d[s](j, 1) - d[s](i, 1), dz = d[s](j, 2) - d[s](i, 2);
-        const float r = std::sqrt(dx * dx + dy * dy + dz * dz);
-        const float phi = r >= eps ? r : r * r / (2.0f * eps) + 0.5f * eps;
-        tv += nbrs.weights[k] * phi;
-      }
-      sum += static_cast<double>(0.5f * (ex * ex + ey * ey + ez * ez) + lambda * tv);
-    }
-    e[s] = sum;
-  }
-  return e;
+  return tv_energy_packed(nbrs, params, pack_fields(d0), pack_fields(d));
 }
 
 Result<TvSmoother> TvSmoother::create(const Mesh& mesh, const std::vector<int32_t>& fixed,
@@ -168,14 +287,14 @@ Status TvSmoother::set_fields(std::vector<MatrixX3f> d0) {
       return error("smoothing: field " + std::to_string(s) + " has " + std::to_string(d0[s].rows()) +
                    " rows, the mesh " + std::to_string(num_vertices_) + " vertices");
   params_ = tv_field_params(d0, options_);
-  d_ = d0;
-  d0_ = std::move(d0);
+  d0_ = pack_fields(d0);
+  d_ = d0_;
   return ok_status();
 }
 
 void TvSmoother::run(int iterations) {
   for (int k = 0; k < iterations; ++k) {
-    tv_iterate(nbrs_, fixed_, params_, d0_, d_, scratch_);
+    tv_iterate_packed(nbrs_, fixed_, params_, d0_, d_, scratch_);
     std::swap(d_, scratch_);
   }
 }

@@ -71,13 +71,27 @@ struct TvFieldParams {
 // lambda_s, eps_s per field (see above). A zero field gets lambda 0 and eps 1 (it stays zero).
 std::vector<TvFieldParams> tv_field_params(const std::vector<MatrixX3f>& d0, const TvSmoothOptions& options);
 
-// One iteration for every field: out = step(in). `fixed` has #V entries (non-zero: fixed).
-// Float arithmetic in the order of shaders/tv_smooth.comp. Preconditions: sizes agree.
+// The packed layout the solvers work in (and shaders/tv_smooth.comp reads): #S fields of #V x 3
+// side by side, element (vertex i, axis c, field s) at (3 i + c) * #S + s. One neighbour list
+// then serves every field at once: the loop over fields vectorises here, and neighbouring GPU
+// lanes read neighbouring floats. Preconditions: every field has the same number of rows.
+std::vector<float> pack_fields(const std::vector<MatrixX3f>& fields);
+std::vector<MatrixX3f> unpack_fields(const std::vector<float>& packed, int64_t num_vertices, size_t num_fields);
+
+// One iteration for every field: out = step(in), on packed fields (#V * 3 * #S floats; out is
+// resized). `fixed` has #V entries (non-zero: fixed). Float arithmetic in the order of
+// shaders/tv_smooth.comp, each (vertex, field) on its own: the same bits on any number of threads.
+void tv_iterate_packed(const TvNeighbours& nbrs, const std::vector<uint8_t>& fixed,
+                       const std::vector<TvFieldParams>& params, const std::vector<float>& d0,
+                       const std::vector<float>& in, std::vector<float>& out);
+// The same on unpacked fields (packs, iterates, unpacks).
 void tv_iterate(const TvNeighbours& nbrs, const std::vector<uint8_t>& fixed, const std::vector<TvFieldParams>& params,
                 const std::vector<MatrixX3f>& d0, const std::vector<MatrixX3f>& in, std::vector<MatrixX3f>& out);
 
 // Per-vertex energy terms 1/2|d_i - d0_i|^2 + lambda_s sum_j w_ij phi(|d_i - d_j|) in float
-// (as the shader computes them), summed per field in double: E(d) for each field.
+// (as the shader computes them), summed per field in double in vertex order: E(d) for each field.
+std::vector<double> tv_energy_packed(const TvNeighbours& nbrs, const std::vector<TvFieldParams>& params,
+                                     const std::vector<float>& d0, const std::vector<float>& d);
 std::vector<double> tv_energy(const TvNeighbours& nbrs, const std::vector<TvFieldParams>& params,
                               const std::vector<MatrixX3f>& d0, const std::vector<MatrixX3f>& d);
 
@@ -90,8 +104,8 @@ class TvSmoother {
   // The data d0 (each #V x 3); the iterate restarts from it.
   Status set_fields(std::vector<MatrixX3f> d0);
   void run(int iterations);
-  std::vector<double> energy() const { return tv_energy(nbrs_, params_, d0_, d_); }
-  const std::vector<MatrixX3f>& fields() const { return d_; }
+  std::vector<double> energy() const { return tv_energy_packed(nbrs_, params_, d0_, d_); }
+  std::vector<MatrixX3f> fields() const { return unpack_fields(d_, num_vertices_, params_.size()); }
   const TvNeighbours& neighbours() const { return nbrs_; }
   const std::vector<TvFieldParams>& params() const { return params_; }
 
@@ -102,7 +116,7 @@ class TvSmoother {
   TvNeighbours nbrs_;
   std::vector<uint8_t> fixed_;
   std::vector<TvFieldParams> params_;
-  std::vector<MatrixX3f> d0_, d_, scratch_;
+  std::vector<float> d0_, d_, scratch_;  // packed (pack_fields)
 };
 
 }  // namespace facexfer::ref

@@ -11,6 +11,8 @@ struct Push {
   float tie_tolerance;
   float detour_factor2;
   float detour_add2;
+  uint32_t num_lists;
+  uint32_t num_chunks;
 };
 
 template <typename Matrix>
@@ -25,12 +27,16 @@ Result<Project> Project::create(const vk::Device& device) {
   return Project(std::move(p));
 }
 
-Status Project::record(vk::Commands& commands, const Buffers& b, uint32_t num_points,
-                       const ref::ProjectProblem& pr) const {
+Status Project::record(vk::Commands& commands, const Buffers& b, uint32_t num_points, const ref::ProjectProblem& pr,
+                       const ref::ProjectChunks& chunks) const {
+  const auto num_lists = static_cast<uint32_t>(chunks.base.size() - 1);
+  const auto num_chunks = static_cast<uint32_t>(chunks.base.back());
   return commands.dispatch(pipeline_,
                            {b.points, b.normals, b.lists, b.maps, b.list_offsets, b.list_items, b.source_v, b.source_f,
                             b.source_n, b.out_triangle, b.out_floats, b.blend, b.chunk_base, b.chunk_boxes},
-                           Push{num_points, pr.cos2, pr.tie_tolerance, pr.detour_factor2, pr.detour_add2}, vk::group_count(num_points, kLocalSize));
+                           Push{num_points, pr.cos2, pr.tie_tolerance, pr.detour_factor2, pr.detour_add2, num_lists,
+                                num_chunks},
+                           vk::group_count(num_points, kLocalSize));
 }
 
 Status project(const vk::Device& device, const ref::ProjectProblem& pr, ref::ProjectResult& out) {
@@ -54,18 +60,22 @@ Status project(const vk::Device& device, const ref::ProjectProblem& pr, ref::Pro
   FX_ASSIGN_OR_RETURN(auto sn, device.create_buffer_from(span_of(pr.source_normals)));
   const ref::ProjectChunks built = pr.chunks.base.empty() ? ref::project_chunks(pr) : ref::ProjectChunks{};
   const ref::ProjectChunks& chunks = pr.chunks.base.empty() ? built : pr.chunks;
-  FX_ASSIGN_OR_RETURN(auto chunk_base, device.create_buffer_from(std::span<const int32_t>(chunks.base)));
-  // A problem without candidates has no chunk: one dummy float keeps the buffer non-empty.
-  const std::vector<float> no_box(6, 0.0f);
-  FX_ASSIGN_OR_RETURN(auto chunk_boxes, device.create_buffer_from(std::span<const float>(
-                                            chunks.boxes.empty() ? no_box : chunks.boxes)));
+  // Chunks and groups share two buffers (shaders/project.comp): bases, then boxes. A problem
+  // without candidates has no box: one dummy box keeps the buffer non-empty.
+  std::vector<int32_t> bases = chunks.base;
+  bases.insert(bases.end(), chunks.group_base.begin(), chunks.group_base.end());
+  std::vector<float> boxes = chunks.boxes;
+  boxes.insert(boxes.end(), chunks.group_boxes.begin(), chunks.group_boxes.end());
+  if (boxes.empty()) boxes.assign(6, 0.0f);
+  FX_ASSIGN_OR_RETURN(auto chunk_base, device.create_buffer_from(std::span<const int32_t>(bases)));
+  FX_ASSIGN_OR_RETURN(auto chunk_boxes, device.create_buffer_from(std::span<const float>(boxes)));
   FX_ASSIGN_OR_RETURN(auto tri, device.create_buffer(n * sizeof(int32_t)));
   FX_ASSIGN_OR_RETURN(auto floats, device.create_buffer(n * 5 * sizeof(float)));
   FX_ASSIGN_OR_RETURN(auto cmd, vk::Commands::create(device));
   FX_RETURN_IF_ERROR(cmd.begin());
   FX_RETURN_IF_ERROR(kernel.record(cmd, {&points, &normals, &lists, &maps, &offsets, &items, &sv, &sf, &sn, &tri, &floats, &blend,
                                     &chunk_base, &chunk_boxes},
-                                   static_cast<uint32_t>(n), pr));
+                                   static_cast<uint32_t>(n), pr, chunks));
   FX_RETURN_IF_ERROR(cmd.submit_and_wait());
   out.triangle.resize(n);
   FX_RETURN_IF_ERROR(device.read_into(tri, std::span<int32_t>(out.triangle)));

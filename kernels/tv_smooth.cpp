@@ -1,5 +1,8 @@
 #include "kernels/tv_smooth.h"
 
+#include <algorithm>
+#include <utility>
+
 #include "shaders/tv_smooth.spv.h"
 
 namespace facexfer::kernels {
@@ -10,6 +13,14 @@ struct Push {
   uint32_t num_fields;
 };
 constexpr uint32_t kBuffers = 8;
+constexpr uint32_t kMaxGroupsX = 65535;  // the smallest maxComputeWorkGroupCount[0] Vulkan allows
+
+// The 2D group counts covering #V * #S invocations (shaders/tv_smooth.comp flattens them).
+std::pair<uint32_t, uint32_t> groups_for(uint32_t num_vertices, uint32_t num_fields, uint32_t local_size) {
+  const uint64_t groups = (uint64_t{num_vertices} * num_fields + local_size - 1) / local_size;
+  const auto gx = static_cast<uint32_t>(std::min<uint64_t>(groups, kMaxGroupsX));
+  return {gx, static_cast<uint32_t>((groups + gx - 1) / gx)};
+}
 }  // namespace
 
 Result<TvSmoother> TvSmoother::create(const vk::Device& device, const Mesh& mesh, const std::vector<int32_t>& fixed,
@@ -51,12 +62,14 @@ Status TvSmoother::set_fields(const std::vector<MatrixX3f>& d0) {
     return error("smoothing: " + std::to_string(d0.size()) + " fields of " + std::to_string(nv) + " vertices need " +
                  std::to_string(bytes) + " bytes in one buffer, more than the device allows (" + std::to_string(range) +
                  "); smooth them in smaller batches");
-  if (d0.size() > 65535) return error("smoothing: more than 65535 fields in one dispatch");
+  if (nv * 3 * d0.size() > 0xffffffffu)
+    return error("smoothing: " + std::to_string(d0.size()) + " fields of " + std::to_string(nv) +
+                 " vertices are more than 2^32 floats, beyond the shader's indices; smooth them in smaller batches");
   num_fields_ = static_cast<uint32_t>(d0.size());
   params_ = ref::tv_field_params(d0, options_);
-  std::vector<float> packed(d0.size() * nv * 3), params(2 * d0.size());
+  const std::vector<float> packed = ref::pack_fields(d0);
+  std::vector<float> params(2 * d0.size());
   for (size_t s = 0; s < d0.size(); ++s) {
-    std::copy_n(d0[s].data(), nv * 3, packed.begin() + s * nv * 3);
     params[2 * s] = params_[s].lambda;
     params[2 * s + 1] = params_[s].eps;
   }
@@ -72,12 +85,12 @@ Status TvSmoother::set_fields(const std::vector<MatrixX3f>& d0) {
 Status TvSmoother::run(int iterations) {
   if (iterations <= 0 || num_fields_ == 0 || num_vertices_ == 0) return ok_status();
   FX_RETURN_IF_ERROR(commands_->begin());
-  const uint32_t gx = vk::group_count(num_vertices_, kLocalSize);
+  const auto [gx, gy] = groups_for(num_vertices_, num_fields_, kLocalSize);
   for (int k = 0; k < iterations; ++k) {
     const vk::Buffer* in = current_is_a_ ? &da_ : &db_;
     vk::Buffer* out = current_is_a_ ? &db_ : &da_;
     FX_RETURN_IF_ERROR(commands_->dispatch(*iterate_, {&offsets_, &items_, &weights_, &fixed_, &params_buf_, &d0_, in, out},
-                                           Push{num_vertices_, num_fields_}, gx, num_fields_));
+                                           Push{num_vertices_, num_fields_}, gx, gy));
     current_is_a_ = !current_is_a_;
   }
   return commands_->submit_and_wait();
@@ -87,27 +100,23 @@ Result<std::vector<double>> TvSmoother::energy() {
   std::vector<double> e(num_fields_, 0.0);
   if (num_fields_ == 0 || num_vertices_ == 0) return e;
   FX_RETURN_IF_ERROR(commands_->begin());
+  const auto [gx, gy] = groups_for(num_vertices_, num_fields_, kLocalSize);
   FX_RETURN_IF_ERROR(commands_->dispatch(*energy_,
                                          {&offsets_, &items_, &weights_, &fixed_, &params_buf_, &d0_, &current(), &terms_},
-                                         Push{num_vertices_, num_fields_}, vk::group_count(num_vertices_, kLocalSize),
-                                         num_fields_));
+                                         Push{num_vertices_, num_fields_}, gx, gy));
   FX_RETURN_IF_ERROR(commands_->submit_and_wait());
   std::vector<float> terms(static_cast<size_t>(num_fields_) * num_vertices_);
   FX_RETURN_IF_ERROR(device_->read_into(terms_, std::span<float>(terms)));
-  for (uint32_t s = 0; s < num_fields_; ++s)
-    for (uint32_t i = 0; i < num_vertices_; ++i) e[s] += terms[static_cast<size_t>(s) * num_vertices_ + i];
+  // In vertex order per field, as ref::tv_energy_packed sums them.
+  for (uint32_t i = 0; i < num_vertices_; ++i)
+    for (uint32_t s = 0; s < num_fields_; ++s) e[s] += terms[static_cast<size_t>(i) * num_fields_ + s];
   return e;
 }
 
 Result<std::vector<MatrixX3f>> TvSmoother::fields() const {
   std::vector<float> packed(static_cast<size_t>(num_fields_) * num_vertices_ * 3);
   if (!packed.empty()) FX_RETURN_IF_ERROR(device_->read_into(current(), std::span<float>(packed)));
-  std::vector<MatrixX3f> out(num_fields_);
-  for (uint32_t s = 0; s < num_fields_; ++s) {
-    out[s].resize(num_vertices_, 3);
-    std::copy_n(packed.begin() + static_cast<size_t>(s) * num_vertices_ * 3, num_vertices_ * 3, out[s].data());
-  }
-  return out;
+  return ref::unpack_fields(packed, num_vertices_, num_fields_);
 }
 
 Result<std::vector<MatrixX3f>> tv_smooth(const vk::Device& device, const Mesh& mesh, const std::vector<int32_t>& fixed,

@@ -28,7 +28,7 @@ class TvSmoother {
 
   // Uploads the data fields (each #V x 3) and restarts from them. All fields live on the device
   // at once (three copies): errors when #S * #V * 12 bytes exceed the device's storage-buffer
-  // range, or #S > 65535; the caller then smooths in batches (host/transfer does).
+  // range (or #V * 3 * #S exceeds 2^32 floats); the caller then smooths in batches (host/transfer does).
   Status set_fields(const std::vector<MatrixX3f>& d0);
   // `iterations` Jacobi steps in one submission.
   Status run(int iterations);

@@ -20,8 +20,9 @@ layout(std430, set = 0, binding = 8) readonly buffer SourceN { float source_n[];
 layout(std430, set = 0, binding = 9) writeonly buffer OutTriangle { int out_triangle[]; };  // #N
 layout(std430, set = 0, binding = 10) writeonly buffer OutFloats { float out_floats[]; };   // #N*5
 layout(std430, set = 0, binding = 11) readonly buffer Blend { float blend[]; };         // #N
-layout(std430, set = 0, binding = 12) readonly buffer ChunkBase { int chunk_base[]; };  // #lists+1
-layout(std430, set = 0, binding = 13) readonly buffer ChunkBoxes { float chunk_boxes[]; };  // #chunks*6
+// ref::ProjectChunks: chunk_base then group_base (#lists+1 each); chunk boxes then group boxes.
+layout(std430, set = 0, binding = 12) readonly buffer ChunkBase { int chunk_base[]; };  // 2*(#lists+1)
+layout(std430, set = 0, binding = 13) readonly buffer ChunkBoxes { float chunk_boxes[]; };  // (#chunks+#groups)*6
 
 layout(push_constant) uniform Push {
   uint num_points;
@@ -29,12 +30,16 @@ layout(push_constant) uniform Push {
   float tie_tolerance;
   float detour_factor2;
   float detour_add2;
+  uint num_lists;   // group_base starts at chunk_base[num_lists + 1]
+  uint num_chunks;  // group boxes start at chunk_boxes[6 * num_chunks]
 } pc;
 
 // Larger than any squared distance of finite points in float (1e38 < FLT_MAX).
 const float kInf = 1e38;
 // ref::kProjectChunk: candidates are scanned in chunks of this many list entries.
-const int kChunk = 32;
+const int kChunk = 8;
+// ref::kProjectGroup: chunks per group.
+const int kGroup = 8;
 
 float dot3(vec3 a, vec3 b) {
   precise float xy = a.x * b.x + a.y * b.y;
@@ -119,7 +124,7 @@ float dist2(int t, out vec3 foot, out vec3 bary) {
   return dot3(d, d);
 }
 
-// ref::box_distance2: squared distance from q to chunk c's box (0 inside).
+// ref::box_distance2: squared distance from q to the box at chunk_boxes[6 * c] (0 inside).
 float box_distance2(int c) {
   vec3 d;
   for (int a = 0; a < 3; ++a) {
@@ -135,6 +140,20 @@ bool skip_chunk(float box_d2, float limit) {
   precise float margin = limit + limit * 1e-4;
   precise float bound = margin + pc.tie_tolerance;
   return box_d2 > bound;
+}
+
+float best_agree, best_all;
+
+// The candidates of the chunk starting at entry e (up to end) into best_all and best_agree.
+void scan_chunk(int e, int end) {
+  for (int k = e; k < min(end, e + kChunk); ++k) {
+    int t = list_items[k];
+    if (!candidate(t, false)) continue;
+    vec3 foot, b;
+    float d = dist2(t, foot, b);
+    if (d < best_all) best_all = d;
+    if (candidate(t, true) && d < best_agree) best_agree = d;
+  }
 }
 
 vec3 apply_rows(int base, int stride, vec3 p, bool affine) {
@@ -167,20 +186,43 @@ void main() {
   mm = dot3(m, m);
   int begin = list_offsets[list], end = list_offsets[list + 1];
   int chunk0 = chunk_base[list];
-  // One scan for the nearest agreeing candidate and the nearest of all, chunks that can improve
-  // neither skipped (see cpu_reference/project.cpp).
-  float best_agree = kInf, best_all = kInf;
-  for (int e = begin; e < end; e += kChunk) {
-    precise float detour_now = pc.detour_factor2 * best_all + pc.detour_add2;
-    float limit = max(best_all, min(best_agree, detour_now));
-    if (skip_chunk(box_distance2(chunk0 + (e - begin) / kChunk), limit)) continue;
-    for (int k = e; k < min(end, e + kChunk); ++k) {
-      int t = list_items[k];
-      if (!candidate(t, false)) continue;
-      vec3 foot, b;
-      float d = dist2(t, foot, b);
-      if (d < best_all) best_all = d;
-      if (candidate(t, true) && d < best_agree) best_agree = d;
+  int num_chunks = chunk_base[list + 1] - chunk0;
+  int group0 = int(pc.num_chunks) + chunk_base[int(pc.num_lists) + 1 + list];  // its first group box
+  int num_groups = (num_chunks + kGroup - 1) / kGroup;
+  // One scan for the nearest agreeing candidate and the nearest of all, chunks (and groups of
+  // them) that can improve neither skipped, a seed chunk first: the nearest chunk of the nearest
+  // group (see cpu_reference/project.cpp).
+  best_agree = kInf;
+  best_all = kInf;
+  int seed = -1, seed_group = -1;
+  float seed_d2 = kInf;
+  for (int g = 0; g < num_groups; ++g) {
+    float b = box_distance2(group0 + g);
+    if (b < seed_d2) {
+      seed_d2 = b;
+      seed_group = g;
+    }
+  }
+  seed_d2 = kInf;
+  if (seed_group >= 0) {
+    for (int c = seed_group * kGroup; c < min(num_chunks, (seed_group + 1) * kGroup); ++c) {
+      float b = box_distance2(chunk0 + c);
+      if (b < seed_d2) {
+        seed_d2 = b;
+        seed = c;
+      }
+    }
+  }
+  if (seed >= 0) scan_chunk(begin + seed * kChunk, end);
+  for (int g = 0; g < num_groups; ++g) {
+    precise float detour_g = pc.detour_factor2 * best_all + pc.detour_add2;
+    if (skip_chunk(box_distance2(group0 + g), max(best_all, min(best_agree, detour_g)))) continue;
+    for (int c = g * kGroup; c < min(num_chunks, (g + 1) * kGroup); ++c) {
+      if (c == seed) continue;
+      precise float detour_now = pc.detour_factor2 * best_all + pc.detour_add2;
+      float limit = max(best_all, min(best_agree, detour_now));
+      if (skip_chunk(box_distance2(chunk0 + c), limit)) continue;
+      scan_chunk(begin + c * kChunk, end);
     }
   }
   precise float detour = pc.detour_factor2 * best_all + pc.detour_add2;
@@ -191,22 +233,32 @@ void main() {
   float offset = 0.0, distance = 0.0;
   if (best < kInf) {
     precise float threshold = best + pc.tie_tolerance;
-    for (int e = begin; e < end && chosen < 0; e += kChunk) {
-      if (skip_chunk(box_distance2(chunk0 + (e - begin) / kChunk), threshold)) continue;
-      for (int k = e; k < min(end, e + kChunk); ++k) {
-        int t = list_items[k];
-        if (!candidate(t, use_filter)) continue;
-        vec3 foot, b;
-        if (dist2(t, foot, b) <= threshold) {
-          chosen = t;
-          bary = b;
-          vec3 nt = vec3(source_n[3 * t], source_n[3 * t + 1], source_n[3 * t + 2]);
-          precise vec3 d = q - foot;
-          offset = dot3(d, nt) / sqrt(dot3(nt, nt));
-          distance = sqrt(dot3(d, d));
-          break;
+    // Every chunk that can hold a candidate within the threshold; the lowest id wins (the
+    // tie rule, ref::ProjectProblem::tie_tolerance).
+    vec3 foot_chosen = vec3(0.0);
+    for (int g = 0; g < num_groups; ++g) {
+      if (skip_chunk(box_distance2(group0 + g), threshold)) continue;
+      for (int c = g * kGroup; c < min(num_chunks, (g + 1) * kGroup); ++c) {
+        if (skip_chunk(box_distance2(chunk0 + c), threshold)) continue;
+        int e = begin + c * kChunk;
+        for (int k = e; k < min(end, e + kChunk); ++k) {
+          int t = list_items[k];
+          if (chosen >= 0 && t > chosen) continue;
+          if (!candidate(t, use_filter)) continue;
+          vec3 foot, b;
+          if (dist2(t, foot, b) <= threshold) {
+            chosen = t;
+            bary = b;
+            foot_chosen = foot;
+          }
         }
       }
+    }
+    if (chosen >= 0) {
+      vec3 nt = vec3(source_n[3 * chosen], source_n[3 * chosen + 1], source_n[3 * chosen + 2]);
+      precise vec3 d = q - foot_chosen;
+      offset = dot3(d, nt) / sqrt(dot3(nt, nt));
+      distance = sqrt(dot3(d, d));
     }
   }
   out_triangle[i] = chosen;

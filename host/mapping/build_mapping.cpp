@@ -12,6 +12,7 @@
 
 #include "cpu_reference/classify.h"
 #include "cpu_reference/knn_relabel.h"
+#include "cpu_reference/parallel.h"
 #include "cpu_reference/vertex_normals.h"
 #include "host/mapping/canonical.h"
 #include "host/mapping/face_template.h"
@@ -150,6 +151,39 @@ Result<ThinPlate> fit_thin_plate(const MatrixX3f& a_in, const MatrixX3f& b_in) {
   t.c = W.row(n);
   t.M = W.bottomRows(3);
   return t;
+}
+
+// 3D Morton code of each triangle's centroid (10 bits an axis over the mesh's bounding box).
+std::vector<uint32_t> centroid_morton(const Mesh& mesh) {
+  const Bounds b = bounds(mesh.V);
+  const Eigen::Vector3f extent = (b.max - b.min).cwiseMax(1e-30f);
+  auto spread = [](uint32_t x) {  // bits 0..9 to every third bit
+    x &= 0x3ffu;
+    x = (x | (x << 16)) & 0x030000ffu;
+    x = (x | (x << 8)) & 0x0300f00fu;
+    x = (x | (x << 4)) & 0x030c30c3u;
+    x = (x | (x << 2)) & 0x09249249u;
+    return x;
+  };
+  std::vector<uint32_t> code(static_cast<size_t>(mesh.num_faces()));
+  for (int32_t t = 0; t < mesh.num_faces(); ++t) {
+    const Eigen::Vector3f c =
+        (mesh.V.row(mesh.F(t, 0)) + mesh.V.row(mesh.F(t, 1)) + mesh.V.row(mesh.F(t, 2))).transpose() / 3.0f;
+    uint32_t q[3];
+    for (int a = 0; a < 3; ++a)
+      q[a] = static_cast<uint32_t>(std::clamp((c(a) - b.min(a)) / extent(a) * 1023.0f, 0.0f, 1023.0f));
+    code[t] = spread(q[0]) | (spread(q[1]) << 1) | (spread(q[2]) << 2);
+  }
+  return code;
+}
+
+// A candidate list in Morton order (ids breaking ties): consecutive entries, and so project's
+// chunks, are compact patches whose boxes rule them out for far points. Only the work depends
+// on the order (ref::ProjectProblem::candidates).
+void spatial_order(std::vector<int32_t>& list, const std::vector<uint32_t>& code) {
+  std::sort(list.begin(), list.end(), [&](int32_t a, int32_t b) {
+    return code[a] != code[b] ? code[a] < code[b] : a < b;
+  });
 }
 
 int64_t count_labelled(const std::vector<int32_t>& l) {
@@ -316,6 +350,10 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   // canonical frame decides), and to all triangles when the source has no such class.
   std::vector<int32_t> all(static_cast<size_t>(source.num_faces()));
   std::iota(all.begin(), all.end(), 0);
+  const std::vector<uint32_t> morton = centroid_morton(source);
+  for (auto& l : lists) spatial_order(l, morton);
+  for (auto& l : class_all) spatial_order(l, morton);
+  spatial_order(all, morton);
   report.candidates_per_region.assign(kNumSuperTriangles, 0);
   ref::ProjectProblem pr;
   pr.candidates.offsets.assign(1, 0);
@@ -439,8 +477,9 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
     // The points go into the source by the landmarks' thin-plate spline instead of the
     // super-triangles' affine maps (MappingOptions::carry).
     FX_ASSIGN_OR_RETURN(const ThinPlate warp, fit_thin_plate(tgt_lm, src_lm));
-    for (Eigen::Index v = 0; v < pr.points.rows(); ++v)
-      pr.points.row(v) = warp.apply(pr.points.row(v).transpose()).transpose();
+    ref::parallel_for(pr.points.rows(), 2048, [&](int64_t first, int64_t last) {
+      for (int64_t v = first; v < last; ++v) pr.points.row(v) = warp.apply(pr.points.row(v).transpose()).transpose();
+    });
   }
   timer.lap("projection set-up");
   auto run_project = [&](const ref::ProjectProblem& problem, ref::ProjectResult& result) -> Status {

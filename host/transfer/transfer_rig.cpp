@@ -37,7 +37,9 @@ Status smooth_fields(const Mesh& target, const std::vector<int32_t>& fixed, std:
   FX_ASSIGN_OR_RETURN(kernels::TvSmoother s, kernels::TvSmoother::create(*device, target, fixed, options));
   const uint64_t range = device->info().max_storage_buffer_range;
   const uint64_t per = static_cast<uint64_t>(target.num_vertices()) * 3 * sizeof(float);
-  const size_t batch = std::max<size_t>(1, std::min<uint64_t>({fields.size(), range ? range / per : fields.size(), 65535}));
+  const uint64_t by_index = 0xffffffffull / (per / sizeof(float));  // the shader's 32-bit indices
+  const size_t batch =
+      std::max<size_t>(1, std::min<uint64_t>({fields.size(), range ? range / per : fields.size(), by_index}));
   for (size_t first = 0; first < fields.size(); first += batch) {
     const size_t count = std::min(batch, fields.size() - first);
     std::vector<MatrixX3f> part(fields.begin() + first, fields.begin() + first + count);

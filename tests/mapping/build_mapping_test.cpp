@@ -120,20 +120,35 @@ TEST(BuildMapping, IdentityIctCpu) {
 }
 
 // The chunk pruning of project (cpu_reference/project.h) changes no result: the same problems
-// scanned with boxes that cover everything (nothing skipped) give identical output.
+// scanned with boxes that cover everything (nothing skipped), or with their candidate lists in
+// another order, give identical output.
 TEST(BuildMapping, ChunkPruningIsExact) {
   for (const Target& t : all_targets()) {
     const CachedMapping& c = cpu_mapping(t.name, *t.mesh, *t.landmarks);
     ref::ProjectProblem pr = c.report.detail.problem;
     pr.chunks = ref::project_chunks(pr);
-    ref::ProjectResult pruned, full;
+    ref::ProjectResult pruned, full, ascending;
     ref::project(pr, pruned);
-    for (size_t k = 0; k < pr.chunks.boxes.size(); ++k)
-      pr.chunks.boxes[k] = (k % 6 < 3 ? -1 : 1) * std::numeric_limits<float>::infinity();
+    // The same lists in ascending id order (not build_mapping's Morton order): only the work
+    // may change, the tie rule names ids.
+    ref::ProjectProblem sorted = pr;
+    for (size_t l = 0; l + 1 < sorted.candidates.offsets.size(); ++l)
+      std::sort(sorted.candidates.items.begin() + sorted.candidates.offsets[l],
+                sorted.candidates.items.begin() + sorted.candidates.offsets[l + 1]);
+    EXPECT_NE(sorted.candidates.items, pr.candidates.items) << t.name << ": the lists were in id order already";
+    sorted.chunks = ref::project_chunks(sorted);
+    ref::project(sorted, ascending);
+    // Boxes that rule nothing out, chunks and groups.
+    for (auto* boxes : {&pr.chunks.boxes, &pr.chunks.group_boxes})
+      for (size_t k = 0; k < boxes->size(); ++k)
+        (*boxes)[k] = (k % 6 < 3 ? -1 : 1) * std::numeric_limits<float>::infinity();
     ref::project(pr, full);
-    EXPECT_EQ(pruned.triangle, full.triangle) << t.name;
-    EXPECT_EQ(pruned.offset, full.offset) << t.name;
-    EXPECT_EQ((pruned.bary - full.bary).cwiseAbs().maxCoeff(), 0.0f) << t.name;
+    for (const ref::ProjectResult* r : {&full, &ascending}) {
+      const char* what = r == &full ? "unpruned" : "lists in id order";
+      EXPECT_EQ(pruned.triangle, r->triangle) << t.name << ", " << what;
+      EXPECT_EQ(pruned.offset, r->offset) << t.name << ", " << what;
+      EXPECT_EQ((pruned.bary - r->bary).cwiseAbs().maxCoeff(), 0.0f) << t.name << ", " << what;
+    }
   }
 }
 
