@@ -21,6 +21,7 @@
 #include <thread>
 
 #include "bench/bench_util.h"
+#include "cpu_reference/parallel.h"
 #include "host/core/context.h"
 #include "host/eval/metrics.h"
 #include "host/eval/protocols.h"
@@ -175,9 +176,10 @@ int main(int argc, char** argv) {
   const vk::Device& dev = *ctx->device;
   const auto& info = dev.info();
   std::printf("# pipeline bench\n\nGPU path: %s (subgroup %u, max storage buffer %.0f MiB, max workgroups x %u); "
-              "CPU reference: the same machine's CPU, one thread. %u hardware threads.\n\n",
+              "CPU reference: the same machine's CPU, %d threads (project, transfer and smoothing; "
+              "cpu_reference/parallel.h). %u hardware threads.\n\n",
               info.name.c_str(), info.subgroup_size, info.max_storage_buffer_range / 1048576.0,
-              info.max_workgroup_count_x, std::thread::hardware_concurrency());
+              info.max_workgroup_count_x, ref::reference_threads(), std::thread::hardware_concurrency());
 
   const fs::path ict = bench::data_dir() / "ict-facekit";
   const Rig src = check(io::load_rig(ict), "ICT FaceKit");

@@ -6,6 +6,34 @@
 
 namespace facexfer::ref {
 
+namespace {
+
+// Pass semantics for one unlabelled vertex v, from `in`: its new label or -1.
+int32_t relabel_one(const std::vector<int32_t>& in, const Csr& neighbors, int32_t k, int32_t v) {
+  const int32_t begin = neighbors.offsets[v], end = neighbors.offsets[v + 1];
+  const int32_t degree = end - begin;
+  if (degree == 0) return -1;
+  int32_t labelled = 0;
+  for (int32_t e = begin; e < end; ++e) labelled += in[neighbors.items[e]] >= 0 ? 1 : 0;
+  if (labelled < std::min(k, degree)) return -1;
+  // Majority by counting, for each labelled neighbour, how many share its label: O(degree^2),
+  // no scratch memory, the same loop as the shader.
+  int32_t best = -1, best_count = 0;
+  for (int32_t e = begin; e < end; ++e) {
+    const int32_t l = in[neighbors.items[e]];
+    if (l < 0) continue;
+    int32_t count = 0;
+    for (int32_t f = begin; f < end; ++f) count += in[neighbors.items[f]] == l ? 1 : 0;
+    if (count > best_count || (count == best_count && l < best)) {
+      best = l;
+      best_count = count;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
 int64_t knn_relabel_pass(const std::vector<int32_t>& in, std::vector<int32_t>& out, const Csr& neighbors, int32_t k) {
   const auto n = static_cast<int32_t>(in.size());
   out.resize(in.size());
@@ -13,27 +41,8 @@ int64_t knn_relabel_pass(const std::vector<int32_t>& in, std::vector<int32_t>& o
   for (int32_t v = 0; v < n; ++v) {
     out[v] = in[v];
     if (in[v] >= 0) continue;
-    const int32_t begin = neighbors.offsets[v], end = neighbors.offsets[v + 1];
-    const int32_t degree = end - begin;
-    if (degree == 0) continue;
-    int32_t labelled = 0;
-    for (int32_t e = begin; e < end; ++e) labelled += in[neighbors.items[e]] >= 0 ? 1 : 0;
-    if (labelled < std::min(k, degree)) continue;
-    // Majority by counting, for each labelled neighbour, how many share its label: O(degree^2),
-    // no scratch memory, the same loop as the shader.
-    int32_t best = -1, best_count = 0;
-    for (int32_t e = begin; e < end; ++e) {
-      const int32_t l = in[neighbors.items[e]];
-      if (l < 0) continue;
-      int32_t count = 0;
-      for (int32_t f = begin; f < end; ++f) count += in[neighbors.items[f]] == l ? 1 : 0;
-      if (count > best_count || (count == best_count && l < best)) {
-        best = l;
-        best_count = count;
-      }
-    }
-    out[v] = best;
-    ++changed;
+    out[v] = relabel_one(in, neighbors, k, v);
+    changed += out[v] >= 0 ? 1 : 0;
   }
   return changed;
 }
@@ -98,14 +107,38 @@ int64_t label_by_nearest(std::vector<int32_t>& labels, const MatrixX3f& V) {
 }
 
 KnnRelabelStats knn_relabel(std::vector<int32_t>& labels, const Csr& neighbors, const MatrixX3f& V, int32_t k) {
+  // The passes of knn_relabel_pass, run on a frontier: a vertex that a pass leaves unlabelled
+  // can only change in a later pass once one of its neighbours got a label, so each pass after
+  // the first looks only at the unlabelled neighbours of the vertices the previous pass
+  // labelled. Every decision reads the labels before the pass (Jacobi), as there: the same
+  // labels and pass count, in O(#V) work instead of O(#V x passes) (a scalp far from the face
+  // takes hundreds of passes on a 1M-vertex head).
   KnnRelabelStats stats;
-  std::vector<int32_t> next;
+  const auto n = static_cast<int32_t>(labels.size());
+  std::vector<int32_t> frontier, next;
+  for (int32_t v = 0; v < n; ++v)
+    if (labels[v] < 0) frontier.push_back(v);
+  std::vector<std::pair<int32_t, int32_t>> got;  // (vertex, label) of this pass
+  std::vector<int32_t> stamp(labels.size(), -1);
   while (true) {
-    const int64_t changed = knn_relabel_pass(labels, next, neighbors, k);
+    got.clear();
+    for (int32_t v : frontier) {
+      const int32_t l = relabel_one(labels, neighbors, k, v);
+      if (l >= 0) got.emplace_back(v, l);
+    }
     ++stats.passes;
-    labels.swap(next);
-    if (changed == 0) break;
-    stats.by_neighbors += changed;
+    if (got.empty()) break;
+    stats.by_neighbors += static_cast<int64_t>(got.size());
+    for (const auto& [v, l] : got) labels[v] = l;
+    next.clear();
+    for (const auto& [v, l] : got)
+      for (int32_t e = neighbors.offsets[v]; e < neighbors.offsets[v + 1]; ++e) {
+        const int32_t u = neighbors.items[e];
+        if (labels[u] >= 0 || stamp[u] == stats.passes) continue;
+        stamp[u] = stats.passes;
+        next.push_back(u);
+      }
+    frontier.swap(next);
   }
   stats.by_nearest = label_by_nearest(labels, V);
   return stats;

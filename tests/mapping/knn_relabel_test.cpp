@@ -91,6 +91,19 @@ void expect_parity(const vk::Device& device, const Mesh& mesh, const Landmarks& 
     EXPECT_EQ(unlabelled, 0);
     EXPECT_EQ(sc.by_neighbors, sg.by_neighbors);
     EXPECT_EQ(sc.by_nearest, sg.by_nearest);
+    // ref::knn_relabel works on a frontier; full passes over every vertex give the same.
+    std::vector<int32_t> full = labels, scratch;
+    int passes = 0;
+    int64_t by_passes = 0;
+    for (int64_t c = 1; c != 0; ++passes) {
+      c = ref::knn_relabel_pass(full, scratch, nbr, k);
+      full.swap(scratch);
+      by_passes += c;
+    }
+    ref::label_by_nearest(full, mesh.V);
+    EXPECT_EQ(full, cpu) << what << " k=" << k << ": frontier and full passes";
+    EXPECT_EQ(passes, sc.passes) << what;
+    EXPECT_EQ(by_passes, sc.by_neighbors) << what;
   }
 }
 
