@@ -101,8 +101,16 @@ Result<std::unique_ptr<vk::Context>> open_device(const Args& args) {
     return std::unique_ptr<vk::Context>();
   }
   FX_ASSIGN_OR_RETURN(vk::Context ctx, vk::Context::create(args.get_or("device", "")));
-  std::cerr << "[device] " << ctx.device->info().name << " (" << vk::device_type_name(ctx.device->info().type)
-            << ")\n";
+  const vk::PhysicalDeviceInfo& info = ctx.device->info();
+  if (!args.get("device") && info.type == VK_PHYSICAL_DEVICE_TYPE_CPU) {
+    // No GPU: the default device is a Vulkan driver on the CPU (lavapipe). The C++ reference
+    // runs the same kernels on the same cores several times faster (bench/README.md), with the
+    // same results, so it is the default there; --device still picks the driver.
+    std::cerr << "[device] CPU reference (no GPU; the only Vulkan device, " << info.name
+              << ", is a CPU driver: --device " << info.index << " runs the kernels on it)\n";
+    return std::unique_ptr<vk::Context>();
+  }
+  std::cerr << "[device] " << info.name << " (" << vk::device_type_name(info.type) << ")\n";
   return std::make_unique<vk::Context>(std::move(ctx));
 }
 

@@ -63,10 +63,11 @@ const std::map<std::string, Command>& commands();
 // The standard device choice of every GPU command: `--device X` (index or part of the name, see
 // vk::choose_device) and `--cpu` (run the CPU reference instead). Add "cpu" to a command's flags
 // and "device" to its options, append kDeviceHelp to its usage, then call open_device: a null
-// context means "use the CPU reference".
-// Prints the device used on stderr.
+// context means "use the CPU reference". Without --device, a default device that is a CPU driver
+// (no GPU on the machine) also gives the CPU reference. Prints the device used on stderr.
 inline const char* kDeviceHelp =
-    "  --device X   Vulkan device: index or part of its name (default: a GPU, else lavapipe)\n"
+    "  --device X   Vulkan device: index or part of its name (default: a GPU; with none, the CPU\n"
+    "               reference, faster than a CPU Vulkan driver such as lavapipe on the same cores)\n"
     "  --cpu        run the CPU reference instead of the GPU kernels\n";
 Result<std::unique_ptr<vk::Context>> open_device(const Args& args);
 

@@ -28,8 +28,13 @@ int run_devices(const Args& args) {
               << " MiB\n";
   }
   if (!chosen.ok()) return fail("devices", chosen.status());
-  std::cout << "(* = the device facexfer uses" << (args.get("device") ? " with this --device" : " by default")
-            << "; --device X picks another, --cpu the CPU reference)\n";
+  if (!args.get("device") && devices[chosen->index].type == VK_PHYSICAL_DEVICE_TYPE_CPU)
+    std::cout << "(* = the device picked by default; it is a CPU driver, so the compute commands (map, transfer,\n"
+                 " evaluate, demo) run the CPU reference instead unless --device names it; render and\n"
+                 " landmarks draw with it)\n";
+  else
+    std::cout << "(* = the device facexfer uses" << (args.get("device") ? " with this --device" : " by default")
+              << "; --device X picks another, --cpu the CPU reference)\n";
   return kExitOk;
 }
 

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "host/core/instance.h"
 #include "host/io/gltf.h"
 #include "host/io/obj.h"
 #include "host/mapping/mapping_io.h"
@@ -161,6 +162,33 @@ TEST(TransferCli, MeshFramesBecomeAnObjSequenceAndAnAnimatedGlb) {
     EXPECT_LT(e_disp, 3.5);
   }
   EXPECT_FALSE(fs::exists(dir / "seq" / "frame_00002.obj"));
+}
+
+// The default device: a GPU when there is one; on a machine whose only Vulkan device is a CPU
+// driver (lavapipe, as in CI) the CPU reference, and --device still runs the kernels on it.
+TEST(TransferCli, DefaultDeviceIsAGpuElseTheCpuReference) {
+  auto instance = vk::Instance::create();
+  ASSERT_TRUE(instance.ok()) << instance.status().message();
+  auto chosen = vk::choose_device(instance->devices(), "");
+  ASSERT_TRUE(chosen.ok()) << chosen.status().message();
+  const vk::PhysicalDeviceInfo& d = instance->devices()[chosen->index];
+  const Rig& ict_rig = testing::shared_rig("ict-facekit");
+  const fs::path map = write_copy_mapping(ict_rig.neutral, ict_rig.landmarks, "ict-device");
+  const fs::path dir = testing::temp_dir("default-device");
+  const std::string common = "--source " + ict() + " --target " + ict_neutral() + " --mapping " + map.string() +
+                             " --shapes jawOpen -o " + (dir / "out.glb").string();
+  const CliRun by_default = run(common);
+  ASSERT_EQ(by_default.code, 0) << by_default.output;
+  if (d.type == VK_PHYSICAL_DEVICE_TYPE_CPU) {
+    EXPECT_NE(by_default.output.find("[device] CPU reference (no GPU"), std::string::npos) << by_default.output;
+    EXPECT_NE(by_default.output.find("on CPU reference"), std::string::npos) << by_default.output;
+  } else {
+    EXPECT_NE(by_default.output.find("[device] " + d.name), std::string::npos) << by_default.output;
+  }
+  const CliRun named = run(common + " --device " + std::to_string(d.index));
+  ASSERT_EQ(named.code, 0) << named.output;
+  EXPECT_NE(named.output.find("[device] " + d.name), std::string::npos) << named.output;
+  EXPECT_EQ(named.output.find("CPU reference"), std::string::npos) << named.output;
 }
 
 }  // namespace
