@@ -1,60 +1,73 @@
 #include "kernels/knn_relabel.h"
 
+#include <algorithm>
+
 #include "shaders/knn_relabel.spv.h"
 
 namespace facexfer::kernels {
 
 namespace {
+constexpr uint32_t kLocalSize = 64;
+constexpr uint32_t kBuffers = 8;
 struct Push {
-  uint32_t num_vertices;
+  uint32_t count;
   int32_t k;
+  int32_t pass;
 };
 }  // namespace
 
-Result<KnnRelabel> KnnRelabel::create(const vk::Device& device) {
-  FX_ASSIGN_OR_RETURN(auto p, vk::ComputePipeline::create(
-                                  device, {"knn_relabel", spirv::knn_relabel, 5, sizeof(Push), {kLocalSize}}));
-  return KnnRelabel(std::move(p));
-}
-
-Status KnnRelabel::record(vk::Commands& commands, const Buffers& b, uint32_t num_vertices, int32_t k) const {
-  return commands.dispatch(pipeline_, {b.offsets, b.neighbors, b.labels_in, b.labels_out, b.changed},
-                           Push{num_vertices, k}, vk::group_count(num_vertices, kLocalSize));
-}
-
 Status knn_relabel(const vk::Device& device, std::vector<int32_t>& labels, const Csr& neighbors, const MatrixX3f& V,
-                   int32_t k, ref::KnnRelabelStats* stats, int32_t passes_per_submit) {
+                   int32_t k, ref::KnnRelabelStats* stats) {
   ref::KnnRelabelStats local;
   const auto n = static_cast<uint32_t>(labels.size());
-  int64_t unlabelled_before = 0;
-  for (int32_t l : labels) unlabelled_before += l < 0 ? 1 : 0;
-  FX_ASSIGN_OR_RETURN(KnnRelabel kernel, KnnRelabel::create(device));
+  std::vector<int32_t> work;
+  for (uint32_t v = 0; v < n; ++v)
+    if (labels[v] < 0) work.push_back(static_cast<int32_t>(v));
+  vk::PipelineDesc spec{"knn_relabel_decide", spirv::knn_relabel, kBuffers, sizeof(Push), {kLocalSize, 0}};
+  FX_ASSIGN_OR_RETURN(auto decide, vk::ComputePipeline::create(device, spec));
+  spec.name = "knn_relabel_apply";
+  spec.specialization = {kLocalSize, 1};
+  FX_ASSIGN_OR_RETURN(auto apply, vk::ComputePipeline::create(device, spec));
+  spec.name = "knn_relabel_push";
+  spec.specialization = {kLocalSize, 2};
+  FX_ASSIGN_OR_RETURN(auto push, vk::ComputePipeline::create(device, spec));
+  // Buffers are never empty (a dummy entry when there is nothing to hold).
+  const std::vector<int32_t> one(1, -1);
   FX_ASSIGN_OR_RETURN(auto off, device.create_buffer_from(std::span<const int32_t>(neighbors.offsets)));
-  FX_ASSIGN_OR_RETURN(auto nbr, device.create_buffer_from(std::span<const int32_t>(neighbors.items)));
-  vk::Buffer ping[2];
-  FX_ASSIGN_OR_RETURN(ping[0], device.create_buffer_from(std::span<const int32_t>(labels)));
-  FX_ASSIGN_OR_RETURN(ping[1], device.create_buffer(labels.size() * sizeof(int32_t)));
-  FX_ASSIGN_OR_RETURN(auto changed, device.create_buffer(sizeof(uint32_t)));
+  FX_ASSIGN_OR_RETURN(auto nbr, device.create_buffer_from(std::span<const int32_t>(
+                                    neighbors.items.empty() ? one : neighbors.items)));
+  FX_ASSIGN_OR_RETURN(auto lab, device.create_buffer_from(std::span<const int32_t>(labels.empty() ? one : labels)));
+  vk::Buffer lists[2];
+  FX_ASSIGN_OR_RETURN(lists[0], device.create_buffer_from(std::span<const int32_t>(work.empty() ? one : work)));
+  FX_ASSIGN_OR_RETURN(lists[1], device.create_buffer(std::max<size_t>(n, 1) * sizeof(int32_t)));
+  FX_ASSIGN_OR_RETURN(auto decided, device.create_buffer(std::max<size_t>(work.size(), 1) * sizeof(int32_t)));
+  const std::vector<int32_t> no_stamp(std::max<size_t>(n, 1), 0);
+  FX_ASSIGN_OR_RETURN(auto stamp, device.create_buffer_from(std::span<const int32_t>(no_stamp)));
+  FX_ASSIGN_OR_RETURN(auto counters, device.create_buffer(2 * sizeof(uint32_t)));
   FX_ASSIGN_OR_RETURN(auto cmd, vk::Commands::create(device));
-  int current = 0;  // the buffer holding the latest labels
-  const int32_t batch = std::max(passes_per_submit, 1);
+  auto count = static_cast<uint32_t>(work.size());
+  int current = 0;  // the list holding this pass's frontier
   while (true) {
-    FX_RETURN_IF_ERROR(cmd.begin());
-    cmd.fill(changed, 0);
-    for (int32_t i = 0; i < batch; ++i) {
-      FX_RETURN_IF_ERROR(kernel.record(cmd, {&off, &nbr, &ping[current], &ping[1 - current], &changed}, n, k));
-      current = 1 - current;
+    ++local.passes;
+    uint32_t got[2] = {0, 0};  // next frontier's size, vertices labelled
+    if (count > 0) {
+      FX_RETURN_IF_ERROR(cmd.begin());
+      cmd.fill(counters, 0);
+      const Push p{count, k, local.passes};
+      const uint32_t groups = vk::group_count(count, kLocalSize);
+      for (const vk::ComputePipeline* pipe : {&decide, &apply, &push})
+        FX_RETURN_IF_ERROR(cmd.dispatch(*pipe, {&off, &nbr, &lab, &lists[current], &lists[1 - current], &decided,
+                                               &stamp, &counters},
+                                        p, groups));
+      FX_RETURN_IF_ERROR(cmd.submit_and_wait());
+      FX_RETURN_IF_ERROR(device.download(counters, got, sizeof(got)));
     }
-    FX_RETURN_IF_ERROR(cmd.submit_and_wait());
-    local.passes += batch;
-    uint32_t count = 0;
-    FX_RETURN_IF_ERROR(device.download(changed, &count, sizeof(count)));
-    if (count == 0 || n == 0) break;
+    if (got[1] == 0) break;
+    local.by_neighbors += got[1];
+    count = got[0];
+    current = 1 - current;
   }
-  FX_RETURN_IF_ERROR(device.read_into(ping[current], std::span<int32_t>(labels)));
-  int64_t unlabelled_after = 0;
-  for (int32_t l : labels) unlabelled_after += l < 0 ? 1 : 0;
-  local.by_neighbors = unlabelled_before - unlabelled_after;
+  if (n > 0) FX_RETURN_IF_ERROR(device.read_into(lab, std::span<int32_t>(labels)));
   local.by_nearest = ref::label_by_nearest(labels, V);
   if (stats) *stats = local;
   return ok_status();

@@ -91,6 +91,7 @@ void expect_parity(const vk::Device& device, const Mesh& mesh, const Landmarks& 
     EXPECT_EQ(unlabelled, 0);
     EXPECT_EQ(sc.by_neighbors, sg.by_neighbors);
     EXPECT_EQ(sc.by_nearest, sg.by_nearest);
+    EXPECT_EQ(sc.passes, sg.passes);
     // ref::knn_relabel works on a frontier; full passes over every vertex give the same.
     std::vector<int32_t> full = labels, scratch;
     int passes = 0;
