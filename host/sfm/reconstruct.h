@@ -147,9 +147,13 @@ struct Reconstruction {
   MatrixX2f reference_pixels;
 };
 
-// Runs the whole stage. Errors (each a sentence a user can act on): unreadable or non-video file,
-// no face found, too few usable frames, too little head motion for depth, a failed factorization.
-// Writes nothing except into options.debug_dir.
+// The ranges of the options above; the message names the first option out of range (by its CLI
+// name). reconstruct() checks them first.
+Status validate_reconstruct_options(const ReconstructOptions& options);
+
+// Runs the whole stage. Errors (each a sentence a user can act on): options out of range,
+// unreadable or non-video file, no face found, too few usable frames, too little head motion for
+// depth, a failed factorization. Writes nothing except into options.debug_dir.
 Result<Reconstruction> reconstruct(const std::filesystem::path& video, const ReconstructOptions& options = {});
 
 // The report as JSON text (pretty-printed).

@@ -4,6 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <utility>
+#include <vector>
+
 #include <Eigen/Geometry>
 #include <cstdio>
 #include <cstdlib>
@@ -240,6 +244,17 @@ TEST(SfmReconstructCli, UsageErrors) {
   EXPECT_NE(log.find("-o"), std::string::npos);
   EXPECT_EQ(run_cli("reconstruct some.mp4 -o face.png", &log), 2) << log;
   EXPECT_EQ(run_cli("reconstruct some.mp4 -o face.glb --stride x", &log), 2) << log;
+  // Values out of range are usage errors too, naming the option, before any video is read.
+  const std::filesystem::path out = std::filesystem::temp_directory_path() / "facexfer-range-test.glb";
+  std::filesystem::remove(out);
+  for (const auto& [option, name] : std::vector<std::pair<std::string, std::string>>{
+           {"--late-fraction 2", "late-fraction"}, {"--stride 0", "stride"}, {"--flow-highpass -0.1", "flow-highpass"},
+           {"--track-fraction nan", "track-fraction"}}) {
+    EXPECT_EQ(run_cli("reconstruct missing.mp4 -o " + out.string() + " " + option, &log), 2) << option << ": " << log;
+    EXPECT_NE(log.find(name), std::string::npos) << option << ": " << log;
+    EXPECT_EQ(log.find("missing.mp4"), std::string::npos) << option << ": the range is checked first\n" << log;
+    EXPECT_FALSE(std::filesystem::exists(out));
+  }
   EXPECT_EQ(run_cli("reconstruct --help", &log), 0);
   EXPECT_NE(log.find("--debug-dir"), std::string::npos);
 }
