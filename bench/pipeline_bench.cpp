@@ -227,18 +227,23 @@ int main(int argc, char** argv) {
         c = run_stages(src, t.mesh, t.lm, src.deltas[jaw], nullptr);
         check_parity(g, c, t.name);
       }
+      // A figure with a fixed number of decimals, or the text for a stage the CPU did not run.
+      auto fixed = [&](double v, int decimals, const char* missing) {
+        char b[64];
+        std::snprintf(b, sizeof b, "%.*f", decimals, v);
+        return with_cpu ? std::string(b) : std::string(missing);
+      };
       for (const auto& [stage, ms] : g.ms) {
         const double cms = with_cpu ? c.ms.at(stage) : NAN;
         std::printf("| %s | %lld | %s | %.1f | %s | %s |\n", t.name.c_str(), (long long)n, stage.c_str(), ms,
-                    with_cpu ? std::to_string(cms).c_str() : "not run", with_cpu ? std::to_string(cms / ms).c_str() : "-");
+                    fixed(cms, 1, "not run").c_str(), fixed(cms / ms, 2, "-").c_str());
       }
       std::printf("| %s | %lld | **total** | **%.1f** | **%s** | **%s** |\n", t.name.c_str(), (long long)n, g.total_ms,
-                  with_cpu ? std::to_string(c.total_ms).c_str() : "not run",
-                  with_cpu ? std::to_string(c.total_ms / g.total_ms).c_str() : "-");
+                  fixed(c.total_ms, 1, "not run").c_str(), fixed(c.total_ms / g.total_ms, 2, "-").c_str());
       char line[256];
       std::snprintf(line, sizeof line, "| %s | %lld | %.3f | %s | %s | %.0f |\n", t.name.c_str(), (long long)n,
-                    g.total_ms / 1000, with_cpu ? std::to_string(c.total_ms / 1000).c_str() : "not run",
-                    with_cpu ? std::to_string(c.total_ms / g.total_ms).c_str() : "-", bench::peak_rss_mib());
+                    g.total_ms / 1000, fixed(c.total_ms / 1000, 3, "not run").c_str(),
+                    fixed(c.total_ms / g.total_ms, 2, "-").c_str(), bench::peak_rss_mib());
       summary += line;
       gpu_pts.push_back({double(n), g.total_ms});
       if (n >= 28000) gpu_big.push_back({double(n), g.total_ms});
