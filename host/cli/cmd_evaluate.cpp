@@ -57,6 +57,7 @@ int run_evaluate(const Args& args) {
   o.quick = args.flag("quick");
   o.transfer.smooth = args.flag("smooth");
   o.transfer.fit_lids = args.flag("fit-lids");
+  o.transfer.fill_tears = !args.flag("no-fill-tears");
   o.peer_dir = args.get_or("peer", "");
   o.export_dir = args.get_or("export", "");
   if (auto w = args.get("person-weights")) {
@@ -144,9 +145,10 @@ const Register reg(
          "  --markdown OUT.md     all tables as Markdown\n"
          "  --quick               a small run (few expressions, one target) for tests\n"
          "  --smooth              smooth the transferred displacements (as `transfer --smooth`)\n"
-         "  --fit-lids            fit the lids (as `transfer --fit-lids`)\n") +
+         "  --fit-lids            fit the lids (as `transfer --fit-lids`)\n"
+         "  --no-fill-tears       leave the mapping's tears unfilled (as `transfer --no-fill-tears`)\n") +
          kDeviceHelp,
-     {"cpu", "quick", "smooth", "fit-lids"},
+     {"cpu", "quick", "smooth", "fit-lids", "no-fill-tears"},
      {"protocol", "source", "data", "landmarks-dir", "person-weights", "peer", "export", "json", "markdown",
       "device"},
      run_evaluate});

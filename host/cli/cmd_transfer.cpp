@@ -89,6 +89,7 @@ int run_transfer(const Args& args) {
   if (args.flag("smooth") && args.flag("no-smooth")) return usage_error(self, "--smooth and --no-smooth together");
   options.smooth = args.flag("smooth");
   options.fit_lids = args.flag("fit-lids");
+  options.fill_tears = !args.flag("no-fill-tears");
   auto disp = parse_mapping_choice(args);
   if (!disp.ok()) return usage_error(self, disp.status().message());
   options.mapping.displacement_map =
@@ -223,7 +224,10 @@ const Register reg(
                  "  --no-smooth                no smoothing (the default)\n"
                  "  --fit-lids                 scale the motion around each eye so that a lid the source\n"
                  "                             closes closes on the target too (off by default: it trades\n"
-                 "                             accuracy elsewhere around the eyes for closed lids)\n") + kMappingChoiceHelp + std::string(
+                 "                             accuracy elsewhere around the eyes for closed lids)\n"
+                 "  --no-fill-tears            keep the displacements where the mapping tears (neighbours\n"
+                 "                             landing far apart on the source, away from the lips); by\n"
+                 "                             default they are filled in from the vertices around\n") + kMappingChoiceHelp + std::string(
                  "                             (these three are ignored with --mapping: the file holds its maps)\n"
                  "  --smooth-levels L          neighbour rings (default 2)\n"
                  "  --smooth-sigma S           Gaussian width over rings (default 1)\n"
@@ -238,7 +242,7 @@ const Register reg(
                  "  --sequence-obj DIR         also write the target's performance as OBJ frames (mesh frames are\n"
                  "                             transferred frame by frame, CSV frames mixed from the morphs)\n") +
          kDeviceHelp,
-     {"cpu", "smooth", "no-smooth", "fit-lids"},
+     {"cpu", "smooth", "no-smooth", "fit-lids", "no-fill-tears"},
      {"source", "target", "output", "mapping", "shapes", "source-landmarks", "target-landmarks", "report",
       "smooth-levels", "smooth-sigma", "smooth-lambda", "smooth-iterations", "frames", "fps", "sequence-obj", "device",
       "carry", "displacement-map", "displacement-scale"},

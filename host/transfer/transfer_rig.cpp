@@ -117,8 +117,18 @@ Result<FieldsResult> transfer_fields(const Mesh& source, const Landmarks& source
     FX_RETURN_IF_ERROR(ref::validate_transfer_map(map, "transfer map"));
     r.fields = ref::transfer(map, fields);
   }
-  add_lid_moves(options.lid_fit, source, mapping.source_landmarks.empty() ? source_landmarks : mapping.source_landmarks,
-                fields, r.fields);
+  const Landmarks& src_lm = mapping.source_landmarks.empty() ? source_landmarks : mapping.source_landmarks;
+  add_lid_moves(options.lid_fit, source, src_lm, fields, r.fields);
+  if (options.fill_tears) {
+    std::vector<int32_t> torn = torn_vertices(mapping, source, src_lm, target, options.tear_fill);
+    // The lid fit's vertices keep what the fit gave them.
+    std::vector<char> fitted(static_cast<size_t>(target.num_vertices()), 0);
+    for (const auto* list : {&options.lid_fit.vertex, &options.lid_fit.move_vertex})
+      for (int32_t v : *list) fitted[v] = 1;
+    std::erase_if(torn, [&](int32_t v) { return fitted[v] != 0; });
+    fill_torn(r.fields, torn, vertex_neighbors(target.F, target.num_vertices()), options.tear_fill.iterations);
+    r.torn_vertices = static_cast<int64_t>(torn.size());
+  }
   r.transfer_ms = ms_since(t0);
   if (progress) progress("transfer", fields.size(), fields.size());
   if (options.keep_unsmoothed) r.unsmoothed = r.fields;
@@ -157,6 +167,7 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
                                                       topt, device, progress));
   TransferResult r;
   r.lid_fit = topt.lid_fit;
+  r.torn_vertices = f.torn_vertices;
   r.device = device ? device->info().name : "CPU reference";
   r.timings.pack_ms = f.pack_ms;
   r.timings.transfer_ms = f.transfer_ms;

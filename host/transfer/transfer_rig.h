@@ -14,6 +14,7 @@
 #include "host/mesh/mesh.h"
 #include "host/transfer/lid_fit.h"
 #include "host/transfer/quality.h"
+#include "host/transfer/tear_fill.h"
 
 namespace facexfer::transfer {
 
@@ -38,6 +39,15 @@ struct TransferOptions {
   // to 17.7 % (person-5k-face), and from 2.1 to 9.5 % with the true correspondence.
   bool fit_lids = false;
   LidFit lid_fit;
+  // Fill the displacements where the mapping tears (tear_fill.h), after the transfer kernel and
+  // before any smoothing. On by default. Flipped triangles summed over the 57 shapes (`facexfer
+  // transfer`, with and without --no-fill-tears): person-40k-face 3,252 -> 2,066, person-40k-
+  // uniform 1,765 -> 837, Lee Perry-Smith 684 -> 541, Jeeliz boy 2,207 -> 1,039. Mean e_disp on
+  // the ground truth 10.4 -> 10.3 % (person-5k-face), 11.4 -> 11.3 % (40k uniform); double
+  // transfer lower on every shared mesh (Lee Perry-Smith 6.08 -> 5.89 %, fox 30.8 -> 28.8 %);
+  // lid and lip gaps as without it (13 of the openings within 0.5 mm either way).
+  bool fill_tears = true;
+  TearFillOptions tear_fill;
 };
 
 struct TransferTimings {  // wall-clock milliseconds of each stage (uploads and downloads included)
@@ -51,6 +61,7 @@ struct TransferResult {
   std::vector<double> energy_before, energy_after;  // smoothing energy per shape (empty when not smoothed)
   std::vector<ShapeQuality> quality;  // per shape, when options.quality
   LidFit lid_fit;                     // the lid fit applied (empty: none), for later frames
+  int64_t torn_vertices = 0;          // target vertices the tear fill filled
   TransferTimings timings;
   std::string device;  // what ran the kernels: the Vulkan device's name or "CPU reference"
   mapping::MappingReport mapping_report;  // when the mapping was built here
@@ -77,6 +88,7 @@ struct FieldsResult {
   std::vector<MatrixX3f> fields, unsmoothed;
   std::vector<double> energy_before, energy_after;
   double pack_ms = 0, transfer_ms = 0, smooth_ms = 0;
+  int64_t torn_vertices = 0;  // target vertices the tear fill filled (0: none, or off)
 };
 Result<FieldsResult> transfer_fields(const Mesh& source, const Landmarks& source_landmarks, const Mesh& target,
                                      const Mapping& mapping, const std::vector<MatrixX3f>& fields,

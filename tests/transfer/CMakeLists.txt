@@ -36,3 +36,4 @@ set_tests_properties(transfer.gltf_validator transfer.three_morph_targets PROPER
 find_package(TinyGLTF REQUIRED)
 facexfer_add_test(sequence_test SOURCES sequence_test.cpp LIBS facexfer_transfer facexfer_io TinyGLTF::TinyGLTF
   TIMEOUT 120)
+facexfer_add_test(tear_fill_test SOURCES tear_fill_test.cpp LIBS facexfer_transfer facexfer_eval facexfer_io TIMEOUT 300)
