@@ -9,10 +9,9 @@
 namespace facexfer::transfer {
 
 std::vector<int32_t> torn_vertices(const Mapping& mapping, const Mesh& source, const Landmarks& source_landmarks,
-                                   const Mesh& target, const TearFillOptions& options) {
+                                   const Mesh& target, const Csr& nbr, const TearFillOptions& options) {
   const int64_t nv = target.num_vertices();
   const MatrixX3f on_source = mapping::mapped_positions(mapping, source);
-  const Csr nbr = vertex_neighbors(target.F, nv);
   // Edge length ratios source / target, each edge once. Their median is the faces' scale (units
   // and size: 1.24 on the ground-truth person), so a tear is measured against it.
   std::vector<std::pair<int32_t, int32_t>> edges;

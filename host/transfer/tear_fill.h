@@ -37,8 +37,9 @@ struct TearFillOptions {
 // mapped near the source's lids and lips and the mapping's landmark vertices (which keep their
 // landmark's displacement). Needs the 68 source landmarks (none given: no lip exclusion). Preconditions:
 // `mapping` was built for `source` and `target`.
+// `neighbors` = vertex_neighbors(target.F, #Vt), shared with fill_torn.
 std::vector<int32_t> torn_vertices(const Mapping& mapping, const Mesh& source, const Landmarks& source_landmarks,
-                                   const Mesh& target, const TearFillOptions& options = {});
+                                   const Mesh& target, const Csr& neighbors, const TearFillOptions& options = {});
 
 // Fills `fields` (each #Vt x 3) at `torn`: `iterations` Jacobi steps of d_v = the mean of d over
 // v's mesh neighbours (`neighbors` = vertex_neighbors(target.F, #Vt)), the other vertices held.

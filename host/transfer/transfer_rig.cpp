@@ -120,13 +120,14 @@ Result<FieldsResult> transfer_fields(const Mesh& source, const Landmarks& source
   const Landmarks& src_lm = mapping.source_landmarks.empty() ? source_landmarks : mapping.source_landmarks;
   add_lid_moves(options.lid_fit, source, src_lm, fields, r.fields);
   if (options.fill_tears) {
-    std::vector<int32_t> torn = torn_vertices(mapping, source, src_lm, target, options.tear_fill);
+    const Csr neighbors = vertex_neighbors(target.F, target.num_vertices());
+    std::vector<int32_t> torn = torn_vertices(mapping, source, src_lm, target, neighbors, options.tear_fill);
     // The lid fit's vertices keep what the fit gave them.
     std::vector<char> fitted(static_cast<size_t>(target.num_vertices()), 0);
     for (const auto* list : {&options.lid_fit.vertex, &options.lid_fit.move_vertex})
       for (int32_t v : *list) fitted[v] = 1;
     std::erase_if(torn, [&](int32_t v) { return fitted[v] != 0; });
-    fill_torn(r.fields, torn, vertex_neighbors(target.F, target.num_vertices()), options.tear_fill.iterations);
+    fill_torn(r.fields, torn, neighbors, options.tear_fill.iterations);
     r.torn_vertices = static_cast<int64_t>(torn.size());
   }
   r.transfer_ms = ms_since(t0);

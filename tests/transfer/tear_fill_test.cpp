@@ -66,9 +66,9 @@ TEST(TearFill, TakesTheTornVerticesAndFillsThemHarmonically) {
   const int pinned = 7 * n + 9;  // two to the right: a landmark vertex, never filled
   m.landmark_target_vertex = {pinned};
   m.landmark_index = {30};
-  const std::vector<int32_t> torn = transfer::torn_vertices(m, g, Landmarks{}, g);
-  // The centre's edges tear; with one ring grown: every vertex within two edges of the centre.
   const Csr nbr = vertex_neighbors(g.F, g.num_vertices());
+  const std::vector<int32_t> torn = transfer::torn_vertices(m, g, Landmarks{}, g, nbr);
+  // The centre's edges tear; with one ring grown: every vertex within two edges of the centre.
   std::set<int32_t> want = {bad}, ring = {bad};
   for (int r = 0; r < 2; ++r) {
     std::set<int32_t> next;
@@ -97,7 +97,7 @@ TEST(TearFill, TakesTheTornVerticesAndFillsThemHarmonically) {
                                         for (int v = 0; v < n * n; ++v) id[v] = v;
                                         return id;
                                       }()),
-                                      g, Landmarks{}, g)
+                                      g, Landmarks{}, g, nbr)
                   .empty())
       << "an untorn mapping fills nothing";
 }
