@@ -56,7 +56,6 @@ struct ProjectProblem {
   // in any order. The order changes only the work, not the result (the tie rule below names ids):
   // build_mapping puts each list in the Morton order of the triangles' centroids, so that a chunk
   // covers a compact patch and its box rules it out for most points.
-
   Csr candidates;
   // Their chunk boxes (project_chunks); empty: project builds them.
   ProjectChunks chunks;

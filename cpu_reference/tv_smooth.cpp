@@ -123,14 +123,11 @@ struct PackedParams {
   }
 };
 
-}  // namespace
 
 // The loops over fields (s) are the inner ones and written to vectorise (plain functions of
 // pointers, no branches but selects): the same operations per (vertex, field) as the shader,
 // lane by lane. Built with -fno-math-errno so that sqrt is the instruction; IEEE sqrt and
 // division either way.
-namespace {
-
 // On x86-64 the hot loops are also built for AVX2 and picked at load time (8 lanes instead of
 // SSE2's 4). AVX2 without FMA: the same IEEE operations, the same bits.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
@@ -141,7 +138,7 @@ namespace {
 
 // acc (sc, ax, ay, az; 4 * ns) += the terms of neighbour j (xj: its 3 * ns floats) of vertex i.
 FX_LANES void iterate_neighbour(size_t ns, float w, const float* __restrict xi, const float* __restrict xj,
-                       const float* __restrict tl, const float* __restrict ep, float* __restrict acc) {
+                                const float* __restrict tl, const float* __restrict ep, float* __restrict acc) {
   float* __restrict sc = acc;
   float* __restrict ax = acc + ns;
   float* __restrict ay = acc + 2 * ns;
@@ -174,7 +171,7 @@ void iterate_finish(size_t ns, const float* __restrict x0, const float* __restri
 
 // tv (ns) += w phi(|d_j - d_i|) per field.
 FX_LANES void energy_neighbour(size_t ns, float w, const float* __restrict xi, const float* __restrict xj,
-                      const float* __restrict ep, float* __restrict tv) {
+                               const float* __restrict ep, float* __restrict tv) {
   for (size_t s = 0; s < ns; ++s) {
     const float dx = xj[s] - xi[s], dy = xj[ns + s] - xi[ns + s], dz = xj[2 * ns + s] - xi[2 * ns + s];
     const float r = std::sqrt(dx * dx + dy * dy + dz * dz);

@@ -226,8 +226,9 @@ const Register reg(
                  "                             closes closes on the target too (off by default: it trades\n"
                  "                             accuracy elsewhere around the eyes for closed lids)\n"
                  "  --no-fill-tears            keep the displacements where the mapping tears (neighbours\n"
-                 "                             landing far apart on the source, away from the lips); by\n"
-                 "                             default they are filled in from the vertices around\n") + kMappingChoiceHelp + std::string(
+                 "                             landing far apart on the source, away from the lids and\n"
+                 "                             lips); by default they are filled in from the vertices\n"
+                 "                             around\n") + kMappingChoiceHelp + std::string(
                  "                             (these three are ignored with --mapping: the file holds its maps)\n"
                  "  --smooth-levels L          neighbour rings (default 2)\n"
                  "  --smooth-sigma S           Gaussian width over rings (default 1)\n"
