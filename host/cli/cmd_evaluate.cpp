@@ -56,7 +56,8 @@ int run_evaluate(const Args& args) {
   o.landmarks_dir = args.get_or("landmarks-dir", "tests/data/landmarks");
   o.quick = args.flag("quick");
   o.transfer.smooth = args.flag("smooth");
-  o.transfer.fit_lids = args.flag("fit-lids");
+  if (args.flag("fit-lids") && args.flag("no-fit-lids")) return usage_error(self, "--fit-lids and --no-fit-lids together");
+  o.transfer.fit_lids = !args.flag("no-fit-lids");
   o.transfer.fill_tears = !args.flag("no-fill-tears");
   o.peer_dir = args.get_or("peer", "");
   o.export_dir = args.get_or("export", "");
@@ -145,10 +146,11 @@ const Register reg(
          "  --markdown OUT.md     all tables as Markdown\n"
          "  --quick               a small run (few expressions, one target) for tests\n"
          "  --smooth              smooth the transferred displacements (as `transfer --smooth`)\n"
-         "  --fit-lids            fit the lids (as `transfer --fit-lids`)\n"
+         "  --fit-lids            fit the lids (as `transfer --fit-lids`; the default)\n"
+         "  --no-fit-lids         carry the lids' motion as it is (as `transfer --no-fit-lids`)\n"
          "  --no-fill-tears       leave the mapping's tears unfilled (as `transfer --no-fill-tears`)\n") +
          kDeviceHelp,
-     {"cpu", "quick", "smooth", "fit-lids", "no-fill-tears"},
+     {"cpu", "quick", "smooth", "fit-lids", "no-fit-lids", "no-fill-tears"},
      {"protocol", "source", "data", "landmarks-dir", "person-weights", "peer", "export", "json", "markdown",
       "device"},
      run_evaluate});

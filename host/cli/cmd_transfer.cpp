@@ -88,7 +88,8 @@ int run_transfer(const Args& args) {
   transfer::TransferOptions options;
   if (args.flag("smooth") && args.flag("no-smooth")) return usage_error(self, "--smooth and --no-smooth together");
   options.smooth = args.flag("smooth");
-  options.fit_lids = args.flag("fit-lids");
+  if (args.flag("fit-lids") && args.flag("no-fit-lids")) return usage_error(self, "--fit-lids and --no-fit-lids together");
+  options.fit_lids = !args.flag("no-fit-lids");
   options.fill_tears = !args.flag("no-fill-tears");
   auto disp = parse_mapping_choice(args);
   if (!disp.ok()) return usage_error(self, disp.status().message());
@@ -189,6 +190,24 @@ int run_transfer(const Args& args) {
       return fail("transfer", s.with_context("--report"));
     std::cerr << "[transfer] wrote the quality report " << *report << "\n";
   }
+  if (options.fit_lids) {
+    // What the lid fit did per lid pair: its scale, and the closing shape's gap as carried and
+    // as fitted (target units), so a user sees a lid it could not close.
+    const transfer::LidFit& f = r->lid_fit;
+    std::string line = "[transfer] lid fit:";
+    for (int i = 0; i < 4; ++i) {
+      if (f.fitted_gap[size_t(i)] < 0) {
+        line += std::string(i ? ";" : "") + " " + transfer::kGapPairs[i].name + " left alone";
+        continue;
+      }
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "%s %s x%.2f, move %.3g, gap %.3g -> %.3g (source closed %.3g)", i ? ";" : "",
+                    transfer::kGapPairs[i].name, f.ratio[size_t(i)], double(f.move[size_t(i)].norm()),
+                    f.carried_gap[size_t(i)], f.fitted_gap[size_t(i)], f.source_closed[size_t(i)]);
+      line += buf;
+    }
+    std::cerr << line << "\n";
+  }
   std::cerr << transfer::quality_table(r->quality);
   size_t flagged = 0;
   for (const auto& q : r->quality) flagged += !q.warnings.empty();
@@ -222,9 +241,10 @@ const Register reg(
                  "                             rotation and scale for the whole face the field has no seams to\n"
                  "                             hide, and on the ground truth the smoothing only added error)\n"
                  "  --no-smooth                no smoothing (the default)\n"
-                 "  --fit-lids                 scale the motion around each eye so that a lid the source\n"
-                 "                             closes closes on the target too (off by default: it trades\n"
-                 "                             accuracy elsewhere around the eyes for closed lids)\n"
+                 "  --fit-lids                 fit the motion around each eye so that a lid the source\n"
+                 "                             closes closes on the target too (the default)\n"
+                 "  --no-fit-lids              carry the lids' motion as it is (a wider eye than the\n"
+                 "                             source's then stays open after a blink)\n"
                  "  --no-fill-tears            keep the displacements where the mapping tears (neighbours\n"
                  "                             landing far apart on the source, away from the lids and\n"
                  "                             lips); by default they are filled in from the vertices\n"
@@ -243,7 +263,7 @@ const Register reg(
                  "  --sequence-obj DIR         also write the target's performance as OBJ frames (mesh frames are\n"
                  "                             transferred frame by frame, CSV frames mixed from the morphs)\n") +
          kDeviceHelp,
-     {"cpu", "smooth", "no-smooth", "fit-lids", "no-fill-tears"},
+     {"cpu", "smooth", "no-smooth", "fit-lids", "no-fit-lids", "no-fill-tears"},
      {"source", "target", "output", "mapping", "shapes", "source-landmarks", "target-landmarks", "report",
       "smooth-levels", "smooth-sigma", "smooth-lambda", "smooth-iterations", "frames", "fps", "sequence-obj", "device",
       "carry", "displacement-map", "displacement-scale"},

@@ -640,6 +640,13 @@ Result<GroundTruthResult> run_groundtruth(EvalInputs& in) {
       FX_RETURN_IF_ERROR(write_raw(dir / "truth", "ground-truth", T, names, truth, json()));
       json tim = {{"mapping_s", map_s}, {"shapes_s", seconds_since(ta)}, {"total_s", ours_s}};
       FX_RETURN_IF_ERROR(write_raw(dir / "facexfer", "facexfer", T, names, ours.rig.deltas, tim));
+      // Where each target vertex lands on the source neutral (cm): the truth's place and the
+      // mapping's, for analyses of the correspondence error (bench/peer/README.md).
+      auto put = [](const fs::path& f, const MatrixX3f& m) {
+        return io::write_file_atomically(f, std::string(reinterpret_cast<const char*>(m.data()), size_t(m.size()) * 4));
+      };
+      FX_RETURN_IF_ERROR(put(dir / "truth" / "correspondence.f32", sample_field(S, S.V, t.true_triangle, t.true_bary)));
+      FX_RETURN_IF_ERROR(put(dir / "facexfer" / "correspondence.f32", mapping::mapped_positions(*fm, S)));
       json lj = json::array();
       for (int32_t v : lips) lj.push_back(v);
       FX_RETURN_IF_ERROR(io::write_file_atomically(dir / "truth" / "lips.json", lj.dump()));

@@ -34,6 +34,19 @@ constexpr Eye kEyes[] = {{0, 1, 36, 39, 36}, {3, 2, 45, 42, 42}};
 // depth half a width either way.
 constexpr double kRadiusAcross = 0.7, kRadiusUp = 0.5, kRadiusDepth = 0.5;
 
+// The scale only shrinks the carried motion (a narrower eye, whose lid the carried blink drives
+// through the lower one); a wider eye closes by the move. The scale reaches every shape around
+// the eye, the move only those that close the lid in the source: scales up to 4 (3.5 on
+// person-5k-face) multiplied every eye shape's motion and took the ground truth's mean e_disp
+// from 10.3 to 17.6 % there (`facexfer evaluate --protocol groundtruth --fit-lids`); with the
+// move alone, 11.4 %, and the lids of every shared mesh still close.
+constexpr double kMinRatio = 0.1, kMaxRatio = 1.0;
+// A move never exceeds twice the larger of the target's neutral gap and what is left to close
+// after the scale. On a mesh too coarse to resolve a lid (at ~5k vertices a triangle can span the
+// eye, corners on both lids) no move closes the gap, and the re-aim would grow the move to
+// several gaps and throw the lid far past the lower one (21-30 mm off on person-5k-face).
+constexpr double kMoveCap = 2.0;
+
 }  // namespace
 
 Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vector<MatrixX3f>& shapes,
@@ -75,6 +88,12 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vect
   for (int k : distinct) picked.push_back(shapes[size_t(k)]);
   const std::vector<MatrixX3f> carried = ref::transfer(map, picked);
   std::array<Eigen::Vector3f, 4> goals;
+  // Per pair, the most a move may reach (kMoveCap).
+  LidGaps move_cap{0, 0, 0, 0};
+  auto cap = [](const Eigen::Vector3f& m, double limit) -> Eigen::Vector3f {
+    const double n = double(m.norm());
+    return n > limit && n > 0 ? Eigen::Vector3f(m * float(limit / n)) : m;
+  };
   for (int i = 0; i < 4; ++i) {
     if (closing[size_t(i)] < 0) continue;
     const MatrixX3f& d = carried[size_t(std::find(distinct.begin(), distinct.end(), closing[size_t(i)]) - distinct.begin())];
@@ -94,13 +113,14 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vect
       a = r1 > 0 ? r1 : r2;
     }
     if (!(a > 0)) continue;
-    fit.ratio[size_t(i)] = std::clamp(a, 0.1, 4.0);
+    fit.ratio[size_t(i)] = std::clamp(a, kMinRatio, kMaxRatio);
     const Eigen::Vector3d scaled = g0 + fit.ratio[size_t(i)] * dg;
     fit.fitted_gap[size_t(i)] = scaled.norm();
     // The closed gap as the source has it, in the target's frame (the displacement map there).
     const Eigen::Vector3d goal = (map.maps[size_t(map.region[size_t(vertex_of(target.F, u))])] * closed_vector[size_t(i)]).cast<double>();
     goals[size_t(i)] = goal.cast<float>();
-    fit.move[size_t(i)] = (goal - scaled).cast<float>();
+    move_cap[size_t(i)] = kMoveCap * std::max(g0.norm(), (goal - scaled).norm());
+    fit.move[size_t(i)] = cap((goal - scaled).cast<float>(), move_cap[size_t(i)]);
     fit.source_neutral[size_t(i)] = double(gap_vector(source.V, source.F, sl, pair).norm());
     fit.source_closed[size_t(i)] = closed[size_t(i)];
   }
@@ -185,7 +205,7 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vect
         const LandmarkPair& pair = kGapPairs[i];
         const Eigen::Vector3f g =
             gap_vector(target.V, target.F, tl, pair) + gap_vector(d, target.F, tl, pair);
-        fit.move[size_t(i)] += goals[size_t(i)] - g;
+        fit.move[size_t(i)] = cap(fit.move[size_t(i)] + goals[size_t(i)] - g, move_cap[size_t(i)]);
       }
     }
   }

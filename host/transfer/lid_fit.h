@@ -1,19 +1,21 @@
 // Lids that close in the source close on the target (issue 4). The transfer carries the source's
 // displacements as they are, so a blink that moves the source's upper lid 7 mm down leaves a
 // target with a wider eye open, and drives the lid of a narrower eye (the Jeeliz boy's opens
-// 3.3 mm) through the lower one. The lid fit scales the displacements around each eye so that the
+// 3.3 mm) through the lower one. The lid fit corrects the displacements around each eye so that the
 // source's range of openings, from its neutral gap to its most closed one, lands on the target's
 // range, from its own neutral gap to the source's closed gap (scaled): a closed source lid is a
 // closed target lid, and every other shape moves the lids in proportion.
 //
 // Two corrections, both confined to a smooth bump around each eye (on the eye's own connected
 // part, so eyeballs are left alone) and blended between the eye's outer and inner lid pair:
-//  - a per-vertex scale of the transferred displacement, the one that brings the closing shape's
-//    gap nearest the source's closed gap. It is folded into the transfer map's linear maps
-//    (apply_lid_fit), so the GPU kernel and the CPU reference run it unchanged;
-//  - what a scale cannot reach where the carried motion runs across the gap rather than along it
-//    (MediaPipe, the Jeeliz boy): a move of the upper lid, added after the kernel
-//    (add_lid_moves) to each shape in proportion to how far it closes the source's lid.
+//  - a per-vertex scale below 1 of the transferred displacement, where the carried closing shape
+//    drives the lid past the lower one (a narrower eye): the one that brings its gap nearest the
+//    source's closed gap. It is folded into the transfer map's linear maps (apply_lid_fit), so
+//    the GPU kernel and the CPU reference run it unchanged;
+//  - what the scale does not reach (a wider eye, or carried motion that runs across the gap
+//    rather than along it, as on MediaPipe): a move of the upper lid, added after the kernel
+//    (add_lid_moves) to each shape in proportion to how far it closes the source's lid, so
+//    shapes that do not close it (eyeLookIn, eyeWide) are left as carried.
 #pragma once
 
 #include <array>
@@ -59,7 +61,8 @@ struct LidFit {
 // quarter of its neutral gap (none: the pair is left alone). Its carried gap on the target is
 // measured (the transfer's CPU reference, on that shape only), and the factor chosen that makes
 // it the source's closed gap times displacement_scale(mapping) (the smallest factor that does,
-// or the one that comes nearest), clamped to [0.1, 4]. An eye with one pair fitted takes its
+// or the one that comes nearest), clamped to [0.1, 1] (it only shrinks: a wider eye closes by
+// the move; lid_fit.cpp says why). An eye with one pair fitted takes its
 // factor for both; an eye whose factors are within 1 % of 1 is left alone. Errors: landmarks
 // missing, shapes of the wrong size, a mapping of other meshes.
 Result<LidFit> fit_lids(const Mesh& source, const Landmarks& source_landmarks,

@@ -32,12 +32,14 @@ struct TransferOptions {
   mapping::MappingOptions mapping;  // used when no mapping is given
   // Fit the lids (lid_fit.h): transfer_rig* computes the fit from the rigs (the closing shapes
   // among all the source's shapes) unless `lid_fit` is already given. transfer_fields, which sees
-  // fields rather than rigs, applies `lid_fit` as given (empty: none). Off by default: with it
-  // every shared mesh closes its lids after a blink within 0.5 mm of the source's gap (32 of 36
-  // lid gaps in `facexfer evaluate --protocol openings --fit-lids`, 5 without), but on the
-  // ground-truth persons, whose true blink does not close their lids, it raises e_disp from 10.4
-  // to 17.7 % (person-5k-face), and from 2.1 to 9.5 % with the true correspondence.
-  bool fit_lids = false;
+  // fields rather than rigs, applies `lid_fit` as given (empty: none). On by default: with it a
+  // lid the source closes closes on every shared mesh and on the 40k persons (33 of 36 lid gaps
+  // within 0.5 mm of the source's in `facexfer evaluate --protocol openings`, 5 without; the
+  // three misses are on the 5k persons, where triangles span the eye). The ground-truth persons'
+  // own blink (ICT's delta on a wider eye) does not close their lids, so there it costs mean
+  // e_disp 10.3 -> 11.4 / 16.7 -> 19.3 / 10.2 -> 10.6 / 11.3 -> 11.5 % (5k face, 5k uniform, 40k
+  // face, 40k uniform), and the double transfer 0.3-2 points (Lee Perry-Smith 5.89 -> 6.56 %).
+  bool fit_lids = true;
   LidFit lid_fit;
   // Fill the displacements where the mapping tears (tear_fill.h), after the transfer kernel and
   // before any smoothing. On by default. Flipped triangles summed over the 57 shapes (`facexfer

@@ -62,9 +62,13 @@ TEST_F(ProtocolsTest, DoubleTransferOntoItselfIsNearlyExact) {
 }
 
 // The far person on another topology: its offset from the generic head is what the issue asks
-// for, the transfer beats doing nothing on every shape, and the jaw shapes are found.
+// for, the transfer beats doing nothing on every shape, and the jaw shapes are found. First
+// without the lid fit: the truth's blink (ICT's delta on the person's wider eye) leaves the lids
+// open, and the oracle below measures the displacement map alone. Then with it (the default).
 TEST_F(ProtocolsTest, GroundTruthQuick) {
-  eval::EvalInputs in(options());
+  eval::EvalOptions no_fit = options();
+  no_fit.transfer.fit_lids = false;
+  eval::EvalInputs in(no_fit);
   auto r = eval::run_groundtruth(in);
   ASSERT_TRUE(r.ok()) << r.status().message();
   std::printf("%s", eval::to_markdown(*r).c_str());
@@ -103,6 +107,20 @@ TEST_F(ProtocolsTest, GroundTruthQuick) {
     EXPECT_LT(s.max_mm, 2 * s.truth_max_mm + 1) << s.shape;
   }
   EXPECT_FALSE(t.peer_hint.empty());  // no --peer given: says how to produce the figures
+
+  // With the lid fit: the blink closes the lids the truth leaves open, so it costs there, but
+  // stays bounded (this 5k mesh has triangles spanning the eye that no move closes; before the
+  // fit's moves were capped they threw the lid 21 mm, over twice the truth's largest motion).
+  in.set_transfer_options(options().transfer);
+  auto f = eval::run_groundtruth(in);
+  ASSERT_TRUE(f.ok()) << f.status().message();
+  ASSERT_EQ(f->targets.size(), 1u);
+  const eval::MethodErrors& fitted = f->targets[0].methods[0];
+  ASSERT_EQ(fitted.method, "facexfer");
+  std::printf("with the lid fit: mean e_disp %.2f %% (without %.2f %%)\n", fitted.mean_e_disp, ours.mean_e_disp);
+  EXPECT_LT(fitted.mean_e_disp, nearest->mean_e_disp);
+  EXPECT_LT(fitted.mean_e_disp, ours.mean_e_disp + 10);
+  for (const eval::ShapeError& s : fitted.shapes) EXPECT_LT(s.max_mm, 2 * s.truth_max_mm + 1) << s.shape;
 }
 
 // The nearest-vertex baseline on the same mesh copies each field exactly.

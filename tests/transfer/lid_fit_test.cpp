@@ -4,7 +4,9 @@
 // what the CPU reference gives; a face onto itself is left alone.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <map>
 
 #include "host/io/rig.h"
 #include "host/transfer/lid_fit.h"
@@ -50,9 +52,10 @@ TEST_F(LidFitTest, BlinksCloseNearerTheSourcesGap) {
     ASSERT_FALSE(target.landmarks.empty()) << path;
     transfer::TransferOptions o;
     o.shapes = {"eyeBlink_L", "eyeBlink_R"};
+    o.fit_lids = false;
     auto plain = transfer::transfer_rig(ict, target, o, nullptr);
     ASSERT_TRUE(plain.ok()) << plain.status().message();
-    EXPECT_TRUE(plain->lid_fit.empty());
+    EXPECT_TRUE(plain->lid_fit.empty());  // o.fit_lids is false
     o.fit_lids = true;
     auto fitted = transfer::transfer_rig(ict, target, o, nullptr, &plain->mapping);
     ASSERT_TRUE(fitted.ok()) << fitted.status().message();
@@ -80,6 +83,7 @@ TEST_F(LidFitTest, BlinksCloseNearerTheSourcesGap) {
     transfer::TransferOptions jaw;
     jaw.shapes = {"jawOpen"};
     jaw.quality = false;
+    jaw.fit_lids = false;
     auto jaw_plain = transfer::transfer_rig(ict, target, jaw, nullptr, &plain->mapping);
     jaw.fit_lids = true;
     auto jaw_fitted = transfer::transfer_rig(ict, target, jaw, nullptr, &plain->mapping);
@@ -103,6 +107,7 @@ TEST_F(LidFitTest, GpuMatchesCpuWithTheFit) {
   ASSERT_TRUE(cpu.ok()) << cpu.status().message();
   auto gpu = transfer::transfer_rig(ict, target, o, &device(), &cpu->mapping);
   ASSERT_TRUE(gpu.ok()) << gpu.status().message();
+  ASSERT_FALSE(cpu->lid_fit.vertex.empty());  // Lee Perry-Smith's eyes are narrower: the scale runs
   ASSERT_EQ(cpu->lid_fit.vertex, gpu->lid_fit.vertex);
   double worst = 0, scale = 0;
   for (size_t s = 0; s < cpu->rig.deltas.size(); ++s) {
@@ -112,6 +117,58 @@ TEST_F(LidFitTest, GpuMatchesCpuWithTheFit) {
   std::printf("lid fit on %zu vertices: GPU vs CPU max %.3g (largest displacement %.3g)\n", cpu->lid_fit.vertex.size(),
               worst, scale);
   EXPECT_LE(worst, 4e-6 * scale);  // the transfer kernel's tolerance (transfer_test.cpp)
+}
+
+// A wider eye than the source's: ICT FaceKit with its eyes held half wide open. The carried blink
+// leaves it open; the fit closes it by the move alone (the scale never exceeds 1), so the shapes
+// that do not close the lids in the source (eyeWide, jawOpen) come out exactly as carried, and
+// the others get the move in proportion to how far they close them: eyeLookDown much of it,
+// eyeLookIn (which narrows the eye a little) a small part.
+TEST_F(LidFitTest, AWiderEyeClosesByTheMoveAndLeavesTheOtherShapes) {
+  const Rig& ict = shared_rig("ict-facekit");
+  auto index = [&](const std::string& name) {
+    const auto it = std::find(ict.names.begin(), ict.names.end(), name);
+    EXPECT_NE(it, ict.names.end()) << name;
+    return size_t(it - ict.names.begin());
+  };
+  Rig wide;
+  wide.neutral = ict.neutral;
+  wide.neutral.V += 0.5f * (ict.deltas[index("eyeWide_L")] + ict.deltas[index("eyeWide_R")]);
+  wide.landmarks = ict.landmarks;
+  transfer::TransferOptions o;
+  o.shapes = {"eyeBlink_L", "eyeBlink_R", "eyeWide_L", "eyeLookIn_L", "eyeLookDown_L", "jawOpen"};
+  o.fit_lids = false;
+  auto plain = transfer::transfer_rig(ict, wide, o, nullptr);
+  ASSERT_TRUE(plain.ok()) << plain.status().message();
+  o.fit_lids = true;
+  auto fitted = transfer::transfer_rig(ict, wide, o, nullptr, &plain->mapping);
+  ASSERT_TRUE(fitted.ok()) << fitted.status().message();
+  const transfer::LidFit& fit = fitted->lid_fit;
+  EXPECT_TRUE(fit.vertex.empty());  // no scale
+  ASSERT_FALSE(fit.move_vertex.empty());
+  for (double r : fit.ratio) EXPECT_EQ(r, 1.0);
+  // The blinks: 2 shapes, 4 pairs, each off the source's closed gap by more than 0.5 mm when
+  // carried and within 0.5 mm (ICT is in cm) with the fit.
+  std::vector<double> before, after;
+  for (size_t s = 0; s < 2; ++s) {
+    for (int pi : s == 0 ? std::vector<int>{2, 3} : std::vector<int>{0, 1}) {
+      before.push_back(std::abs(plain->quality[s].gaps[size_t(pi)].gap - plain->quality[s].gaps[size_t(pi)].expected_gap));
+      after.push_back(std::abs(fitted->quality[s].gaps[size_t(pi)].gap - fitted->quality[s].gaps[size_t(pi)].expected_gap));
+      std::printf("%s pair %d: off the closed gap by %.2f mm carried, %.2f mm fitted\n", o.shapes[s].c_str(), pi,
+                  10 * before.back(), 10 * after.back());
+      EXPECT_GT(before.back(), 0.05);
+      EXPECT_LE(after.back(), 0.05);
+    }
+  }
+  std::map<std::string, double> change;
+  for (size_t s = 2; s < o.shapes.size(); ++s) {
+    change[o.shapes[s]] = (fitted->rig.deltas[s] - plain->rig.deltas[s]).rowwise().norm().maxCoeff();
+    std::printf("%s: largest change by the fit %.3g cm\n", o.shapes[s].c_str(), change[o.shapes[s]]);
+  }
+  EXPECT_EQ(change["eyeWide_L"], 0.0);
+  EXPECT_EQ(change["jawOpen"], 0.0);
+  EXPECT_GT(change["eyeLookDown_L"], 0.01);
+  EXPECT_LT(change["eyeLookIn_L"], 0.25 * change["eyeLookDown_L"]);
 }
 
 TEST_F(LidFitTest, AFaceOntoItselfIsLeftAlone) {
