@@ -846,9 +846,11 @@ Result<OpeningsResult> run_openings(EvalInputs& in) {
         row.neutral_gap_mm = g.neutral_gap * t->scale_to_mm;
         row.closes = std::abs(row.gap_mm - row.expected_mm) <= 0.5;
         row.crossed = g.crossed;
+        row.measurable = g.measurable;
         if (pi < 4) {
           ++r.lid_rows;
           r.lid_closing += row.closes;
+          r.lid_unmeasurable += !row.measurable;
         }
         r.rows.push_back(row);
       }
@@ -984,9 +986,15 @@ std::string to_markdown(const OpeningsResult& r) {
   for (const OpeningRow& w : r.rows)
     s += "| " + w.target + " | " + w.expression + " | " + w.pair + " | " + num(w.source_gap_mm) + " | " +
          num(w.neutral_gap_mm) + " | " + num(w.gap, "%.4g") + " | " + num(w.gap_mm) + " | " + num(w.expected_mm) +
-         " | " + (w.closes ? "yes" : "**no**") + " | " + (w.crossed ? "**yes**" : "no") + " |\n";
+         " | " + (w.closes ? "yes" : "**no**") + (w.measurable ? "" : " (landmarks on one triangle)") + " | " +
+         (w.crossed ? "**yes**" : "no") + " |\n";
   s += "\nLids within 0.5 mm: " + std::to_string(r.lid_closing) + " of " + std::to_string(r.lid_rows) +
-       " lid measurements. Time: " + num(r.seconds, "%.1f") + " s.\n";
+       " lid measurements";
+  if (r.lid_unmeasurable > 0)
+    s += " (" + std::to_string(r.lid_unmeasurable) +
+         " of them with the upper and lower landmark on one triangle: it spans the opening, and the gap "
+         "measured inside it says nothing of the lids)";
+  s += ". Time: " + num(r.seconds, "%.1f") + " s.\n";
   return s;
 }
 
@@ -1064,12 +1072,13 @@ std::string to_json(const OpeningsResult& r) {
   j["seconds"] = r.seconds;
   j["lid_rows"] = r.lid_rows;
   j["lid_within_0_5_mm"] = r.lid_closing;
+  j["lid_rows_unmeasurable"] = r.lid_unmeasurable;
   json rows = json::array();
   for (const OpeningRow& w : r.rows)
     rows.push_back({{"target", w.target}, {"expression", w.expression}, {"pair", w.pair},
                     {"source_gap_mm", w.source_gap_mm}, {"gap", w.gap}, {"gap_mm", w.gap_mm},
                     {"expected_mm", w.expected_mm}, {"neutral_gap_mm", w.neutral_gap_mm}, {"closes", w.closes},
-                    {"crossed", w.crossed}});
+                    {"crossed", w.crossed}, {"measurable", w.measurable}});
   j["rows"] = rows;
   return j.dump(1);
 }

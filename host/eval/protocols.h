@@ -179,10 +179,11 @@ struct OpeningRow {
   double neutral_gap_mm = 0;  // the target's neutral gap
   bool closes = false;        // within 0.5 mm of the expected gap (lids: the target)
   bool crossed = false;       // upper landmark ends below the lower one
+  bool measurable = true;     // transfer::GapQuality::measurable (false: both landmarks on one triangle)
 };
 struct OpeningsResult {
   std::vector<OpeningRow> rows;
-  int64_t lid_rows = 0, lid_closing = 0;
+  int64_t lid_rows = 0, lid_closing = 0, lid_unmeasurable = 0;
   std::string device;
   double seconds = 0;
 };

@@ -9,6 +9,27 @@ namespace facexfer::transfer {
 
 namespace {
 
+// Whether one surface point's corners (a vertex point's vertex, a triangle point's three) are all
+// corners of the other's: both on one triangle, or one on a corner of the other's triangle.
+bool one_triangle(const MatrixX3i& F, const SurfacePoint& a, const SurfacePoint& b) {
+  auto corners = [&](const SurfacePoint& p, int32_t out[3]) {
+    if (p.vertex >= 0) {
+      out[0] = out[1] = out[2] = p.vertex;
+    } else {
+      for (int k = 0; k < 3; ++k) out[k] = F(p.triangle, k);
+    }
+  };
+  int32_t ca[3], cb[3];
+  corners(a, ca);
+  corners(b, cb);
+  auto within = [](const int32_t* x, const int32_t* y) {
+    for (int i = 0; i < 3; ++i)
+      if (x[i] != y[0] && x[i] != y[1] && x[i] != y[2]) return false;
+    return true;
+  };
+  return within(ca, cb) || within(cb, ca);
+}
+
 // Unit up axis of a face (see compute_quality), and the eye line's length.
 struct FaceFrame {
   Eigen::Vector3f up;
@@ -109,16 +130,26 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
     g.source_gap = (su - slo).norm();
     g.source_neutral_gap = source_neutral_gap;
     g.expected_gap = g.source_gap * in.scale;
+    g.measurable = !one_triangle(T.F, TL.points[pair.upper], TL.points[pair.lower]);
     g.signed_gap = (tu - tlo).dot(tf.up);
     g.source_signed_gap = (su - slo).dot(sf.up);
     g.crossed = g.signed_gap < -0.01 * tf.eye_width;
     g.crossed_in_source = g.source_signed_gap < -0.01 * sf.eye_width;
+    if (!g.measurable) {
+      q.gaps.push_back(g);
+      continue;
+    }
     if (g.crossed && !g.crossed_in_source) {
       std::snprintf(buf, sizeof buf, "%s: upper landmark %d passes below %d by %.3g", pair.name, pair.upper, pair.lower,
                     -g.signed_gap);
       q.warnings.push_back(buf);
     }
-    const bool closes_in_source = g.source_gap < std::max(0.1 * source_neutral_gap, 0.02 * sf.eye_width);
+    // Closed in the source's shape, and open in its neutral: the shape closes it. ICT FaceKit's
+    // neutral lips touch, so without the second condition every shape "closed" them and a target
+    // whose neutral lips part by 1.5 mm (person-40k-face) got the warning on brows and eyes.
+    const double closed_below = 0.02 * sf.eye_width;
+    const bool closes_in_source = g.source_gap < std::max(0.1 * source_neutral_gap, closed_below) &&
+                                  source_neutral_gap >= closed_below;
     if (closes_in_source && g.gap > 0.25 * g.neutral_gap && g.gap > 0.02 * tf.eye_width) {
       std::snprintf(buf, sizeof buf, "%s: closes in the source but stays open (gap %.3g, neutral %.3g)", pair.name,
                     g.gap, g.neutral_gap);
@@ -150,6 +181,7 @@ std::string quality_json(const std::vector<ShapeQuality>& report) {
       gaps.push_back({{"name", g.name},
                       {"upper", g.upper},
                       {"lower", g.lower},
+                      {"measurable", g.measurable},
                       {"gap", g.gap},
                       {"neutral_gap", g.neutral_gap},
                       {"source_gap", g.source_gap},
@@ -180,14 +212,16 @@ std::string quality_table(const std::vector<ShapeQuality>& report) {
     double lid = 0, lip = 0;  // the smallest gap of each kind (the one that matters for closing)
     bool first_lid = true, first_lip = true;
     for (const GapQuality& g : q.gaps) {
+      if (!g.measurable) continue;
       const bool is_lip = g.upper >= 60;
       double& v = is_lip ? lip : lid;
       bool& first = is_lip ? first_lip : first_lid;
       v = first ? g.gap : std::min(v, g.gap);
       first = false;
     }
-    std::string gaps_lid = q.gaps.empty() ? "-" : (std::snprintf(buf, sizeof buf, "%.3g", lid), std::string(buf));
-    std::string gaps_lip = q.gaps.empty() ? "-" : (std::snprintf(buf, sizeof buf, "%.3g", lip), std::string(buf));
+    // "-": no landmarks, or no measurable pair of that kind.
+    std::string gaps_lid = first_lid ? "-" : (std::snprintf(buf, sizeof buf, "%.3g", lid), std::string(buf));
+    std::string gaps_lip = first_lip ? "-" : (std::snprintf(buf, sizeof buf, "%.3g", lip), std::string(buf));
     std::string check = q.warnings.empty() ? "ok" : "LOOK: " + q.warnings.front();
     if (q.warnings.size() > 1) check += " (+" + std::to_string(q.warnings.size() - 1) + " more)";
     std::snprintf(buf, sizeof buf, "%-22s %6lld %9.4g %7.3f %9s %9s  %s\n", q.name.c_str(),

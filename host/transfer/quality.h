@@ -33,6 +33,12 @@ struct GapQuality {
   double source_signed_gap = 0;   // the same on the source (source units)
   bool crossed = false;           // the target's upper landmark ends below the lower one
   bool crossed_in_source = false; // ... and the source's (then the target only follows it)
+  // False when the pair's two target landmarks lie on one triangle (or one on a corner of the
+  // other's): that triangle spans the opening, so the gap measured inside it says nothing of how
+  // far the lips or lids part (two coincident points never part at all). A closed mouth's inner
+  // lip landmarks on a remeshed face (person-40k-face: 61/67 and 62/66), the Jeeliz boy's closed
+  // lips. Such a pair gives no warnings.
+  bool measurable = true;
 };
 
 struct ShapeQuality {
@@ -61,10 +67,10 @@ struct QualityInputs {
 // length (so touching lips are not counted). Warnings: flipped triangles beyond the source's
 // (more than source + 10 % + 2);
 // a displacement ratio outside [0.5, 2]; a crossing that the source does not have; a gap that
-// closes in the source (below 10 % of the source neutral's, or 2 % of the eye line) but stays
-// above 25 % of the target neutral's; a gap whose change from the neutral differs from the
+// closes in the source (below 10 % of the source neutral's, or 2 % of the eye line, from a
+// neutral gap of at least 2 % of the eye line) but stays above 25 % of the target neutral's; a gap whose change from the neutral differs from the
 // source's change (scaled) by more than half of it and by more than 5 % of the eye line (a mouth
-// that does not open, a lid that does not follow).
+// that does not open, a lid that does not follow). Gap warnings only for measurable pairs.
 ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, const MatrixX3f& source_delta,
                              const MatrixX3f& target_delta);
 

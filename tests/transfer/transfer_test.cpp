@@ -230,6 +230,31 @@ TEST_F(TransferKernelTest, QualityReportMatchesTheSourceOnACopyAndFlagsACrossing
   EXPECT_TRUE(std::any_of(shut.warnings.begin(), shut.warnings.end(), [](const std::string& w) {
     return w.find("lips middle: the gap changes by 0") != std::string::npos;
   })) << (shut.warnings.empty() ? "no warnings" : shut.warnings.front());
+  for (const auto& g : shut.gaps) EXPECT_TRUE(g.measurable) << g.name;
+  // The same with the target's lower middle inner-lip landmark (66) on the upper one's vertex, as
+  // a closed mouth's landmarks land on a remeshed face: that gap measures nothing, so no warning
+  // names it; the other pairs still warn.
+  Landmarks joined = target.landmarks;
+  joined.points[66] = joined.points[62];
+  auto one = transfer::compute_quality({&ict.neutral, &ict.landmarks, &target.neutral, &joined, 2.0}, "joined",
+                                       ict.deltas[index_of(ict, "jawOpen")],
+                                       MatrixX3f::Zero(target.neutral.num_vertices(), 3));
+  ASSERT_EQ(one.gaps.size(), 7u);
+  EXPECT_FALSE(one.gaps[5].measurable);
+  EXPECT_TRUE(one.gaps[4].measurable && one.gaps[6].measurable);
+  for (const std::string& w : one.warnings) EXPECT_EQ(w.find("lips middle"), std::string::npos) << w;
+  EXPECT_TRUE(std::any_of(one.warnings.begin(), one.warnings.end(),
+                          [](const std::string& w) { return w.find("lips left") != std::string::npos; }));
+  EXPECT_NE(transfer::quality_json({one}).find("\"measurable\": false"), std::string::npos);
+  // ICT FaceKit's neutral lips touch. On a target whose neutral mouth is a little open, a shape
+  // that leaves the lips alone does not "close them in the source".
+  Mesh ajar = ict.neutral;
+  ajar.V += 0.1f * ict.deltas[index_of(ict, "jawOpen")];
+  const auto brow = index_of(ict, "browInnerUp_L");
+  auto b = transfer::compute_quality({&ict.neutral, &ict.landmarks, &ajar, &ict.landmarks, 1.0}, "brow",
+                                     ict.deltas[brow], ict.deltas[brow]);
+  EXPECT_GT(b.gaps[5].neutral_gap, 0.2);  // cm: the lips part by more than 2 mm
+  EXPECT_TRUE(b.warnings.empty()) << b.warnings.front();
 }
 
 TEST_F(TransferKernelTest, SavedGlbReloadsWithTheSameMorphTargets) {
