@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
+#include "host/transfer/lid_fit.h"
+
 namespace facexfer::transfer {
 
 namespace {
@@ -96,9 +98,14 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
   const Mesh& T = *in.target;
   q.flipped_triangles = count_flips(T.V, td, T.F);
   q.source_flipped = count_flips(S.V, sd, S.F);
-  q.max_displacement = max_norm(td);
+  Eigen::Index at = 0;
+  q.max_displacement = td.rows() ? double(td.rowwise().norm().maxCoeff(&at)) : 0.0;
   q.source_max_displacement = max_norm(sd);
-  q.displacement_ratio = q.source_max_displacement > 0 ? q.max_displacement / (q.source_max_displacement * in.scale) : 0;
+  const double factor = in.displacement_factor && size_t(at) < in.displacement_factor->size()
+                            ? double((*in.displacement_factor)[size_t(at)])
+                            : 1.0;
+  q.displacement_ratio =
+      q.source_max_displacement > 0 ? q.max_displacement / (q.source_max_displacement * in.scale * factor) : 0;
   char buf[200];
   if (q.flipped_triangles > flip_allowance(q.source_flipped)) {
     std::snprintf(buf, sizeof buf, "%lld triangles flipped (source: %lld)", (long long)q.flipped_triangles,
@@ -155,7 +162,16 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
                     g.gap, g.neutral_gap);
       q.warnings.push_back(buf);
     }
-    const double change = g.gap - g.neutral_gap, expected_change = (g.source_gap - source_neutral_gap) * in.scale;
+    const double change = g.gap - g.neutral_gap;
+    double expected_change = (g.source_gap - source_neutral_gap) * in.scale;
+    const int pi = int(&pair - kGapPairs);
+    if (in.lid_fit && pi < 4 && in.lid_fit->fitted_gap[size_t(pi)] >= 0 && g.source_gap < source_neutral_gap) {
+      const double closed = in.lid_fit->source_closed[size_t(pi)];
+      if (source_neutral_gap > closed) {
+        const double closure = std::min(1.0, (source_neutral_gap - g.source_gap) / (source_neutral_gap - closed));
+        expected_change = closure * (closed * in.scale - g.neutral_gap);
+      }
+    }
     if (std::abs(change - expected_change) > std::max(0.5 * std::abs(expected_change), 0.05 * tf.eye_width)) {
       std::snprintf(buf, sizeof buf, "%s: the gap changes by %.3g, the source's by %.3g (scaled)", pair.name, change,
                     expected_change);

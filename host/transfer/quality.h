@@ -10,6 +10,8 @@
 
 namespace facexfer::transfer {
 
+struct LidFit;  // lid_fit.h
+
 // The landmark pairs whose gap is measured: upper lid / lower lid, upper inner lip / lower inner
 // lip (iBUG 68 indices).
 struct LandmarkPair {
@@ -47,7 +49,7 @@ struct ShapeQuality {
   int64_t source_flipped = 0;      // the same count on the source shape
   double max_displacement = 0;     // largest |d| on the target (target units)
   double source_max_displacement = 0;  // largest |delta| on the source (source units)
-  double displacement_ratio = 0;   // max_displacement / (source_max * scale); 1 = in proportion
+  double displacement_ratio = 0;   // max_displacement / (source_max * scale * factor there); 1 = in proportion
   std::vector<GapQuality> gaps;    // one per kGapPairs entry; empty without landmarks on both sides
   std::vector<std::string> warnings;  // why the shape needs a look; empty = looks fine
 };
@@ -59,6 +61,15 @@ struct QualityInputs {
   const Mesh* target = nullptr;           // target neutral
   const Landmarks* target_landmarks = nullptr;
   double scale = 1.0;                     // the mapping's displacement_scale (below)
+  // The lid fit's scale per target vertex (#Vt, 1 where it scales nothing; null: none). The
+  // largest displacement is expected at the source's times scale times this factor at its
+  // vertex: a blink the fit scales by 0.46 onto a narrower eye is in proportion, not a warning.
+  const std::vector<float>* displacement_factor = nullptr;
+  // The lid fit the transfer ran with (null: none). A fitted lid pair's gap is expected to
+  // travel the target's own range, from its neutral gap to the source's closed one (scaled), in
+  // proportion to how far the shape closes the source's: a 3.3 mm eye that a blink closes has
+  // changed by 3.2 mm, not by the source's 7.6.
+  const LidFit* lid_fit = nullptr;
 };
 
 // The report of one shape: `source_delta` #Vs x 3 and `target_delta` #Vt x 3.

@@ -79,6 +79,10 @@ TEST_F(LidFitTest, BlinksCloseNearerTheSourcesGap) {
       sum_after += after[k];
     }
     EXPECT_LT(sum_after, 0.8 * sum_before) << path;
+    // The report knows the fit: a fitted lid's gap travels the target's own range, so a closed
+    // lid on a narrower eye (the boy's 3.3 mm) is not reported as changing less than the source's.
+    for (const transfer::ShapeQuality& q : fitted->quality)
+      for (const std::string& w : q.warnings) EXPECT_EQ(w.find(" lid "), std::string::npos) << path << " " << q.name << ": " << w;
     // Shapes that do not touch the eyes are not changed by the fit.
     transfer::TransferOptions jaw;
     jaw.shapes = {"jawOpen"};
