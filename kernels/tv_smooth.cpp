@@ -10,14 +10,17 @@ namespace facexfer::kernels {
 namespace {
 struct Push {
   uint32_t num_vertices;
-  uint32_t num_fields;
+  uint32_t num_quads;  // padded fields / 4
 };
 constexpr uint32_t kBuffers = 8;
 constexpr uint32_t kMaxGroupsX = 65535;  // the smallest maxComputeWorkGroupCount[0] Vulkan allows
 
-// The 2D group counts covering #V * #S invocations (shaders/tv_smooth.comp flattens them).
+// The shader takes fields 4 at a time: their count padded to a multiple of 4.
+uint32_t padded(uint32_t num_fields) { return (num_fields + 3u) / 4u * 4u; }
+
+// The 2D group counts covering #V * #S4/4 invocations (shaders/tv_smooth.comp flattens them).
 std::pair<uint32_t, uint32_t> groups_for(uint32_t num_vertices, uint32_t num_fields, uint32_t local_size) {
-  const uint64_t groups = (uint64_t{num_vertices} * num_fields + local_size - 1) / local_size;
+  const uint64_t groups = (uint64_t{num_vertices} * (padded(num_fields) / 4) + local_size - 1) / local_size;
   const auto gx = static_cast<uint32_t>(std::min<uint64_t>(groups, kMaxGroupsX));
   return {gx, static_cast<uint32_t>((groups + gx - 1) / gx)};
 }
@@ -56,28 +59,33 @@ Status TvSmoother::set_fields(const std::vector<MatrixX3f>& d0) {
     if (static_cast<uint64_t>(d0[s].rows()) != nv)
       return error("smoothing: field " + std::to_string(s) + " has " + std::to_string(d0[s].rows()) +
                    " rows, the mesh " + std::to_string(nv) + " vertices");
-  const uint64_t bytes = d0.size() * nv * 3 * sizeof(float);
+  const uint64_t ns4 = padded(static_cast<uint32_t>(d0.size()));
+  const uint64_t bytes = ns4 * nv * 3 * sizeof(float);
   const uint64_t range = device_->info().max_storage_buffer_range;
   if (range != 0 && bytes > range)
     return error("smoothing: " + std::to_string(d0.size()) + " fields of " + std::to_string(nv) + " vertices need " +
                  std::to_string(bytes) + " bytes in one buffer, more than the device allows (" + std::to_string(range) +
                  "); smooth them in smaller batches");
-  if (nv * 3 * d0.size() > 0xffffffffu)
+  if (nv * 3 * ns4 > 0xffffffffu)
     return error("smoothing: " + std::to_string(d0.size()) + " fields of " + std::to_string(nv) +
                  " vertices are more than 2^32 floats, beyond the shader's indices; smooth them in smaller batches");
   num_fields_ = static_cast<uint32_t>(d0.size());
   params_ = ref::tv_field_params(d0, options_);
-  const std::vector<float> packed = ref::pack_fields(d0);
-  std::vector<float> params(2 * d0.size());
-  for (size_t s = 0; s < d0.size(); ++s) {
-    params[2 * s] = params_[s].lambda;
-    params[2 * s + 1] = params_[s].eps;
+  // Padding: zero fields, whose parameters (lambda 0, eps 1: ref::tv_field_params) keep them zero.
+  std::vector<MatrixX3f> all = d0;
+  all.resize(ns4, MatrixX3f::Zero(static_cast<Eigen::Index>(nv), 3));
+  const std::vector<ref::TvFieldParams> all_params = ref::tv_field_params(all, options_);
+  const std::vector<float> packed = ref::pack_fields(all);
+  std::vector<float> params(2 * ns4);  // lambdas, then eps (read as vec4s)
+  for (size_t s = 0; s < ns4; ++s) {
+    params[s] = all_params[s].lambda;
+    params[ns4 + s] = all_params[s].eps;
   }
   FX_ASSIGN_OR_RETURN(params_buf_, device_->create_buffer_from(std::span<const float>(params)));
   FX_ASSIGN_OR_RETURN(d0_, device_->create_buffer_from(std::span<const float>(packed)));
   FX_ASSIGN_OR_RETURN(da_, device_->create_buffer_from(std::span<const float>(packed)));
   FX_ASSIGN_OR_RETURN(db_, device_->create_buffer(bytes));
-  FX_ASSIGN_OR_RETURN(terms_, device_->create_buffer(d0.size() * nv * sizeof(float)));
+  FX_ASSIGN_OR_RETURN(terms_, device_->create_buffer(ns4 * nv * sizeof(float)));
   current_is_a_ = true;
   return ok_status();
 }
@@ -90,7 +98,7 @@ Status TvSmoother::run(int iterations) {
     const vk::Buffer* in = current_is_a_ ? &da_ : &db_;
     vk::Buffer* out = current_is_a_ ? &db_ : &da_;
     FX_RETURN_IF_ERROR(commands_->dispatch(*iterate_, {&offsets_, &items_, &weights_, &fixed_, &params_buf_, &d0_, in, out},
-                                           Push{num_vertices_, num_fields_}, gx, gy));
+                                           Push{num_vertices_, padded(num_fields_) / 4}, gx, gy));
     current_is_a_ = !current_is_a_;
   }
   return commands_->submit_and_wait();
@@ -103,20 +111,24 @@ Result<std::vector<double>> TvSmoother::energy() {
   const auto [gx, gy] = groups_for(num_vertices_, num_fields_, kLocalSize);
   FX_RETURN_IF_ERROR(commands_->dispatch(*energy_,
                                          {&offsets_, &items_, &weights_, &fixed_, &params_buf_, &d0_, &current(), &terms_},
-                                         Push{num_vertices_, num_fields_}, gx, gy));
+                                         Push{num_vertices_, padded(num_fields_) / 4}, gx, gy));
   FX_RETURN_IF_ERROR(commands_->submit_and_wait());
-  std::vector<float> terms(static_cast<size_t>(num_fields_) * num_vertices_);
+  const size_t ns4 = padded(num_fields_);
+  std::vector<float> terms(ns4 * num_vertices_);
   FX_RETURN_IF_ERROR(device_->read_into(terms_, std::span<float>(terms)));
   // In vertex order per field, as ref::tv_energy_packed sums them.
   for (uint32_t i = 0; i < num_vertices_; ++i)
-    for (uint32_t s = 0; s < num_fields_; ++s) e[s] += terms[static_cast<size_t>(i) * num_fields_ + s];
+    for (uint32_t s = 0; s < num_fields_; ++s) e[s] += terms[static_cast<size_t>(i) * ns4 + s];
   return e;
 }
 
 Result<std::vector<MatrixX3f>> TvSmoother::fields() const {
-  std::vector<float> packed(static_cast<size_t>(num_fields_) * num_vertices_ * 3);
+  const size_t ns4 = padded(num_fields_);
+  std::vector<float> packed(ns4 * num_vertices_ * 3);
   if (!packed.empty()) FX_RETURN_IF_ERROR(device_->read_into(current(), std::span<float>(packed)));
-  return ref::unpack_fields(packed, num_vertices_, num_fields_);
+  std::vector<MatrixX3f> all = ref::unpack_fields(packed, num_vertices_, ns4);
+  all.resize(num_fields_);  // the padding off
+  return all;
 }
 
 Result<std::vector<MatrixX3f>> tv_smooth(const vk::Device& device, const Mesh& mesh, const std::vector<int32_t>& fixed,

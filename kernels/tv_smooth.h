@@ -27,8 +27,9 @@ class TvSmoother {
   TvSmoother& operator=(TvSmoother&&) noexcept = default;
 
   // Uploads the data fields (each #V x 3) and restarts from them. All fields live on the device
-  // at once (three copies): errors when #S * #V * 12 bytes exceed the device's storage-buffer
-  // range (or #V * 3 * #S exceeds 2^32 floats); the caller then smooths in batches (host/transfer does).
+  // at once (three copies, their count #S padded to #S4, a multiple of 4, with zero fields for
+  // the shader): errors when #S4 * #V * 12 bytes exceed the device's storage-buffer range (or
+  // #V * 3 * #S4 exceeds 2^32 floats); the caller then smooths in batches (host/transfer does).
   Status set_fields(const std::vector<MatrixX3f>& d0);
   // `iterations` Jacobi steps in one submission.
   Status run(int iterations);

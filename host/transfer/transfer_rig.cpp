@@ -38,8 +38,10 @@ Status smooth_fields(const Mesh& target, const std::vector<int32_t>& fixed, std:
   const uint64_t range = device->info().max_storage_buffer_range;
   const uint64_t per = static_cast<uint64_t>(target.num_vertices()) * 3 * sizeof(float);
   const uint64_t by_index = 0xffffffffull / (per / sizeof(float));  // the shader's 32-bit indices
-  const size_t batch =
-      std::max<size_t>(1, std::min<uint64_t>({fields.size(), range ? range / per : fields.size(), by_index}));
+  // The shader pads a batch to a multiple of 4 fields (kernels/tv_smooth.h): a batch that fills
+  // the limit is a multiple of 4.
+  const uint64_t limit = std::min<uint64_t>(range ? range / per : fields.size(), by_index);
+  const size_t batch = std::max<size_t>(1, std::min<uint64_t>(fields.size(), limit >= 4 ? limit / 4 * 4 : limit));
   for (size_t first = 0; first < fields.size(); first += batch) {
     const size_t count = std::min(batch, fields.size() - first);
     std::vector<MatrixX3f> part(fields.begin() + first, fields.begin() + first + count);
