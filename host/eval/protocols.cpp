@@ -607,7 +607,8 @@ Result<GroundTruthResult> run_groundtruth(EvalInputs& in) {
 
     {
       // The same transfer through the true correspondence (the fixture's triangle and
-      // barycentrics): what is left is the displacement map and the smoothing, not the mapping.
+      // barycentrics): what is left is the displacement map, the lid fit and the smoothing, not
+      // the mapping.
       Mapping oracle = *fm;
       for (Eigen::Index v = 0; v < T.num_vertices(); ++v) {
         oracle.source_triangle[size_t(v)] = t.true_triangle[size_t(v)];
@@ -616,7 +617,7 @@ Result<GroundTruthResult> run_groundtruth(EvalInputs& in) {
       }
       FX_ASSIGN_OR_RETURN(transfer::TransferResult orc, transfer::transfer_rig(*src, target_rig, topt, o.device, &oracle));
       MethodErrors om = measure("facexfer, true correspondence", T, names, orc.rig.deltas, truth, lips, jaw, nullptr);
-      om.note = "the fixture's true triangle and barycentrics in place of the mapping's (an oracle: the error left is the displacement map's and the smoothing's)";
+      om.note = "the fixture's true triangle and barycentrics in place of the mapping's (an oracle: the error left is the displacement map's, the lid fit's (the truth's blink leaves these lids open) and the smoothing's)";
       g.methods.push_back(std::move(om));
     }
     const auto tb = Clock::now();
