@@ -80,6 +80,9 @@ TEST(TransferCli, BadOptionsAreUsageErrorsNamingTheOption) {
   r = run("--source " + ict() + " --target " + ict_neutral() + " --frobnicate -o " + out.string());
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("--frobnicate"), std::string::npos) << r.output;
+  r = run("--source " + ict() + " --target " + ict_neutral() + " --fit-lids --no-fit-lids -o " + out.string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--fit-lids and --no-fit-lids"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out));
   EXPECT_FALSE(fs::exists(out.parent_path() / "out.obj"));
 }
