@@ -47,7 +47,8 @@ struct TransferOptions {
   // uniform 1,765 -> 837, Lee Perry-Smith 684 -> 541, Jeeliz boy 2,207 -> 1,039. Mean e_disp on
   // the ground truth 10.4 -> 10.3 % (person-5k-face), 11.4 -> 11.3 % (40k uniform); double
   // transfer lower on every shared mesh (Lee Perry-Smith 6.08 -> 5.89 %, fox 30.8 -> 28.8 %);
-  // lid and lip gaps as without it (13 of the openings within 0.5 mm either way).
+  // lid and lip gaps as without it (13 of the openings within 0.5 mm either way). Measured in
+  // session 5, before the lid fit was on by default.
   bool fill_tears = true;
   TearFillOptions tear_fill;
 };
