@@ -454,13 +454,17 @@ Result<RawShapes> read_raw(const fs::path& dir, int64_t vertices) {
   return r;
 }
 
+// One #rows x 3 float32 file of the raw format (bench/peer/README.md), written atomically.
+Status write_f32(const fs::path& file, const MatrixX3f& m) {
+  return io::write_file_atomically(file, std::string(reinterpret_cast<const char*>(m.data()), size_t(m.size()) * 4));
+}
+
 Status write_raw(const fs::path& dir, const std::string& method, const Mesh& target,
                  const std::vector<std::string>& names, const std::vector<MatrixX3f>& deltas, const json& timings) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) return error("cannot create " + dir.string() + ": " + ec.message());
-  auto blob = [](const MatrixX3f& m) { return std::string(reinterpret_cast<const char*>(m.data()), size_t(m.size()) * 4); };
-  FX_RETURN_IF_ERROR(io::write_file_atomically(dir / "rest.f32", blob(target.V)));
+  FX_RETURN_IF_ERROR(write_f32(dir / "rest.f32", target.V));
   json j;
   j["format"] = "facexfer-shapes-v1";
   j["method"] = method;
@@ -471,7 +475,7 @@ Status write_raw(const fs::path& dir, const std::string& method, const Mesh& tar
   json shapes = json::array();
   for (size_t k = 0; k < names.size(); ++k) {
     const MatrixX3f p = target.V + deltas[k];
-    FX_RETURN_IF_ERROR(io::write_file_atomically(dir / (names[k] + ".f32"), blob(p)));
+    FX_RETURN_IF_ERROR(write_f32(dir / (names[k] + ".f32"), p));
     shapes.push_back({{"name", names[k]}, {"file", names[k] + ".f32"}});
   }
   j["shapes"] = shapes;
@@ -643,11 +647,8 @@ Result<GroundTruthResult> run_groundtruth(EvalInputs& in) {
       FX_RETURN_IF_ERROR(write_raw(dir / "facexfer", "facexfer", T, names, ours.rig.deltas, tim));
       // Where each target vertex lands on the source neutral (cm): the truth's place and the
       // mapping's, for analyses of the correspondence error (bench/peer/README.md).
-      auto put = [](const fs::path& f, const MatrixX3f& m) {
-        return io::write_file_atomically(f, std::string(reinterpret_cast<const char*>(m.data()), size_t(m.size()) * 4));
-      };
-      FX_RETURN_IF_ERROR(put(dir / "truth" / "correspondence.f32", sample_field(S, S.V, t.true_triangle, t.true_bary)));
-      FX_RETURN_IF_ERROR(put(dir / "facexfer" / "correspondence.f32", mapping::mapped_positions(*fm, S)));
+      FX_RETURN_IF_ERROR(write_f32(dir / "truth" / "correspondence.f32", sample_field(S, S.V, t.true_triangle, t.true_bary)));
+      FX_RETURN_IF_ERROR(write_f32(dir / "facexfer" / "correspondence.f32", mapping::mapped_positions(*fm, S)));
       json lj = json::array();
       for (int32_t v : lips) lj.push_back(v);
       FX_RETURN_IF_ERROR(io::write_file_atomically(dir / "truth" / "lips.json", lj.dump()));

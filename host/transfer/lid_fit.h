@@ -34,7 +34,7 @@ namespace facexfer::transfer {
 using LidGaps = std::array<double, 4>;
 
 struct LidFit {
-  std::vector<int32_t> vertex;  // target vertices whose displacement is scaled...
+  std::vector<int32_t> vertex;  // target vertices whose displacement is scaled (ascending)...
   std::vector<float> factor;    // ...by this (> 0), same length
   // Per lid pair: the factor there (1 for a pair left alone), and the source's closing shape's
   // gap on the target as carried without the fit and with it (target units; -1 when none).

@@ -101,9 +101,12 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
   Eigen::Index at = 0;
   q.max_displacement = td.rows() ? double(td.rowwise().norm().maxCoeff(&at)) : 0.0;
   q.source_max_displacement = max_norm(sd);
-  const double factor = in.displacement_factor && size_t(at) < in.displacement_factor->size()
-                            ? double((*in.displacement_factor)[size_t(at)])
-                            : 1.0;
+  double factor = 1.0;  // the lid fit's at the largest displacement's vertex
+  if (in.lid_fit) {
+    const std::vector<int32_t>& fv = in.lid_fit->vertex;
+    const auto it = std::lower_bound(fv.begin(), fv.end(), int32_t(at));
+    if (it != fv.end() && *it == int32_t(at)) factor = double(in.lid_fit->factor[size_t(it - fv.begin())]);
+  }
   q.displacement_ratio =
       q.source_max_displacement > 0 ? q.max_displacement / (q.source_max_displacement * in.scale * factor) : 0;
   char buf[200];

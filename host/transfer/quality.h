@@ -61,11 +61,9 @@ struct QualityInputs {
   const Mesh* target = nullptr;           // target neutral
   const Landmarks* target_landmarks = nullptr;
   double scale = 1.0;                     // the mapping's displacement_scale (below)
-  // The lid fit's scale per target vertex (#Vt, 1 where it scales nothing; null: none). The
-  // largest displacement is expected at the source's times scale times this factor at its
-  // vertex: a blink the fit scales by 0.46 onto a narrower eye is in proportion, not a warning.
-  const std::vector<float>* displacement_factor = nullptr;
-  // The lid fit the transfer ran with (null: none). A fitted lid pair's gap is expected to
+  // The lid fit the transfer ran with (null: none). The largest displacement is expected at the
+  // source's times scale times the fit's factor at its vertex: a blink the fit scales by 0.46
+  // onto a narrower eye is in proportion, not a warning. A fitted lid pair's gap is expected to
   // travel the target's own range, from its neutral gap to the source's closed one (scaled), in
   // proportion to how far the shape closes the source's: a 3.3 mm eye that a blink closes has
   // changed by 3.2 mm, not by the source's 7.6.

@@ -189,12 +189,6 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
     const Landmarks& sl = mapping.source_landmarks.empty() ? source.landmarks : mapping.source_landmarks;
     QualityInputs in{&source.neutral, &sl, &r.rig.neutral, &r.rig.landmarks, 1.0};
     in.scale = displacement_scale(mapping);
-    std::vector<float> factor;
-    if (!topt.lid_fit.vertex.empty()) {
-      factor.assign(size_t(r.rig.neutral.num_vertices()), 1.0f);
-      for (size_t k = 0; k < topt.lid_fit.vertex.size(); ++k) factor[size_t(topt.lid_fit.vertex[k])] = topt.lid_fit.factor[k];
-      in.displacement_factor = &factor;
-    }
     if (!topt.lid_fit.empty()) in.lid_fit = &topt.lid_fit;
     for (size_t i = 0; i < picked.size(); ++i) {
       r.quality.push_back(compute_quality(in, r.rig.names[i], source.deltas[picked[i]], r.rig.deltas[i]));
