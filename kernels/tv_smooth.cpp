@@ -70,11 +70,12 @@ Status TvSmoother::set_fields(const std::vector<MatrixX3f>& d0) {
     return error("smoothing: " + std::to_string(d0.size()) + " fields of " + std::to_string(nv) +
                  " vertices are more than 2^32 floats, beyond the shader's indices; smooth them in smaller batches");
   num_fields_ = static_cast<uint32_t>(d0.size());
-  params_ = ref::tv_field_params(d0, options_);
-  // Padding: zero fields, whose parameters (lambda 0, eps 1: ref::tv_field_params) keep them zero.
+  // Padding: zero fields, whose parameters (lambda 0, eps 1: ref::tv_field_params, field by
+  // field) keep them zero.
   std::vector<MatrixX3f> all = d0;
   all.resize(ns4, MatrixX3f::Zero(static_cast<Eigen::Index>(nv), 3));
   const std::vector<ref::TvFieldParams> all_params = ref::tv_field_params(all, options_);
+  params_.assign(all_params.begin(), all_params.begin() + static_cast<std::ptrdiff_t>(d0.size()));
   const std::vector<float> packed = ref::pack_fields(all);
   std::vector<float> params(2 * ns4);  // lambdas, then eps (read as vec4s)
   for (size_t s = 0; s < ns4; ++s) {
