@@ -26,24 +26,15 @@ the landmark prior's, a smooth drift that the surfaces' shapes do not pin down.
 import argparse
 import json
 import os
+import sys
 
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
-
-def read_obj(path):
-    V, F = [], []
-    with open(path) as f:
-        for line in f:
-            if line.startswith('v '):
-                V.append([float(x) for x in line.split()[1:4]])
-            elif line.startswith('f '):
-                idx = [int(x.split('/')[0]) - 1 for x in line.split()[1:]]
-                for k in range(1, len(idx) - 1):
-                    F.append([idx[0], idx[k], idx[k + 1]])
-    return np.array(V), np.array(F)
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from correspondence import read_obj  # noqa: E402  (the OBJ reader beside it)
 
 
 def vertex_normals(V, F):
