@@ -10,17 +10,23 @@ namespace facexfer::kernels {
 namespace {
 struct Push {
   uint32_t num_vertices;
-  uint32_t num_quads;  // padded fields / 4
+  uint32_t num_groups;  // padded fields / lanes
 };
 constexpr uint32_t kBuffers = 8;
 constexpr uint32_t kMaxGroupsX = 65535;  // the smallest maxComputeWorkGroupCount[0] Vulkan allows
 
-// The shader takes fields 4 at a time: their count padded to a multiple of 4.
-uint32_t padded(uint32_t num_fields) { return (num_fields + 3u) / 4u * 4u; }
+// Fields per invocation (shaders/tv_smooth.comp's LANES): 4 from 4 fields up, else 1.
+uint32_t lanes_for(uint32_t num_fields) { return num_fields >= 4 ? 4u : 1u; }
+// The field count the shader sees: padded to a multiple of the lanes with zero fields.
+uint32_t padded(uint32_t num_fields) {
+  const uint32_t l = lanes_for(num_fields);
+  return (num_fields + l - 1) / l * l;
+}
 
-// The 2D group counts covering #V * #S4/4 invocations (shaders/tv_smooth.comp flattens them).
+// The 2D group counts covering #V * #S/lanes invocations (shaders/tv_smooth.comp flattens them).
 std::pair<uint32_t, uint32_t> groups_for(uint32_t num_vertices, uint32_t num_fields, uint32_t local_size) {
-  const uint64_t groups = (uint64_t{num_vertices} * (padded(num_fields) / 4) + local_size - 1) / local_size;
+  const uint64_t groups =
+      (uint64_t{num_vertices} * (padded(num_fields) / lanes_for(num_fields)) + local_size - 1) / local_size;
   const auto gx = static_cast<uint32_t>(std::min<uint64_t>(groups, kMaxGroupsX));
   return {gx, static_cast<uint32_t>((groups + gx - 1) / gx)};
 }
@@ -41,10 +47,7 @@ Result<TvSmoother> TvSmoother::create(const vk::Device& device, const Mesh& mesh
     flags[v] = 1;
   }
   t.nbrs_ = ref::tv_neighbours(mesh.F, mesh.num_vertices(), options);
-  FX_ASSIGN_OR_RETURN(t.iterate_, vk::ComputePipeline::create(device, {"tv_smooth_iterate", spirv::tv_smooth, kBuffers,
-                                                                       sizeof(Push), {kLocalSize, 0}}));
-  FX_ASSIGN_OR_RETURN(t.energy_, vk::ComputePipeline::create(device, {"tv_smooth_energy", spirv::tv_smooth, kBuffers,
-                                                                      sizeof(Push), {kLocalSize, 1}}));
+
   FX_ASSIGN_OR_RETURN(t.commands_, vk::Commands::create(device));
   FX_ASSIGN_OR_RETURN(t.offsets_, device.create_buffer_from(std::span<const int32_t>(t.nbrs_.offsets)));
   FX_ASSIGN_OR_RETURN(t.items_, device.create_buffer_from(std::span<const int32_t>(t.nbrs_.items)));
@@ -60,6 +63,16 @@ Status TvSmoother::set_fields(const std::vector<MatrixX3f>& d0) {
       return error("smoothing: field " + std::to_string(s) + " has " + std::to_string(d0[s].rows()) +
                    " rows, the mesh " + std::to_string(nv) + " vertices");
   const uint64_t ns4 = padded(static_cast<uint32_t>(d0.size()));
+  // The pipelines of this many lanes, on first use (each is compiled once per smoother).
+  const uint32_t lanes = lanes_for(static_cast<uint32_t>(d0.size()));
+  const size_t li = lanes == 4 ? 1 : 0;
+  if (!iterate_[li]) {
+    const std::string suffix = lanes == 4 ? "" : "_1";
+    FX_ASSIGN_OR_RETURN(iterate_[li], vk::ComputePipeline::create(*device_, {"tv_smooth_iterate" + suffix, spirv::tv_smooth,
+                                                                             kBuffers, sizeof(Push), {kLocalSize, 0, lanes}}));
+    FX_ASSIGN_OR_RETURN(energy_[li], vk::ComputePipeline::create(*device_, {"tv_smooth_energy" + suffix, spirv::tv_smooth,
+                                                                            kBuffers, sizeof(Push), {kLocalSize, 1, lanes}}));
+  }
   const uint64_t bytes = ns4 * nv * 3 * sizeof(float);
   const uint64_t range = device_->info().max_storage_buffer_range;
   if (range != 0 && bytes > range)
@@ -77,7 +90,7 @@ Status TvSmoother::set_fields(const std::vector<MatrixX3f>& d0) {
   const std::vector<ref::TvFieldParams> all_params = ref::tv_field_params(all, options_);
   params_.assign(all_params.begin(), all_params.begin() + static_cast<std::ptrdiff_t>(d0.size()));
   const std::vector<float> packed = ref::pack_fields(all);
-  std::vector<float> params(2 * ns4);  // lambdas, then eps (read as vec4s)
+  std::vector<float> params(2 * ns4);  // lambdas, then eps
   for (size_t s = 0; s < ns4; ++s) {
     params[s] = all_params[s].lambda;
     params[ns4 + s] = all_params[s].eps;
@@ -95,11 +108,13 @@ Status TvSmoother::run(int iterations) {
   if (iterations <= 0 || num_fields_ == 0 || num_vertices_ == 0) return ok_status();
   FX_RETURN_IF_ERROR(commands_->begin());
   const auto [gx, gy] = groups_for(num_vertices_, num_fields_, kLocalSize);
+  const uint32_t lanes = lanes_for(num_fields_);
   for (int k = 0; k < iterations; ++k) {
     const vk::Buffer* in = current_is_a_ ? &da_ : &db_;
     vk::Buffer* out = current_is_a_ ? &db_ : &da_;
-    FX_RETURN_IF_ERROR(commands_->dispatch(*iterate_, {&offsets_, &items_, &weights_, &fixed_, &params_buf_, &d0_, in, out},
-                                           Push{num_vertices_, padded(num_fields_) / 4}, gx, gy));
+    FX_RETURN_IF_ERROR(commands_->dispatch(*iterate_[lanes == 4 ? 1 : 0],
+                                           {&offsets_, &items_, &weights_, &fixed_, &params_buf_, &d0_, in, out},
+                                           Push{num_vertices_, padded(num_fields_) / lanes}, gx, gy));
     current_is_a_ = !current_is_a_;
   }
   return commands_->submit_and_wait();
@@ -110,9 +125,10 @@ Result<std::vector<double>> TvSmoother::energy() {
   if (num_fields_ == 0 || num_vertices_ == 0) return e;
   FX_RETURN_IF_ERROR(commands_->begin());
   const auto [gx, gy] = groups_for(num_vertices_, num_fields_, kLocalSize);
-  FX_RETURN_IF_ERROR(commands_->dispatch(*energy_,
+  const uint32_t lanes = lanes_for(num_fields_);
+  FX_RETURN_IF_ERROR(commands_->dispatch(*energy_[lanes == 4 ? 1 : 0],
                                          {&offsets_, &items_, &weights_, &fixed_, &params_buf_, &d0_, &current(), &terms_},
-                                         Push{num_vertices_, padded(num_fields_) / 4}, gx, gy));
+                                         Push{num_vertices_, padded(num_fields_) / lanes}, gx, gy));
   FX_RETURN_IF_ERROR(commands_->submit_and_wait());
   const size_t ns4 = padded(num_fields_);
   std::vector<float> terms(ns4 * num_vertices_);

@@ -27,9 +27,10 @@ class TvSmoother {
   TvSmoother& operator=(TvSmoother&&) noexcept = default;
 
   // Uploads the data fields (each #V x 3) and restarts from them. All fields live on the device
-  // at once (three copies, their count #S padded to #S4, a multiple of 4, with zero fields for
-  // the shader): errors when #S4 * #V * 12 bytes exceed the device's storage-buffer range (or
-  // #V * 3 * #S4 exceeds 2^32 floats); the caller then smooths in batches (host/transfer does).
+  // at once (three copies; from 4 fields up their count #S is padded to #S4, a multiple of 4,
+  // with zero fields for the shader's vec4 path): errors when #S4 * #V * 12 bytes exceed the
+  // device's storage-buffer range (or #V * 3 * #S4 exceeds 2^32 floats); the caller then smooths
+  // in batches (host/transfer does).
   Status set_fields(const std::vector<MatrixX3f>& d0);
   // `iterations` Jacobi steps in one submission.
   Status run(int iterations);
@@ -51,8 +52,10 @@ class TvSmoother {
   uint32_t num_fields_ = 0;
   ref::TvNeighbours nbrs_;
   std::vector<ref::TvFieldParams> params_;
-  // optional only because these types have no empty state; create() always sets them.
-  std::optional<vk::ComputePipeline> iterate_, energy_;
+  // Per lanes (shaders/tv_smooth.comp: [0] 1 field per invocation, [1] 4), made by the first
+  // set_fields that needs them. commands_ is optional only because it has no empty state;
+  // create() always sets it.
+  std::optional<vk::ComputePipeline> iterate_[2], energy_[2];
   std::optional<vk::Commands> commands_;
   vk::Buffer offsets_, items_, weights_, fixed_, params_buf_, d0_, da_, db_, terms_;
   bool current_is_a_ = true;

@@ -118,10 +118,12 @@ TEST_F(TvSmoothTest, GpuMatchesCpuReferenceOnEverySharedMesh) {
                                          "lee-perry-smith/LeePerrySmith.obj"};
   ref::TvSmoothOptions o;
   o.lambda = 0.05f;  // stronger than the default so that the fields move well away from d0
+  // 3 fields: the shader's one-field-per-invocation path; 6: its vec4 path, padded to 8 with zero
+  // fields (kernels/tv_smooth.h). Few fields keep the CPU reference's time down on ICT.
+  for (const size_t count : {size_t{3}, size_t{6}})
   for (const std::string& name : rigs) {
     const Rig& rig = shared_rig(name);
-    // ICT: 3 fields keep the CPU reference's time down; the others are small.
-    const auto d0 = with_noise(fields_of(rig, 3), 0.02f, 11);
+    const auto d0 = with_noise(fields_of(rig, count), 0.02f, 11);
     const auto fixed = some_vertices(rig.neutral.num_vertices(), 20);
     auto cpu = ref::TvSmoother::create(rig.neutral, fixed, o);
     ASSERT_TRUE(cpu.ok()) << cpu.status().message();
@@ -141,7 +143,8 @@ TEST_F(TvSmoothTest, GpuMatchesCpuReferenceOnEverySharedMesh) {
     const auto ce = cpu->energy();
     double energy_err = 0;
     for (size_t s = 0; s < ce.size(); ++s) energy_err = std::max(energy_err, std::abs((*ge)[s] - ce[s]) / ce[s]);
-    std::cerr << name << " (" << rig.neutral.num_vertices() << " vertices): fields GPU vs CPU max " << e.max
+    std::cerr << name << " (" << rig.neutral.num_vertices() << " vertices, " << count
+              << " fields): fields GPU vs CPU max " << e.max
               << " mean " << e.mean << " (largest " << e.scale << ", moved by up to " << moved.max
               << "); energy relative error " << energy_err << "\n";
     EXPECT_LE(e.max, kFieldTolerance * e.scale) << name;
