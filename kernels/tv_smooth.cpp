@@ -66,12 +66,14 @@ Status TvSmoother::set_fields(const std::vector<MatrixX3f>& d0) {
   // The pipelines of this many lanes, on first use (each is compiled once per smoother).
   const uint32_t lanes = lanes_for(static_cast<uint32_t>(d0.size()));
   const size_t li = lanes == 4 ? 1 : 0;
-  if (!iterate_[li]) {
+  if (!iterate_[li] || !energy_[li]) {  // both or neither: a failed creation leaves none behind
     const std::string suffix = lanes == 4 ? "" : "_1";
-    FX_ASSIGN_OR_RETURN(iterate_[li], vk::ComputePipeline::create(*device_, {"tv_smooth_iterate" + suffix, spirv::tv_smooth,
-                                                                             kBuffers, sizeof(Push), {kLocalSize, 0, lanes}}));
-    FX_ASSIGN_OR_RETURN(energy_[li], vk::ComputePipeline::create(*device_, {"tv_smooth_energy" + suffix, spirv::tv_smooth,
-                                                                            kBuffers, sizeof(Push), {kLocalSize, 1, lanes}}));
+    FX_ASSIGN_OR_RETURN(vk::ComputePipeline it, vk::ComputePipeline::create(*device_, {"tv_smooth_iterate" + suffix,
+                                                spirv::tv_smooth, kBuffers, sizeof(Push), {kLocalSize, 0, lanes}}));
+    FX_ASSIGN_OR_RETURN(vk::ComputePipeline en, vk::ComputePipeline::create(*device_, {"tv_smooth_energy" + suffix,
+                                                spirv::tv_smooth, kBuffers, sizeof(Push), {kLocalSize, 1, lanes}}));
+    iterate_[li] = std::move(it);
+    energy_[li] = std::move(en);
   }
   const uint64_t bytes = ns4 * nv * 3 * sizeof(float);
   const uint64_t range = device_->info().max_storage_buffer_range;
