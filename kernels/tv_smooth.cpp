@@ -23,10 +23,14 @@ uint32_t padded(uint32_t num_fields) {
   return (num_fields + l - 1) / l * l;
 }
 
-// The 2D group counts covering #V * #S/lanes invocations (shaders/tv_smooth.comp flattens them).
+// Invocations per vertex (the shader's #G, its push constant num_groups).
+uint32_t num_groups(uint32_t num_fields) { return padded(num_fields) / lanes_for(num_fields); }
+// Which of a smoother's pipeline pairs serves this many fields: [0] one lane, [1] four.
+size_t slot(uint32_t num_fields) { return lanes_for(num_fields) == 4 ? 1 : 0; }
+
+// The 2D group counts covering #V * #G invocations (shaders/tv_smooth.comp flattens them).
 std::pair<uint32_t, uint32_t> groups_for(uint32_t num_vertices, uint32_t num_fields, uint32_t local_size) {
-  const uint64_t groups =
-      (uint64_t{num_vertices} * (padded(num_fields) / lanes_for(num_fields)) + local_size - 1) / local_size;
+  const uint64_t groups = (uint64_t{num_vertices} * num_groups(num_fields) + local_size - 1) / local_size;
   const auto gx = static_cast<uint32_t>(std::min<uint64_t>(groups, kMaxGroupsX));
   return {gx, static_cast<uint32_t>((groups + gx - 1) / gx)};
 }
@@ -47,7 +51,6 @@ Result<TvSmoother> TvSmoother::create(const vk::Device& device, const Mesh& mesh
     flags[v] = 1;
   }
   t.nbrs_ = ref::tv_neighbours(mesh.F, mesh.num_vertices(), options);
-
   FX_ASSIGN_OR_RETURN(t.commands_, vk::Commands::create(device));
   FX_ASSIGN_OR_RETURN(t.offsets_, device.create_buffer_from(std::span<const int32_t>(t.nbrs_.offsets)));
   FX_ASSIGN_OR_RETURN(t.items_, device.create_buffer_from(std::span<const int32_t>(t.nbrs_.items)));
@@ -62,19 +65,8 @@ Status TvSmoother::set_fields(const std::vector<MatrixX3f>& d0) {
     if (static_cast<uint64_t>(d0[s].rows()) != nv)
       return error("smoothing: field " + std::to_string(s) + " has " + std::to_string(d0[s].rows()) +
                    " rows, the mesh " + std::to_string(nv) + " vertices");
-  const uint64_t ns4 = padded(static_cast<uint32_t>(d0.size()));
-  // The pipelines of this many lanes, on first use (each is compiled once per smoother).
-  const uint32_t lanes = lanes_for(static_cast<uint32_t>(d0.size()));
-  const size_t li = lanes == 4 ? 1 : 0;
-  if (!iterate_[li] || !energy_[li]) {  // both or neither: a failed creation leaves none behind
-    const std::string suffix = lanes == 4 ? "" : "_1";
-    FX_ASSIGN_OR_RETURN(vk::ComputePipeline it, vk::ComputePipeline::create(*device_, {"tv_smooth_iterate" + suffix,
-                                                spirv::tv_smooth, kBuffers, sizeof(Push), {kLocalSize, 0, lanes}}));
-    FX_ASSIGN_OR_RETURN(vk::ComputePipeline en, vk::ComputePipeline::create(*device_, {"tv_smooth_energy" + suffix,
-                                                spirv::tv_smooth, kBuffers, sizeof(Push), {kLocalSize, 1, lanes}}));
-    iterate_[li] = std::move(it);
-    energy_[li] = std::move(en);
-  }
+  const uint32_t ns = static_cast<uint32_t>(d0.size());
+  const uint64_t ns4 = padded(ns);
   const uint64_t bytes = ns4 * nv * 3 * sizeof(float);
   const uint64_t range = device_->info().max_storage_buffer_range;
   if (range != 0 && bytes > range)
@@ -84,6 +76,19 @@ Status TvSmoother::set_fields(const std::vector<MatrixX3f>& d0) {
   if (nv * 3 * ns4 > 0xffffffffu)
     return error("smoothing: " + std::to_string(d0.size()) + " fields of " + std::to_string(nv) +
                  " vertices are more than 2^32 floats, beyond the shader's indices; smooth them in smaller batches");
+  // The pipelines of this many lanes, on first use (each compiled once per smoother); both or
+  // neither: a failed creation leaves none behind.
+  const size_t k = slot(ns);
+  if (!iterate_[k] || !energy_[k]) {
+    const uint32_t lanes = lanes_for(ns);
+    const std::string suffix = lanes == 4 ? "" : "_1";
+    FX_ASSIGN_OR_RETURN(vk::ComputePipeline it, vk::ComputePipeline::create(*device_, {"tv_smooth_iterate" + suffix,
+                                                spirv::tv_smooth, kBuffers, sizeof(Push), {kLocalSize, 0, lanes}}));
+    FX_ASSIGN_OR_RETURN(vk::ComputePipeline en, vk::ComputePipeline::create(*device_, {"tv_smooth_energy" + suffix,
+                                                spirv::tv_smooth, kBuffers, sizeof(Push), {kLocalSize, 1, lanes}}));
+    iterate_[k] = std::move(it);
+    energy_[k] = std::move(en);
+  }
   num_fields_ = static_cast<uint32_t>(d0.size());
   // Padding: zero fields, whose parameters (lambda 0, eps 1: ref::tv_field_params, field by
   // field) keep them zero.
@@ -110,13 +115,12 @@ Status TvSmoother::run(int iterations) {
   if (iterations <= 0 || num_fields_ == 0 || num_vertices_ == 0) return ok_status();
   FX_RETURN_IF_ERROR(commands_->begin());
   const auto [gx, gy] = groups_for(num_vertices_, num_fields_, kLocalSize);
-  const uint32_t lanes = lanes_for(num_fields_);
   for (int k = 0; k < iterations; ++k) {
     const vk::Buffer* in = current_is_a_ ? &da_ : &db_;
     vk::Buffer* out = current_is_a_ ? &db_ : &da_;
-    FX_RETURN_IF_ERROR(commands_->dispatch(*iterate_[lanes == 4 ? 1 : 0],
+    FX_RETURN_IF_ERROR(commands_->dispatch(*iterate_[slot(num_fields_)],
                                            {&offsets_, &items_, &weights_, &fixed_, &params_buf_, &d0_, in, out},
-                                           Push{num_vertices_, padded(num_fields_) / lanes}, gx, gy));
+                                           Push{num_vertices_, num_groups(num_fields_)}, gx, gy));
     current_is_a_ = !current_is_a_;
   }
   return commands_->submit_and_wait();
@@ -127,10 +131,9 @@ Result<std::vector<double>> TvSmoother::energy() {
   if (num_fields_ == 0 || num_vertices_ == 0) return e;
   FX_RETURN_IF_ERROR(commands_->begin());
   const auto [gx, gy] = groups_for(num_vertices_, num_fields_, kLocalSize);
-  const uint32_t lanes = lanes_for(num_fields_);
-  FX_RETURN_IF_ERROR(commands_->dispatch(*energy_[lanes == 4 ? 1 : 0],
+  FX_RETURN_IF_ERROR(commands_->dispatch(*energy_[slot(num_fields_)],
                                          {&offsets_, &items_, &weights_, &fixed_, &params_buf_, &d0_, &current(), &terms_},
-                                         Push{num_vertices_, padded(num_fields_) / lanes}, gx, gy));
+                                         Push{num_vertices_, num_groups(num_fields_)}, gx, gy));
   FX_RETURN_IF_ERROR(commands_->submit_and_wait());
   const size_t ns4 = padded(num_fields_);
   std::vector<float> terms(ns4 * num_vertices_);
