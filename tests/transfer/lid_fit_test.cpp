@@ -31,10 +31,12 @@ Rig target_with_sidecar(const std::string& relative, const std::string& sidecar)
   return r.ok() ? std::move(r).value() : Rig{};
 }
 
-// |gap - expected| per lid pair for the two blinks (the pairs each one closes), in target units.
+// |gap - expected| per lid pair for the two blinks (the pairs each one closes), in target units,
+// in the order of the result's shapes; other shapes are skipped.
 std::vector<double> lid_misses(const transfer::TransferResult& r) {
   std::vector<double> miss;
   for (const transfer::ShapeQuality& q : r.quality) {
+    if (q.name != "eyeBlink_L" && q.name != "eyeBlink_R") continue;
     const bool left = q.name == "eyeBlink_L";
     for (int pi : left ? std::vector<int>{2, 3} : std::vector<int>{0, 1})
       miss.push_back(std::abs(q.gaps[size_t(pi)].gap - q.gaps[size_t(pi)].expected_gap));
@@ -153,16 +155,14 @@ TEST_F(LidFitTest, AWiderEyeClosesByTheMoveAndLeavesTheOtherShapes) {
   for (double r : fit.ratio) EXPECT_EQ(r, 1.0);
   // The blinks: 2 shapes, 4 pairs, each off the source's closed gap by more than 0.5 mm when
   // carried and within 0.5 mm (ICT is in cm) with the fit.
-  std::vector<double> before, after;
-  for (size_t s = 0; s < 2; ++s) {
-    for (int pi : s == 0 ? std::vector<int>{2, 3} : std::vector<int>{0, 1}) {
-      before.push_back(std::abs(plain->quality[s].gaps[size_t(pi)].gap - plain->quality[s].gaps[size_t(pi)].expected_gap));
-      after.push_back(std::abs(fitted->quality[s].gaps[size_t(pi)].gap - fitted->quality[s].gaps[size_t(pi)].expected_gap));
-      std::printf("%s pair %d: off the closed gap by %.2f mm carried, %.2f mm fitted\n", o.shapes[s].c_str(), pi,
-                  10 * before.back(), 10 * after.back());
-      EXPECT_GT(before.back(), 0.05);
-      EXPECT_LE(after.back(), 0.05);
-    }
+  const std::vector<double> before = lid_misses(*plain), after = lid_misses(*fitted);
+  ASSERT_EQ(before.size(), 4u);
+  ASSERT_EQ(after.size(), 4u);
+  for (size_t k = 0; k < 4; ++k) {
+    std::printf("blink lid pair %zu: off the closed gap by %.2f mm carried, %.2f mm fitted\n", k, 10 * before[k],
+                10 * after[k]);
+    EXPECT_GT(before[k], 0.05);
+    EXPECT_LE(after[k], 0.05);
   }
   std::map<std::string, double> change;
   for (size_t s = 2; s < o.shapes.size(); ++s) {
