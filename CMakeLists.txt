@@ -42,10 +42,12 @@ target_link_libraries(facexfer_core PUBLIC Vulkan::Vulkan Eigen3::Eigen facexfer
   PRIVATE facexfer_warnings)
 # The CPU reference's loops over fields are written to vectorise (cpu_reference/tv_smooth.cpp):
 # -O3 lets GCC do it, -fno-math-errno lets sqrt be the instruction, -fno-trapping-math lets a
-# select stand for a branch around a division. None changes a float result (no -ffast-math:
-# rounding, NaNs, infinities and signed zeros keep IEEE semantics).
+# select stand for a branch around a division, -ffp-contract=off keeps a*b+c two roundings in
+# its AVX-512 loops (AVX-512 brings FMA; the shader and the plain loops round twice). None
+# changes a float result (no -ffast-math: rounding, NaNs, infinities and signed zeros keep IEEE
+# semantics).
 set_source_files_properties(cpu_reference/tv_smooth.cpp PROPERTIES
-  COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-trapping-math")
+  COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-trapping-math;-ffp-contract=off")
 
 # --- the rest of the host: I/O, stages, SfM, CLI ---------------------------------------------
 foreach(dir host/io host/mapping host/transfer host/render host/sfm host/eval host/cli)

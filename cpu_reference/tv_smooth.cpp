@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
 #include <string>
 
 #include "cpu_reference/parallel.h"
@@ -169,6 +172,63 @@ void iterate_finish(size_t ns, const float* __restrict x0, const float* __restri
   }
 }
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#define FX_HAVE_AVX512_LOOPS 1
+// One vertex, every field, all its neighbours, with the sums in registers: each neighbour's
+// index, weight and 3 x 16 floats are read once and nothing is stored until the vertex is done
+// (the plain loops above load and store the 4 sums at every neighbour; that traffic, not the
+// arithmetic, bounded them). Lane for lane the operations of iterate_neighbour and
+// iterate_finish in the same order: mul, add, sqrt, the select, div, no FMA (the file is built
+// with -ffp-contract=off, as AVX-512 brings FMA with it), so the bits are the plain loops'
+// (TvIterate.BlockedLoopsGiveThePlainLoopsBits). A field count that is not a multiple of 16
+// ends in a masked block; masked-out lanes read and write nothing.
+__attribute__((target("avx512f"))) void iterate_vertex_avx512(
+    const int32_t* __restrict items, const float* __restrict weights, int32_t k0, int32_t k1, size_t ns,
+    const float* __restrict din, size_t oi, const float* __restrict x0, const float* __restrict tl,
+    const float* __restrict ep, float* __restrict xo) {
+  const __m512 one = _mm512_set1_ps(1.0f);
+  for (size_t s0 = 0; s0 < ns; s0 += 16) {
+    const __mmask16 m = ns - s0 >= 16 ? __mmask16(0xffff) : __mmask16((1u << (ns - s0)) - 1u);
+    const float* xi = din + oi + s0;
+    const __m512 xix = _mm512_maskz_loadu_ps(m, xi), xiy = _mm512_maskz_loadu_ps(m, xi + ns),
+                 xiz = _mm512_maskz_loadu_ps(m, xi + 2 * ns);
+    const __m512 e = _mm512_maskz_loadu_ps(m, ep + s0), t = _mm512_maskz_loadu_ps(m, tl + s0);
+    __m512 sc = _mm512_setzero_ps(), ax = sc, ay = sc, az = sc;
+    for (int32_t k = k0; k < k1; ++k) {
+      const float* xj = din + 3 * static_cast<size_t>(items[k]) * ns + s0;
+      const __m512 x = _mm512_maskz_loadu_ps(m, xj), y = _mm512_maskz_loadu_ps(m, xj + ns),
+                   z = _mm512_maskz_loadu_ps(m, xj + 2 * ns);
+      const __m512 dx = _mm512_sub_ps(x, xix), dy = _mm512_sub_ps(y, xiy), dz = _mm512_sub_ps(z, xiz);
+      // maskz_sqrt: GCC 12's _mm512_sqrt_ps passes an uninitialised vector (-Wmaybe-uninitialized).
+      const __m512 r = _mm512_maskz_sqrt_ps(
+          m, _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), _mm512_mul_ps(dz, dz)));
+      const __m512 rm = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(r, e, _CMP_LT_OQ), r, e);  // r < e ? e : r
+      const __m512 c = _mm512_div_ps(_mm512_mul_ps(t, _mm512_set1_ps(weights[k])), rm);
+      sc = _mm512_add_ps(sc, c);
+      ax = _mm512_add_ps(ax, _mm512_mul_ps(c, x));
+      ay = _mm512_add_ps(ay, _mm512_mul_ps(c, y));
+      az = _mm512_add_ps(az, _mm512_mul_ps(c, z));
+    }
+    const __m512 inv = _mm512_div_ps(one, _mm512_add_ps(one, sc));
+    const __mmask16 keep = _mm512_cmp_ps_mask(t, _mm512_setzero_ps(), _CMP_EQ_OQ);  // a zero field
+    const float* a0 = x0 + s0;
+    const __m512 a = _mm512_maskz_loadu_ps(m, a0), b = _mm512_maskz_loadu_ps(m, a0 + ns),
+                 c = _mm512_maskz_loadu_ps(m, a0 + 2 * ns);
+    float* o = xo + s0;
+    _mm512_mask_storeu_ps(o, m, _mm512_mask_blend_ps(keep, _mm512_mul_ps(_mm512_add_ps(a, ax), inv), a));
+    _mm512_mask_storeu_ps(o + ns, m, _mm512_mask_blend_ps(keep, _mm512_mul_ps(_mm512_add_ps(b, ay), inv), b));
+    _mm512_mask_storeu_ps(o + 2 * ns, m, _mm512_mask_blend_ps(keep, _mm512_mul_ps(_mm512_add_ps(c, az), inv), c));
+  }
+}
+
+bool cpu_has_avx512() {
+  static const bool has = __builtin_cpu_supports("avx512f");
+  return has;
+}
+#else
+bool cpu_has_avx512() { return false; }
+#endif
+
 // tv (ns) += w phi(|d_j - d_i|) per field.
 FX_LANES void energy_neighbour(size_t ns, float w, const float* __restrict xi, const float* __restrict xj,
                                const float* __restrict ep, float* __restrict tv) {
@@ -191,9 +251,11 @@ void energy_finish(size_t ns, const float* __restrict xi, const float* __restric
 
 }  // namespace
 
+bool tv_blocked_loops_available() { return cpu_has_avx512(); }
+
 void tv_iterate_packed(const TvNeighbours& nbrs, const std::vector<uint8_t>& fixed,
                        const std::vector<TvFieldParams>& params, const std::vector<float>& d0,
-                       const std::vector<float>& in, std::vector<float>& out) {
+                       const std::vector<float>& in, std::vector<float>& out, TvLoops loops) {
   const int64_t nv = static_cast<int64_t>(fixed.size());
   const size_t ns = params.size();
   assert(in.size() == static_cast<size_t>(nv) * 3 * ns && d0.size() == in.size());
@@ -203,6 +265,21 @@ void tv_iterate_packed(const TvNeighbours& nbrs, const std::vector<uint8_t>& fix
   const float* const din = in.data();
   const float* const dd0 = d0.data();
   float* const dout = out.data();
+#ifdef FX_HAVE_AVX512_LOOPS
+  if (loops == TvLoops::kFastest && cpu_has_avx512()) {
+    parallel_for(nv, kGrain, [&](int64_t begin, int64_t end) {
+      for (int64_t i = begin; i < end; ++i) {
+        const size_t oi = 3 * static_cast<size_t>(i) * ns;
+        if (fixed[i])
+          std::copy_n(dd0 + oi, 3 * ns, dout + oi);
+        else
+          iterate_vertex_avx512(nbrs.items.data(), nbrs.weights.data(), nbrs.offsets[i], nbrs.offsets[i + 1], ns,
+                                din, oi, dd0 + oi, pp.two_lambda.data(), pp.eps.data(), dout + oi);
+      }
+    });
+    return;
+  }
+#endif
   parallel_for(nv, kGrain, [&](int64_t begin, int64_t end) {
     std::vector<float> acc(4 * ns);
     for (int64_t i = begin; i < end; ++i) {

@@ -78,12 +78,21 @@ std::vector<TvFieldParams> tv_field_params(const std::vector<MatrixX3f>& d0, con
 std::vector<float> pack_fields(const std::vector<MatrixX3f>& fields);
 std::vector<MatrixX3f> unpack_fields(const std::vector<float>& packed, int64_t num_vertices, size_t num_fields);
 
+// Which loops tv_iterate_packed runs. kPlain: one loop over fields per neighbour, written for the
+// compiler to vectorise (the text of the specification). kFastest: on x86-64 CPUs with AVX-512,
+// the same operations in 16-lane blocks with the sums held in registers over a vertex's whole
+// neighbour list (2.8x at 3 fields, 1.4x at 57: 20 iterations on a 40k-vertex grid, 2-core Zen 5); the
+// plain loops elsewhere. The two give the same bits (tested).
+enum class TvLoops { kFastest, kPlain };
+// Whether kFastest runs other loops than kPlain on this CPU.
+bool tv_blocked_loops_available();
+
 // One iteration for every field: out = step(in), on packed fields (#V * 3 * #S floats; out is
 // resized). `fixed` has #V entries (non-zero: fixed). Float arithmetic in the order of
 // shaders/tv_smooth.comp, each (vertex, field) on its own: the same bits on any number of threads.
 void tv_iterate_packed(const TvNeighbours& nbrs, const std::vector<uint8_t>& fixed,
                        const std::vector<TvFieldParams>& params, const std::vector<float>& d0,
-                       const std::vector<float>& in, std::vector<float>& out);
+                       const std::vector<float>& in, std::vector<float>& out, TvLoops loops = TvLoops::kFastest);
 // The same on unpacked fields (packs, iterates, unpacks).
 void tv_iterate(const TvNeighbours& nbrs, const std::vector<uint8_t>& fixed, const std::vector<TvFieldParams>& params,
                 const std::vector<MatrixX3f>& d0, const std::vector<MatrixX3f>& in, std::vector<MatrixX3f>& out);

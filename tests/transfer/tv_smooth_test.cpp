@@ -2,6 +2,7 @@
 // shared meshes, the energy's fall, fixed landmarks, and what the defaults do to a real shape.
 #include <gtest/gtest.h>
 
+#include <cstring>
 #include <random>
 
 #include "cpu_reference/tv_smooth.h"
@@ -152,6 +153,40 @@ TEST_F(TvSmoothTest, GpuMatchesCpuReferenceOnEverySharedMesh) {
     EXPECT_GT(moved.max, 100 * e.max) << name << ": the fields must have moved for the comparison to mean much";
     for (int32_t v : fixed)
       for (size_t s = 0; s < d0.size(); ++s) ASSERT_EQ((*g)[s].row(v), d0[s].row(v)) << "fixed vertex " << v;
+  }
+}
+
+// The AVX-512 blocks against the plain loops, bit for bit, on ICT FaceKit's neutral: field
+// counts below, at and across the block of 16 (a masked last block), a zero field (the keep
+// select) and fixed vertices, three iterations from a noisy start so that every neighbour term
+// is non-trivial. Where the CPU has no AVX-512 both calls run the plain loops (said on stderr).
+TEST(TvIterate, BlockedLoopsGiveThePlainLoopsBits) {
+  const Rig& ict = shared_rig("ict-facekit");
+  const int64_t nv = ict.neutral.num_vertices();
+  ref::TvSmoothOptions o;
+  o.lambda = 0.05f;
+  const ref::TvNeighbours nbrs = ref::tv_neighbours(ict.neutral.F, nv, o);
+  std::vector<uint8_t> fixed(static_cast<size_t>(nv), 0);
+  for (int32_t v : some_vertices(nv, 40)) fixed[static_cast<size_t>(v)] = 1;
+  std::cerr << "blocked loops on this CPU: " << (ref::tv_blocked_loops_available() ? "AVX-512" : "none (plain twice)")
+            << "\n";
+  for (const size_t count : {size_t{1}, size_t{3}, size_t{16}, size_t{21}, size_t{57}}) {
+    std::vector<MatrixX3f> d0 = with_noise(fields_of(ict, count), 0.05f, 5);
+    if (count > 2) d0[1].setZero();
+    const auto params = ref::tv_field_params(d0, o);
+    const std::vector<float> p0 = ref::pack_fields(d0);
+    std::vector<float> plain = p0, fast = p0, scratch;
+    for (int k = 0; k < 3; ++k) {
+      ref::tv_iterate_packed(nbrs, fixed, params, p0, plain, scratch, ref::TvLoops::kPlain);
+      std::swap(plain, scratch);
+      ref::tv_iterate_packed(nbrs, fixed, params, p0, fast, scratch, ref::TvLoops::kFastest);
+      std::swap(fast, scratch);
+    }
+    ASSERT_EQ(plain.size(), fast.size());
+    size_t differ = 0;
+    for (size_t i = 0; i < plain.size(); ++i) differ += std::memcmp(&plain[i], &fast[i], sizeof(float)) != 0;
+    EXPECT_EQ(differ, 0u) << count << " fields: " << differ << " of " << plain.size() << " floats differ";
+    EXPECT_NE(plain, p0) << count << " fields: the iteration must have moved the fields";
   }
 }
 
