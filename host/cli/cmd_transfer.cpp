@@ -128,6 +128,13 @@ int run_transfer(const Args& args) {
   std::cerr << "[transfer] loading target " << *target_path << "\n";
   auto target = io::load_rig(*target_path, tl);
   if (!target.ok()) return fail("transfer", target.status().with_context("--target " + *target_path));
+  // Said here, where the file and the options are known (transfer_rig only knows the meshes).
+  auto no_landmarks = [](const std::string& what, const std::string& path) {
+    return error("--" + what + " " + path + ": no landmarks found (no <stem>.landmarks.json beside it, none in the " +
+                 "file; give --" + what + "-landmarks FILE, or make them with `facexfer landmarks`)");
+  };
+  if (!args.get("mapping") && source->landmarks.empty()) return fail("transfer", no_landmarks("source", *source_path));
+  if (!args.get("mapping") && target->landmarks.empty()) return fail("transfer", no_landmarks("target", *target_path));
   auto picked = transfer::select_shapes(*source, options.shapes);
   if (!picked.ok()) return fail("transfer", picked.status().with_context("--shapes"));
 

@@ -95,6 +95,18 @@ TEST(TransferCli, MissingSourceNamesTheFile) {
   EXPECT_FALSE(fs::exists(out));
 }
 
+TEST(TransferCli, TargetWithoutLandmarksNamesTheFileAndTheWayOut) {
+  // The shared MediaPipe mesh has no sidecar beside it (its landmarks live in tests/data).
+  const std::string target = data_path("mediapipe/canonical_face_model.obj").string();
+  const fs::path out = testing::temp_dir("no-landmarks") / "out.glb";
+  const CliRun r = run("--source " + ict() + " --target " + target + " -o " + out.string());
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("--target " + target + ": no landmarks found"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--target-landmarks FILE"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("facexfer landmarks"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
 TEST(TransferCli, UnknownShapeIsNamed) {
   const fs::path out = testing::temp_dir("unknown-shape") / "out.glb";
   const CliRun r = run("--source " + ict() + " --target " + ict_neutral() + " --shapes jawOpen,smirkOfDoom -o " +
