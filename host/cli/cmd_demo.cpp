@@ -14,6 +14,7 @@
 #include "host/render/camera.h"
 #include "host/render/image_io.h"
 #include "host/render/renderer.h"
+#include "host/cli/sfm_module.h"
 #include "host/sfm/reconstruct.h"
 #include "host/sfm/sample_video.h"
 #include "host/transfer/transfer_rig.h"
@@ -85,7 +86,9 @@ int run_demo(const Args& args) {
   sfm::ReconstructOptions ro;
   ro.stride = static_cast<int>(*stride);
   ro.progress = [](const std::string& line) { std::cerr << "  " << line << "\n"; };
-  auto face = sfm::reconstruct(video, ro);
+  auto sfm_api = cli::sfm_module();
+  if (!sfm_api.ok()) return fail(self, sfm_api.status());
+  auto face = (*sfm_api)->reconstruct(video, ro);
   if (!face.ok()) return fail(self, face.status().with_context(video.string()));
 
   std::cerr << "[demo] 3/4 mapping and transferring " << source->num_shapes() << " expressions onto "
@@ -103,7 +106,7 @@ int run_demo(const Args& args) {
   fs::create_directories(out, ec);
   if (ec) return fail(self, error(out.string() + ": cannot create the folder: " + ec.message()));
   if (Status s = io::save_rig(result->rig, out / "face_expressions.glb"); !s.ok()) return fail(self, s);
-  if (Status s = io::write_file_atomically(out / "reconstruct_report.json", sfm::report_to_json(face->report)); !s.ok())
+  if (Status s = io::write_file_atomically(out / "reconstruct_report.json", (*sfm_api)->report_to_json(face->report)); !s.ok())
     return fail(self, s);
   if (Status s = io::write_file_atomically(out / "quality_report.json", transfer::quality_json(result->quality)); !s.ok())
     return fail(self, s);

@@ -22,6 +22,7 @@
 #include "host/render/image_io.h"
 #include "host/render/lift.h"
 #include "host/render/renderer.h"
+#include "host/cli/sfm_module.h"
 #include "host/sfm/face_detector.h"
 
 namespace facexfer::cli {
@@ -191,12 +192,12 @@ int run_landmarks(const Args& args) {
   if (given) {
     faces.push_back(*given);
   } else {
-    sfm::FaceDetectorOptions dopt;
-    auto detector = sfm::FaceDetector::create(args.get_or("model", sfm::kDefaultShapePredictorPath), dopt);
-    if (!detector.ok()) return fail(kName, detector.status());
+    auto sfm_api = cli::sfm_module();
+    if (!sfm_api.ok()) return fail(kName, sfm_api.status());
     t_model = Clock::now();
     sfm::ImageRGB8 rgb{images->width, images->height, render::rgb_bytes(*images)};
-    auto found = detector->detect_all(rgb);
+    auto found = (*sfm_api)->detect_faces(args.get_or("model", sfm::kDefaultShapePredictorPath),
+                                          sfm::FaceDetectorOptions{}, rgb);
     if (!found.ok()) return fail(kName, found.status());
     faces = std::move(*found);
   }
@@ -356,7 +357,7 @@ int run_landmarks(const Args& args) {
             << face.box.x1 - face.box.x0 << " px wide in a " << *size << " px render); load " << seconds(t0, t_load)
             << " s, device " << seconds(t_load, t_device) << " s, render " << seconds(t_device, t_render)
             << " s, ";
-  if (!given) std::cerr << "dlib model " << seconds(t_render, t_model) << " s, ";
+  if (!given) std::cerr << "video stage module " << seconds(t_render, t_model) << " s, dlib model + ";
   std::cerr << (given ? "points given " : "detect ") << seconds(t_model, t_detect) << " s, lift+write "
             << seconds(t_detect, t_end) << " s\n";
   if (truth) print_comparison(mesh, *cam, result, *truth, *mm_per_unit);

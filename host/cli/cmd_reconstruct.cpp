@@ -6,6 +6,7 @@
 #include "host/cli/cli.h"
 #include "host/core/file_util.h"
 #include "host/io/rig.h"
+#include "host/cli/sfm_module.h"
 #include "host/sfm/reconstruct.h"
 #include "host/sfm/sample_video.h"
 
@@ -54,7 +55,9 @@ int run_reconstruct(const Args& args) {
                    get_double("min-rotation", o.min_rotation_deg), get_double("track-fraction", o.min_track_fraction),
                    get_double("late-fraction", o.min_late_fraction)})
     if (!s.ok()) return usage_error(self, s.message());
-  if (Status s = sfm::validate_reconstruct_options(o); !s.ok()) return usage_error(self, s.message());
+  auto sfm_api = cli::sfm_module();
+  if (!sfm_api.ok()) return fail(kName, sfm_api.status());
+  if (Status s = (*sfm_api)->validate_reconstruct_options(o); !s.ok()) return usage_error(self, s.message());
   o.shape_predictor = args.get_or("model", o.shape_predictor);
   o.scale_to_cm = !args.flag("pixels");
   o.mouth_opening = !args.flag("fill-mouth");
@@ -67,10 +70,10 @@ int run_reconstruct(const Args& args) {
     report_path.replace_extension(".report.json");
   }
 
-  auto rec = sfm::reconstruct(video, o);
+  auto rec = (*sfm_api)->reconstruct(video, o);
   if (!rec.ok()) return fail(kName, rec.status());
   if (Status s = io::save_rig(rec->rig, out_path); !s.ok()) return fail(kName, s);
-  if (Status s = io::write_file_atomically(report_path, sfm::report_to_json(rec->report)); !s.ok()) {
+  if (Status s = io::write_file_atomically(report_path, (*sfm_api)->report_to_json(rec->report)); !s.ok()) {
     std::error_code ec;
     std::filesystem::remove(out_path, ec);  // no half of the output without the other
     return fail(kName, s);

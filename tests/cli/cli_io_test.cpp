@@ -180,5 +180,36 @@ TEST(cliConvert, ToObjKeepsThePolygonsAndWarnsAboutShapes) {
   EXPECT_EQ(nlohmann::json::parse(info.out)["polygons"]["count"], 9028);
 }
 
+// The video stage is a module (host/sfm/module.h): the other commands start without OpenCV and
+// dlib, whose ~240 libraries took ~0.2 s to load at every start. glibc's loader names every
+// library it opens under LD_DEBUG=files.
+TEST(cliStart, CommandsOutsideTheVideoStageLoadNeitherOpenCvNorDlib) {
+  const fs::path dir = testing::temp_dir("cli_start_libs");
+  const std::string cmd = "LD_DEBUG=files " + quoted((testing::binary_dir() / "facexfer").string()) + " info " +
+                          quoted(testing::data_path("mediapipe/canonical_face_model.obj").string()) + " >" +
+                          quoted((dir / "out").string()) + " 2>" + quoted((dir / "err").string());
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << slurp(dir / "err");
+  const std::string loaded = slurp(dir / "err");
+  ASSERT_TRUE(contains(loaded, "libvulkan")) << "LD_DEBUG=files printed no library list: " << loaded.substr(0, 500);
+  EXPECT_FALSE(contains(loaded, "libopencv")) << loaded;
+  EXPECT_FALSE(contains(loaded, "libdlib")) << loaded;
+}
+
+TEST(cliStart, AMissingVideoStageModuleIsNamedAndNothingIsWritten) {
+  const fs::path dir = testing::temp_dir("cli_start_module");
+  const fs::path out = dir / "face.glb";
+  const std::string cmd = "FACEXFER_SFM_MODULE=/no/such/libfacexfer_sfm.so " +
+                          quoted((testing::binary_dir() / "facexfer").string()) + " reconstruct " +
+                          quoted((dir / "clip.mp4").string()) + " -o " + quoted(out.string()) + " 2>" +
+                          quoted((dir / "err").string());
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  const std::string err = slurp(dir / "err");
+  EXPECT_TRUE(contains(err, "the video stage module /no/such/libfacexfer_sfm.so is missing")) << err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
 }  // namespace
 }  // namespace facexfer
