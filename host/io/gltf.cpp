@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 #include <map>
@@ -349,11 +350,53 @@ Result<std::string> encode_gltf(const Rig& rig, bool binary, const std::string& 
   model.scenes.push_back(std::move(scene));
   model.defaultScene = 0;
 
-  std::ostringstream out;
+  std::string bytes;
   tinygltf::TinyGLTF writer;
-  if (!writer.WriteGltfSceneToStream(&model, out, /*prettyPrint=*/!binary, binary) || !out)
-    return error(name + ": the glTF writer failed");
-  std::string bytes = std::move(out).str();
+  if (!binary) {
+    std::ostringstream out;
+    if (!writer.WriteGltfSceneToStream(&model, out, /*prettyPrint=*/true, false) || !out)
+      return error(name + ": the glTF writer failed");
+    bytes = std::move(out).str();
+  } else {
+    // tinygltf writes the JSON only; the GLB container (glTF 2.0 §4.4) is put together here
+    // around it. Its own GLB path copies the binary buffer into a vector and then into the
+    // stream (growing), three copies of ~25 MB for 57 shapes on 40k vertices, 0.3-0.45 s of
+    // page faults on the machine of bench/README.md; now the buffer is copied once, into the
+    // file's bytes.
+    std::vector<unsigned char> bin = std::move(model.buffers[0].data);
+    model.buffers[0].data.clear();
+    std::ostringstream out;
+    if (!writer.WriteGltfSceneToStream(&model, out, /*prettyPrint=*/false, true) || !out)
+      return error(name + ": the glTF writer failed");
+    const std::string shell = std::move(out).str();  // header, JSON chunk, no BIN chunk
+    uint32_t json_length = 0;
+    if (shell.size() < 20) return error(name + ": the glTF writer failed (short GLB)");
+    std::memcpy(&json_length, shell.data() + 12, 4);
+    if (shell.size() < 20 + size_t(json_length)) return error(name + ": the glTF writer failed (short JSON chunk)");
+    nlohmann::json doc = nlohmann::json::parse(shell.begin() + 20, shell.begin() + 20 + json_length, nullptr, false);
+    if (doc.is_discarded() || !doc.contains("buffers") || doc["buffers"].empty())
+      return error(name + ": the glTF writer failed (no buffer in its JSON)");
+    doc["buffers"][0]["byteLength"] = bin.size();
+    std::string json = doc.dump();
+    json.append((4 - json.size() % 4) % 4, ' ');
+    const size_t bin_padded = bin.size() + (4 - bin.size() % 4) % 4;
+    const size_t total = 12 + 8 + json.size() + (bin.empty() ? 0 : 8 + bin_padded);
+    if (total > 0xffffffffu) return error(name + ": the GLB would exceed 4 GiB, the format's limit");
+    auto put32 = [&bytes](uint32_t v) { bytes.append(reinterpret_cast<const char*>(&v), 4); };
+    bytes.reserve(total);
+    put32(0x46546C67u);  // "glTF"
+    put32(2);
+    put32(uint32_t(total));
+    put32(uint32_t(json.size()));
+    put32(0x4E4F534Au);  // "JSON"
+    bytes += json;
+    if (!bin.empty()) {
+      put32(uint32_t(bin_padded));
+      put32(0x004E4942u);  // "BIN\0"
+      bytes.append(reinterpret_cast<const char*>(bin.data()), bin.size());
+      bytes.append(bin_padded - bin.size(), '\0');
+    }
+  }
   if (stats) {
     stats->gltf_vertices = static_cast<int64_t>(ng);
     stats->sparse_targets = sparse_targets;
