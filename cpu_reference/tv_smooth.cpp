@@ -93,20 +93,33 @@ std::vector<float> pack_fields(const std::vector<MatrixX3f>& fields) {
   const size_t ns = fields.size();
   const int64_t nv = ns ? fields[0].rows() : 0;
   std::vector<float> p(static_cast<size_t>(nv) * 3 * ns);
-  for (size_t s = 0; s < ns; ++s) {
-    assert(fields[s].rows() == nv);
-    for (int64_t i = 0; i < nv; ++i)
-      for (int c = 0; c < 3; ++c) p[(3 * static_cast<size_t>(i) + c) * ns + s] = fields[s](i, c);
-  }
+  for (size_t s = 0; s < ns; ++s) assert(fields[s].rows() == nv);
+  // Vertex-major, so that the writes run through p in order (field-major wrote one float per
+  // cache line: 0.2 s for 57 fields on 40k vertices, as long as the 20 iterations' half).
+  std::vector<const float*> src(ns);
+  for (size_t s = 0; s < ns; ++s) src[s] = fields[s].data();
+  parallel_for(nv, 4096, [&](int64_t begin, int64_t end) {
+    for (int64_t i = begin; i < end; ++i)
+      for (int c = 0; c < 3; ++c) {
+        float* out = p.data() + (3 * static_cast<size_t>(i) + c) * ns;
+        for (size_t s = 0; s < ns; ++s) out[s] = src[s][3 * i + c];
+      }
+  });
   return p;
 }
 
 std::vector<MatrixX3f> unpack_fields(const std::vector<float>& p, int64_t nv, size_t ns) {
   assert(p.size() == static_cast<size_t>(nv) * 3 * ns);
   std::vector<MatrixX3f> out(ns, MatrixX3f(nv, 3));
-  for (size_t s = 0; s < ns; ++s)
-    for (int64_t i = 0; i < nv; ++i)
-      for (int c = 0; c < 3; ++c) out[s](i, c) = p[(3 * static_cast<size_t>(i) + c) * ns + s];
+  std::vector<float*> dst(ns);
+  for (size_t s = 0; s < ns; ++s) dst[s] = out[s].data();
+  parallel_for(nv, 4096, [&](int64_t begin, int64_t end) {
+    for (int64_t i = begin; i < end; ++i)
+      for (int c = 0; c < 3; ++c) {
+        const float* in = p.data() + (3 * static_cast<size_t>(i) + c) * ns;
+        for (size_t s = 0; s < ns; ++s) dst[s][3 * i + c] = in[s];
+      }
+  });
   return out;
 }
 
