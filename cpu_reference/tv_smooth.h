@@ -81,7 +81,7 @@ std::vector<MatrixX3f> unpack_fields(const std::vector<float>& packed, int64_t n
 // Which loops tv_iterate_packed runs. kPlain: one loop over fields per neighbour, written for the
 // compiler to vectorise (the text of the specification). kFastest: on x86-64 CPUs with AVX-512,
 // the same operations in 16-lane blocks with the sums held in registers over a vertex's whole
-// neighbour list (2.8x at 3 fields, 1.4x at 57: 20 iterations on a 40k-vertex grid, 2-core Zen 5); the
+// neighbour list (2.9x at 3 fields, 1.5x at 57 on ICT FaceKit, 2-core Zen 5: bench/tv_smooth_bench); the
 // plain loops elsewhere. The two give the same bits (tested).
 enum class TvLoops { kFastest, kPlain };
 // Whether kFastest runs other loops than kPlain on this CPU.
