@@ -101,21 +101,39 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
   Eigen::Index at = 0;
   q.max_displacement = td.rows() ? double(td.rowwise().norm().maxCoeff(&at)) : 0.0;
   q.source_max_displacement = max_norm(sd);
+  q.source_reached_max_displacement = q.source_max_displacement;
+  if (in.source_reached && in.source_reached->size() == size_t(sd.rows())) {
+    double m = 0;
+    for (Eigen::Index v = 0; v < sd.rows(); ++v)
+      if ((*in.source_reached)[size_t(v)]) m = std::max(m, double(sd.row(v).norm()));
+    q.source_reached_max_displacement = m;
+  }
   double factor = 1.0;  // the lid fit's at the largest displacement's vertex
   if (in.lid_fit) {
     const std::vector<int32_t>& fv = in.lid_fit->vertex;
     const auto it = std::lower_bound(fv.begin(), fv.end(), int32_t(at));
     if (it != fv.end() && *it == int32_t(at)) factor = double(in.lid_fit->factor[size_t(it - fv.begin())]);
   }
-  q.displacement_ratio =
-      q.source_max_displacement > 0 ? q.max_displacement / (q.source_max_displacement * in.scale * factor) : 0;
+  q.displacement_ratio = q.source_reached_max_displacement > 0
+                             ? q.max_displacement / (q.source_reached_max_displacement * in.scale * factor)
+                             : 0;
+  // Below 1 % of its largest displacement where the target maps, the shape moves parts the target
+  // has none of; its carried motion is rounding, and any ratio of it is noise.
+  const bool unreached = q.source_max_displacement > 0 &&
+                         q.source_reached_max_displacement < 0.01 * q.source_max_displacement;
   char buf[200];
   if (q.flipped_triangles > flip_allowance(q.source_flipped)) {
     std::snprintf(buf, sizeof buf, "%lld triangles flipped (source: %lld)", (long long)q.flipped_triangles,
                   (long long)q.source_flipped);
     q.warnings.push_back(buf);
   }
-  if (q.source_max_displacement > 0 && (q.displacement_ratio < 0.5 || q.displacement_ratio > 2.0)) {
+  if (unreached) {
+    std::snprintf(buf, sizeof buf,
+                  "moves only parts of the source that the target has no counterpart for (where the target maps, "
+                  "%.2g of its largest displacement): nothing to carry",
+                  q.source_reached_max_displacement / q.source_max_displacement);
+    q.notes.push_back(buf);
+  } else if (q.source_max_displacement > 0 && (q.displacement_ratio < 0.5 || q.displacement_ratio > 2.0)) {
     std::snprintf(buf, sizeof buf, "largest displacement %.3g x the source's (scaled)", q.displacement_ratio);
     q.warnings.push_back(buf);
   }
@@ -185,6 +203,14 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
   return q;
 }
 
+std::vector<uint8_t> reached_source_vertices(const Mapping& mapping, const Mesh& source) {
+  std::vector<uint8_t> reached(size_t(source.num_vertices()), 0);
+  for (int32_t t : mapping.source_triangle)
+    if (t >= 0 && t < source.num_faces())
+      for (int k = 0; k < 3; ++k) reached[size_t(source.F(t, k))] = 1;
+  return reached;
+}
+
 std::string quality_json(const std::vector<ShapeQuality>& report) {
   nlohmann::ordered_json shapes = nlohmann::ordered_json::array();
   for (const ShapeQuality& q : report) {
@@ -194,6 +220,7 @@ std::string quality_json(const std::vector<ShapeQuality>& report) {
     s["source_flipped_triangles"] = q.source_flipped;
     s["max_displacement"] = q.max_displacement;
     s["source_max_displacement"] = q.source_max_displacement;
+    s["source_reached_max_displacement"] = q.source_reached_max_displacement;
     s["displacement_ratio"] = q.displacement_ratio;
     nlohmann::ordered_json gaps = nlohmann::ordered_json::array();
     for (const GapQuality& g : q.gaps)
@@ -212,6 +239,7 @@ std::string quality_json(const std::vector<ShapeQuality>& report) {
                       {"crossed_in_source", g.crossed_in_source}});
     s["gaps"] = gaps;
     s["warnings"] = q.warnings;
+    s["notes"] = q.notes;
     shapes.push_back(s);
   }
   nlohmann::ordered_json root;
@@ -241,7 +269,8 @@ std::string quality_table(const std::vector<ShapeQuality>& report) {
     // "-": no landmarks, or no measurable pair of that kind.
     std::string gaps_lid = first_lid ? "-" : (std::snprintf(buf, sizeof buf, "%.3g", lid), std::string(buf));
     std::string gaps_lip = first_lip ? "-" : (std::snprintf(buf, sizeof buf, "%.3g", lip), std::string(buf));
-    std::string check = q.warnings.empty() ? "ok" : "LOOK: " + q.warnings.front();
+    std::string check = q.warnings.empty() ? (q.notes.empty() ? "ok" : "ok (note: " + q.notes.front() + ")")
+                                           : "LOOK: " + q.warnings.front();
     if (q.warnings.size() > 1) check += " (+" + std::to_string(q.warnings.size() - 1) + " more)";
     std::snprintf(buf, sizeof buf, "%-22s %6lld %9.4g %7.3f %9s %9s  %s\n", q.name.c_str(),
                   (long long)q.flipped_triangles, q.max_displacement, q.displacement_ratio, gaps_lid.c_str(),

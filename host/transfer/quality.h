@@ -49,9 +49,13 @@ struct ShapeQuality {
   int64_t source_flipped = 0;      // the same count on the source shape
   double max_displacement = 0;     // largest |d| on the target (target units)
   double source_max_displacement = 0;  // largest |delta| on the source (source units)
-  double displacement_ratio = 0;   // max_displacement / (source_max * scale * factor there); 1 = in proportion
+  // Largest |delta| on the source vertices the mapping reaches (QualityInputs::source_reached;
+  // the source's largest without it). The ratio is taken against this one: what is carried.
+  double source_reached_max_displacement = 0;
+  double displacement_ratio = 0;   // max_displacement / (source_reached_max * scale * factor there); 1 = in proportion
   std::vector<GapQuality> gaps;    // one per kGapPairs entry; empty without landmarks on both sides
   std::vector<std::string> warnings;  // why the shape needs a look; empty = looks fine
+  std::vector<std::string> notes;     // what the user should know but cannot fix (no look needed)
 };
 
 // Everything compute_quality needs, by reference.
@@ -68,7 +72,15 @@ struct QualityInputs {
   // proportion to how far the shape closes the source's: a 3.3 mm eye that a blink closes has
   // changed by 3.2 mm, not by the source's 7.6.
   const LidFit* lid_fit = nullptr;
+  // Per source vertex, non-zero where the mapping reaches it (a corner of a source triangle some
+  // target vertex lies on: reached_source_vertices). Null: every vertex. A shape that moves only
+  // what no target vertex maps to (ICT FaceKit's PupilDilate moves its irises; a scan has no
+  // eyeballs) carries nothing: that is a note, not a displacement ratio of 1e-6 to look at.
+  const std::vector<uint8_t>* source_reached = nullptr;
 };
+
+// The source vertices `mapping` reaches (see QualityInputs::source_reached): #Vs entries.
+std::vector<uint8_t> reached_source_vertices(const Mapping& mapping, const Mesh& source);
 
 // The report of one shape: `source_delta` #Vs x 3 and `target_delta` #Vt x 3.
 // Up axis of each face: from the chin (8) to the middle of the eyes (36-47), made orthogonal to

@@ -190,6 +190,8 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
     QualityInputs in{&source.neutral, &sl, &r.rig.neutral, &r.rig.landmarks, 1.0};
     in.scale = displacement_scale(mapping);
     if (!topt.lid_fit.empty()) in.lid_fit = &topt.lid_fit;
+    const std::vector<uint8_t> reached = reached_source_vertices(mapping, source.neutral);
+    in.source_reached = &reached;
     for (size_t i = 0; i < picked.size(); ++i) {
       r.quality.push_back(compute_quality(in, r.rig.names[i], source.deltas[picked[i]], r.rig.deltas[i]));
       if (progress) progress("quality", i + 1, picked.size());

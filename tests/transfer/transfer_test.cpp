@@ -3,6 +3,7 @@
 // the quality report; the GLB round trip.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "cpu_reference/transfer.h"
@@ -277,6 +278,37 @@ TEST_F(TransferKernelTest, SavedGlbReloadsWithTheSameMorphTargets) {
 }
 
 // The scale the quality report expects: the median of cbrt|det A_r| over the regions.
+// ICT FaceKit's PupilDilate_L moves the left iris only. Onto a target that maps to the skin alone
+// (a scan has no eyeballs) nothing is carried: a note, not a "largest displacement 0 x the
+// source's" to look at. The reached vertices are the corners of the triangles mapped onto.
+TEST(Quality, AShapeMovingOnlyWhatNoTargetVertexReachesIsANoteNotAWarning) {
+  const Rig& ict = shared_rig(kIct);
+  const auto pupil = index_of(ict, "PupilDilate_L");
+  Mapping skin;
+  for (int32_t t = 0; t < ict.neutral.num_faces(); ++t)
+    if ((ict.neutral.F.row(t).array() < 9409).all()) skin.source_triangle.push_back(t);  // the face part
+  const std::vector<uint8_t> reached = transfer::reached_source_vertices(skin, ict.neutral);
+  ASSERT_EQ(reached.size(), size_t(ict.neutral.num_vertices()));
+  EXPECT_EQ(std::count(reached.begin(), reached.end(), 1), 9409);
+  const MatrixX3f nothing = MatrixX3f::Zero(ict.neutral.num_vertices(), 3);
+  transfer::QualityInputs in{&ict.neutral, &ict.landmarks, &ict.neutral, &ict.landmarks, 1.0};
+  const auto unaware = transfer::compute_quality(in, "PupilDilate_L", ict.deltas[pupil], nothing);
+  ASSERT_FALSE(unaware.warnings.empty()) << "without the reached vertices the empty shape is flagged";
+  in.source_reached = &reached;
+  const auto q = transfer::compute_quality(in, "PupilDilate_L", ict.deltas[pupil], nothing);
+  EXPECT_LT(q.source_reached_max_displacement, 0.01 * q.source_max_displacement);
+  EXPECT_TRUE(q.warnings.empty()) << q.warnings.front();
+  ASSERT_EQ(q.notes.size(), 1u);
+  EXPECT_NE(q.notes[0].find("no counterpart"), std::string::npos) << q.notes[0];
+  EXPECT_NE(transfer::quality_table({q}).find("ok (note: "), std::string::npos);
+  EXPECT_NE(transfer::quality_json({q}).find("\"notes\": ["), std::string::npos);
+  // A shape that moves the skin is measured against the skin's motion, as before.
+  const auto jaw = index_of(ict, "jawOpen");
+  const auto j = transfer::compute_quality(in, "jawOpen", ict.deltas[jaw], ict.deltas[jaw]);
+  EXPECT_TRUE(j.notes.empty());
+  EXPECT_NEAR(j.displacement_ratio * j.source_reached_max_displacement, j.max_displacement, 1e-6);
+}
+
 TEST(Quality, DisplacementScaleIsTheMapsMedianScale) {
   Mapping m;
   EXPECT_EQ(transfer::displacement_scale(m), 1.0);
