@@ -31,15 +31,18 @@ TvNeighbours tv_neighbours(const MatrixX3i& F, int64_t nv, const TvSmoothOptions
   for (int l = 1; l <= options.levels; ++l)
     level_weight[l] = std::exp(-float(l * l) / (2.0f * options.sigma * options.sigma));
 
-  // Capped lists with their ring level, before symmetrisation.
-  std::vector<std::vector<std::pair<int32_t, int32_t>>> lists(nv);  // (vertex, level)
+  // Capped lists with their ring level, before symmetrisation, in one flat CSR (one vector per
+  // vertex cost 40k allocations and their growth at 40k vertices).
+  std::vector<int32_t> list_offsets(static_cast<size_t>(nv) + 1, 0), list_items, list_levels;
+  list_items.reserve(static_cast<size_t>(nv) * std::min<size_t>(cap, 24));
+  list_levels.reserve(list_items.capacity());
   std::vector<int32_t> stamp(nv, -1);
   std::vector<int32_t> frontier, next;
   for (int64_t i = 0; i < nv; ++i) {
-    auto& list = lists[i];
+    const size_t first = list_items.size();
     stamp[i] = static_cast<int32_t>(i);
     frontier.assign(1, static_cast<int32_t>(i));
-    for (int l = 1; l <= options.levels && !frontier.empty() && list.size() < cap; ++l) {
+    for (int l = 1; l <= options.levels && !frontier.empty() && list_items.size() - first < cap; ++l) {
       next.clear();
       for (int32_t u : frontier)
         for (int32_t k = adj.offsets[u]; k < adj.offsets[u + 1]; ++k) {
@@ -50,26 +53,30 @@ TvNeighbours tv_neighbours(const MatrixX3i& F, int64_t nv, const TvSmoothOptions
         }
       std::sort(next.begin(), next.end());
       for (int32_t v : next) {
-        if (list.size() >= cap) break;
-        list.emplace_back(v, l);
+        if (list_items.size() - first >= cap) break;
+        list_items.push_back(v);
+        list_levels.push_back(l);
       }
       std::swap(frontier, next);
     }
+    list_offsets[static_cast<size_t>(i) + 1] = static_cast<int32_t>(list_items.size());
   }
   // Keep a pair only when both ends kept it (lists are sorted by (level, id); search linearly,
   // they are short).
   auto has = [&](int32_t a, int32_t b) {
-    for (const auto& e : lists[a])
-      if (e.first == b) return true;
+    for (int32_t k = list_offsets[a]; k < list_offsets[a + 1]; ++k)
+      if (list_items[k] == b) return true;
     return false;
   };
   TvNeighbours n;
   n.offsets.assign(nv + 1, 0);
+  n.items.reserve(list_items.size());
+  n.weights.reserve(list_items.size());
   for (int64_t i = 0; i < nv; ++i) {
-    for (const auto& [j, l] : lists[i])
-      if (has(j, static_cast<int32_t>(i))) {
-        n.items.push_back(j);
-        n.weights.push_back(level_weight[l]);
+    for (int32_t k = list_offsets[i]; k < list_offsets[i + 1]; ++k)
+      if (has(list_items[k], static_cast<int32_t>(i))) {
+        n.items.push_back(list_items[k]);
+        n.weights.push_back(level_weight[list_levels[k]]);
       }
     n.offsets[i + 1] = static_cast<int32_t>(n.items.size());
   }
