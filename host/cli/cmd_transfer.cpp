@@ -5,10 +5,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <tuple>
+
+#include <unistd.h>
 
 #include "host/cli/cli.h"
 #include "host/core/context.h"
 #include "host/core/file_util.h"
+#include "host/io/landmarks_json.h"
 #include "host/io/rig.h"
 #include "host/mapping/mapping_io.h"
 #include "host/transfer/gltf_animation.h"
@@ -75,6 +79,29 @@ Result<Performance> load_performance(const fs::path& path, const Rig& source, co
   return p;
 }
 
+// A mesh's 68 landmarks found by the `landmarks` command itself (render, dlib, lift onto the
+// skin), written to a temporary file and read back; its messages go to stderr as they are.
+Result<Landmarks> find_landmarks(const std::string& path, const Mesh& mesh, const std::string& device) {
+  const Command& cmd = commands().at("landmarks");
+  std::error_code ec;
+  static int counter = 0;
+  const std::filesystem::path dir = std::filesystem::temp_directory_path(ec) /
+                                    ("facexfer-landmarks-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return error("cannot make a temporary folder " + dir.string() + ": " + ec.message());
+  const std::filesystem::path json = dir / "found.landmarks.json";
+  std::vector<std::string> argv = {path, "-o", json.string()};
+  if (!device.empty()) argv.insert(argv.end(), {"--device", device});
+  Result<Landmarks> found = error("`facexfer landmarks` found no face (its message is above)");
+  if (auto a = Args::parse(argv, cmd.flags, cmd.options); !a.ok()) {
+    found = a.status();
+  } else if (cmd.run(*a) == kExitOk) {
+    found = io::read_landmarks_json(json, mesh);
+  }
+  std::filesystem::remove_all(dir, ec);
+  return found;
+}
+
 int run_transfer(const Args& args) {
   const Command& self = commands().at("transfer");
   if (!args.positional().empty()) return usage_error(self, "unexpected argument '" + args.positional()[0] + "'");
@@ -128,13 +155,20 @@ int run_transfer(const Args& args) {
   std::cerr << "[transfer] loading target " << *target_path << "\n";
   auto target = io::load_rig(*target_path, tl);
   if (!target.ok()) return fail("transfer", target.status().with_context("--target " + *target_path));
-  // Said here, where the file and the options are known (transfer_rig only knows the meshes).
-  auto no_landmarks = [](const std::string& what, const std::string& path) {
-    return error("--" + what + " " + path + ": no landmarks found (no <stem>.landmarks.json beside it, none in the " +
-                 "file; give --" + what + "-landmarks FILE, or make them with `facexfer landmarks`)");
-  };
-  if (!args.get("mapping") && source->landmarks.empty()) return fail("transfer", no_landmarks("source", *source_path));
-  if (!args.get("mapping") && target->landmarks.empty()) return fail("transfer", no_landmarks("target", *target_path));
+  // A face without landmarks gets them found as `facexfer landmarks` finds them, unless
+  // --no-find-landmarks. Said here, where the file and the options are known.
+  for (auto [what, path, rig] : {std::tuple{"source", *source_path, &*source}, std::tuple{"target", *target_path, &*target}}) {
+    if (args.get("mapping") || !rig->landmarks.empty()) continue;
+    const std::string where = std::string("--") + what + " " + path + ": no landmarks found (no <stem>.landmarks.json beside it, none in the file";
+    const std::string ways = std::string("give --") + what + "-landmarks FILE, or place them with `facexfer landmarks`)";
+    if (args.flag("no-find-landmarks")) return fail("transfer", error(where + "; " + ways));
+    std::cerr << "[transfer] " << path << " has no landmarks: finding them (render + dlib, as `facexfer landmarks`; "
+              << "to keep or correct them: facexfer landmarks " << path << " -o FILE, then --" << what
+              << "-landmarks FILE)\n";
+    auto found = find_landmarks(path, rig->neutral, args.get_or("device", ""));
+    if (!found.ok()) return fail("transfer", error(where + ", and finding them failed: " + found.status().message() + "; " + ways));
+    rig->landmarks = std::move(*found);
+  }
   auto picked = transfer::select_shapes(*source, options.shapes);
   if (!picked.ok()) return fail("transfer", picked.status().with_context("--shapes"));
 
@@ -235,7 +269,9 @@ const Register reg(
                  "Gaussian-weighted TV, landmarks fixed) and writes OUT.glb: MESH with its UVs, colours and polygons, one named morph\n"
                  "target per shape, and the 68 landmarks. RIG: an ICT FaceKit or Jeeliz folder, a folder of\n"
                  "OBJs, or a .glb with morph targets; MESH: an OBJ, a rig folder or a .glb (its own morphs are\n"
-                 "not carried over). Both need 68 landmarks (a sidecar, the folder's own, or the options).\n"
+                 "not carried over). Both need 68 landmarks (a sidecar, the folder's own, or the options);\n"
+                 "a face without them gets them found as `facexfer landmarks` finds them (human faces\n"
+                 "seen from the front; --no-find-landmarks: an error instead).\n"
                  "Prints a quality report per shape (flipped triangles, largest displacement against the\n"
                  "source's, lid and lip gaps, lips or lids passing through each other).\n\n"
                  "options:\n"
@@ -243,6 +279,7 @@ const Register reg(
                  "  --mapping FILE             reuse a mapping written by `facexfer map` (checked against both meshes)\n"
                  "  --shapes a,b,c             transfer only these shapes\n"
                  "  --source-landmarks FILE    landmark JSON for RIG;  --target-landmarks FILE  for MESH\n"
+                 "  --no-find-landmarks        fail on a face without landmarks instead of finding them\n"
                  "  --report FILE.json         write the quality report as JSON\n"
                  "  --smooth                   smooth the transferred displacements (off by default: with one\n"
                  "                             rotation and scale for the whole face the field has no seams to\n"
@@ -270,7 +307,7 @@ const Register reg(
                  "  --sequence-obj DIR         also write the target's performance as OBJ frames (mesh frames are\n"
                  "                             transferred frame by frame, CSV frames mixed from the morphs)\n") +
          kDeviceHelp,
-     {"cpu", "smooth", "no-smooth", "fit-lids", "no-fit-lids", "no-fill-tears"},
+     {"cpu", "smooth", "no-smooth", "fit-lids", "no-fit-lids", "no-fill-tears", "no-find-landmarks"},
      {"source", "target", "output", "mapping", "shapes", "source-landmarks", "target-landmarks", "report",
       "smooth-levels", "smooth-sigma", "smooth-lambda", "smooth-iterations", "frames", "fps", "sequence-obj", "device",
       "carry", "displacement-map", "displacement-scale"},

@@ -10,6 +10,8 @@
 #include "host/core/instance.h"
 #include "host/io/gltf.h"
 #include "host/io/obj.h"
+#include "host/io/rig.h"
+#include "tests/common/test_data.h"
 #include "host/mapping/mapping_io.h"
 #include "tests/transfer/assets.h"
 #include "tests/transfer/test_mappings.h"
@@ -99,12 +101,45 @@ TEST(TransferCli, TargetWithoutLandmarksNamesTheFileAndTheWayOut) {
   // The shared MediaPipe mesh has no sidecar beside it (its landmarks live in tests/data).
   const std::string target = data_path("mediapipe/canonical_face_model.obj").string();
   const fs::path out = testing::temp_dir("no-landmarks") / "out.glb";
-  const CliRun r = run("--source " + ict() + " --target " + target + " -o " + out.string());
+  const CliRun r = run("--source " + ict() + " --target " + target + " --no-find-landmarks -o " + out.string());
   EXPECT_EQ(r.code, 1) << r.output;
   EXPECT_NE(r.output.find("--target " + target + ": no landmarks found"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("--target-landmarks FILE"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("facexfer landmarks"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("finding them"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out));
+}
+
+// Without --no-find-landmarks a face without landmarks gets them found as `facexfer landmarks`
+// finds them: dlib finds MediaPipe's face on its render, and no face on the fox's.
+TEST(TransferCli, LandmarksAreFoundForAFaceWithoutThem) {
+  const std::string target = data_path("mediapipe/canonical_face_model.obj").string();
+  const fs::path out = testing::temp_dir("find-landmarks") / "out.glb";
+  const CliRun r = run("--source " + ict() + " --target " + target + " --shapes jawOpen,eyeBlink_L -o " + out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find(target + " has no landmarks: finding them"), std::string::npos) << r.output;
+  auto back = io::read_gltf(out);
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back->landmarks.points.size(), 68u);
+  EXPECT_EQ(back->names, (std::vector<std::string>{"jawOpen", "eyeBlink_L"}));
+  // They are the points `facexfer landmarks` finds: tests/data/landmarks/mediapipe.landmarks.json
+  // was made by that command (and checked on its render, README there), so they match it.
+  auto made = io::load_rig(target, {.landmarks = testing::source_dir() / "tests/data/landmarks/mediapipe.landmarks.json"});
+  ASSERT_TRUE(made.ok()) << made.status().message();
+  double worst = 0;
+  for (int i = 0; i < kNumLandmarks; ++i)
+    worst = std::max<double>(worst, (landmark_position(back->neutral, back->landmarks.points[i]) -
+                                     landmark_position(made->neutral, made->landmarks.points[i])).norm());
+  EXPECT_LT(worst, 1e-4) << "a found landmark differs from the command's by " << worst;
+
+  const std::string fox = data_path("jeeliz-fox/base.obj").string();
+  const fs::path fox_out = testing::temp_dir("find-landmarks-fox") / "out.glb";
+  const CliRun f = run("--source " + ict() + " --target " + fox + " -o " + fox_out.string());
+  EXPECT_EQ(f.code, 1) << f.output;
+  EXPECT_NE(f.output.find("no face found"), std::string::npos) << f.output;
+  EXPECT_NE(f.output.find("--target " + fox + ": no landmarks found"), std::string::npos) << f.output;
+  EXPECT_NE(f.output.find("--target-landmarks FILE"), std::string::npos) << f.output;
+  EXPECT_FALSE(fs::exists(fox_out));
 }
 
 TEST(TransferCli, UnknownShapeIsNamed) {
