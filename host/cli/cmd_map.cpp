@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "host/cli/cli.h"
+#include "host/cli/find_landmarks.h"
 #include "host/core/context.h"
 #include "host/io/landmarks_json.h"
 #include "host/io/obj.h"
@@ -25,7 +26,7 @@ struct Input {
 // A mesh and its landmarks: an OBJ, or a rig folder's neutral (only the neutral is read: the
 // mapping needs no expressions). Landmarks: `explicit_landmarks`, else a sidecar
 // "<stem>.landmarks.json" / "<name>.landmarks.json" next to the mesh, else the folder's built-in
-// file (ICT vertex_indices.json).
+// file (ICT vertex_indices.json); none found: empty landmarks.
 Result<Input> load_input(const std::string& what, const fs::path& path, const std::string& explicit_landmarks) {
   Input in;
   fs::path builtin;
@@ -53,8 +54,7 @@ Result<Input> load_input(const std::string& what, const fs::path& path, const st
       return in;
     }
   }
-  return error(what + " " + path.string() +
-               ": no landmarks found (give --" + what + "-landmarks FILE, or make them with `facexfer landmarks`)");
+  return in;  // no landmarks: run_map finds them, or says so
 }
 
 void print_comparison(const mapping::MappingReport& gpu, const mapping::MappingReport& cpu, const Mapping& a,
@@ -102,6 +102,17 @@ int run_map(const Args& args) {
   if (!source.ok()) return fail("map", source.status());
   auto target = load_input("target", args.positional()[1], args.get_or("target-landmarks", ""));
   if (!target.ok()) return fail("map", target.status());
+  // As transfer does: a face without landmarks gets them found, unless --no-find-landmarks.
+  for (auto [what, in] : {std::pair{"source", &*source}, std::pair{"target", &*target}}) {
+    if (!in->landmarks.empty()) continue;
+    const std::string path = in->mesh_path.string();
+    if (args.flag("no-find-landmarks")) return fail("map", error(no_landmarks_message(what, path)));
+    std::cerr << "[map] " << path << " has no landmarks: finding them (render + dlib, as `facexfer landmarks`)\n";
+    auto found = find_landmarks(path, in->mesh, args.get_or("device", ""));
+    if (!found.ok()) return fail("map", error(no_landmarks_message(what, path, found.status().message())));
+    in->landmarks = std::move(*found);
+    in->landmarks_path = "found by `facexfer landmarks`";
+  }
   std::cout << "source: " << source->mesh_path.string() << " (landmarks " << source->landmarks_path.string() << ")\n"
             << "target: " << target->mesh_path.string() << " (landmarks " << target->landmarks_path.string() << ")\n";
 
@@ -144,7 +155,9 @@ const Register reg({"map", "map every target vertex onto the source surface (the
                                 "  -o, --output MAPPING       the mapping file to write\n"
                                 "  --source-landmarks FILE    landmark JSON for SOURCE (default: <mesh stem>.landmarks.json\n"
                                 "                             beside it, or the folder's own, e.g. ICT vertex_indices.json)\n"
-                                "  --target-landmarks FILE    the same for TARGET\n"
+                                "  --target-landmarks FILE    the same for TARGET (a face with none gets them found\n"
+                                "                             as `facexfer landmarks` finds them)\n"
+                                "  --no-find-landmarks        fail on a face without landmarks instead\n"
                                 "  --knn K                    KNN relabel: labelled neighbours needed (default 2)\n"
                                 "  --normal-cos C             normal agreement of the projection, cos of the largest\n"
                                 "                             angle (default 0.3)\n") +
@@ -153,7 +166,7 @@ const Register reg({"map", "map every target vertex onto the source surface (the
                                 "  --compare                  also run the CPU reference: times side by side and parity\n"
                                 "  --brief                    leave the per-region counts out of the report\n") +
                         kDeviceHelp,
-                    {"cpu", "compare", "brief"},
+                    {"cpu", "compare", "brief", "no-find-landmarks"},
                     {"output", "device", "knn", "normal-cos", "source-landmarks", "target-landmarks", "carry", "displacement-map",
                      "displacement-scale"},
                     run_map});

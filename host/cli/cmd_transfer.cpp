@@ -7,12 +7,10 @@
 #include <iostream>
 #include <tuple>
 
-#include <unistd.h>
-
 #include "host/cli/cli.h"
+#include "host/cli/find_landmarks.h"
 #include "host/core/context.h"
 #include "host/core/file_util.h"
-#include "host/io/landmarks_json.h"
 #include "host/io/rig.h"
 #include "host/mapping/mapping_io.h"
 #include "host/transfer/gltf_animation.h"
@@ -79,29 +77,6 @@ Result<Performance> load_performance(const fs::path& path, const Rig& source, co
   return p;
 }
 
-// A mesh's 68 landmarks found by the `landmarks` command itself (render, dlib, lift onto the
-// skin), written to a temporary file and read back; its messages go to stderr as they are.
-Result<Landmarks> find_landmarks(const std::string& path, const Mesh& mesh, const std::string& device) {
-  const Command& cmd = commands().at("landmarks");
-  std::error_code ec;
-  static int counter = 0;
-  const std::filesystem::path dir = std::filesystem::temp_directory_path(ec) /
-                                    ("facexfer-landmarks-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
-  std::filesystem::create_directories(dir, ec);
-  if (ec) return error("cannot make a temporary folder " + dir.string() + ": " + ec.message());
-  const std::filesystem::path json = dir / "found.landmarks.json";
-  std::vector<std::string> argv = {path, "-o", json.string()};
-  if (!device.empty()) argv.insert(argv.end(), {"--device", device});
-  Result<Landmarks> found = error("`facexfer landmarks` found no face (its message is above)");
-  if (auto a = Args::parse(argv, cmd.flags, cmd.options); !a.ok()) {
-    found = a.status();
-  } else if (cmd.run(*a) == kExitOk) {
-    found = io::read_landmarks_json(json, mesh);
-  }
-  std::filesystem::remove_all(dir, ec);
-  return found;
-}
-
 int run_transfer(const Args& args) {
   const Command& self = commands().at("transfer");
   if (!args.positional().empty()) return usage_error(self, "unexpected argument '" + args.positional()[0] + "'");
@@ -159,14 +134,12 @@ int run_transfer(const Args& args) {
   // --no-find-landmarks. Said here, where the file and the options are known.
   for (auto [what, path, rig] : {std::tuple{"source", *source_path, &*source}, std::tuple{"target", *target_path, &*target}}) {
     if (args.get("mapping") || !rig->landmarks.empty()) continue;
-    const std::string where = std::string("--") + what + " " + path + ": no landmarks found (no <stem>.landmarks.json beside it, none in the file";
-    const std::string ways = std::string("give --") + what + "-landmarks FILE, or place them with `facexfer landmarks`)";
-    if (args.flag("no-find-landmarks")) return fail("transfer", error(where + "; " + ways));
+    if (args.flag("no-find-landmarks")) return fail("transfer", error(no_landmarks_message(what, path)));
     std::cerr << "[transfer] " << path << " has no landmarks: finding them (render + dlib, as `facexfer landmarks`; "
               << "to keep or correct them: facexfer landmarks " << path << " -o FILE, then --" << what
               << "-landmarks FILE)\n";
     auto found = find_landmarks(path, rig->neutral, args.get_or("device", ""));
-    if (!found.ok()) return fail("transfer", error(where + ", and finding them failed: " + found.status().message() + "; " + ways));
+    if (!found.ok()) return fail("transfer", error(no_landmarks_message(what, path, found.status().message())));
     rig->landmarks = std::move(*found);
   }
   auto picked = transfer::select_shapes(*source, options.shapes);

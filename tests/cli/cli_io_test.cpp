@@ -211,5 +211,22 @@ TEST(cliStart, AMissingVideoStageModuleIsNamedAndNothingIsWritten) {
   EXPECT_FALSE(fs::exists(out));
 }
 
+// `map` as `transfer`: a face without landmarks gets them found (MediaPipe's face, which dlib
+// finds on its render), or with --no-find-landmarks an error naming the file.
+TEST(cliMap, FindsTheLandmarksOfAFaceWithoutThemOrSaysSo) {
+  const fs::path dir = testing::temp_dir("cli_map_find");
+  const std::string target = testing::data_path("mediapipe/canonical_face_model.obj").string();
+  Outcome r = run_facexfer({"map", testing::data_path("ict-facekit").string(), target, "-o", (dir / "m.fxmap").string(),
+                            "--no-find-landmarks"});
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_TRUE(contains(r.err, "--target " + target + ": no landmarks found")) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "m.fxmap"));
+  r = run_facexfer({"map", testing::data_path("ict-facekit").string(), target, "-o", (dir / "m.fxmap").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(contains(r.err, target + " has no landmarks: finding them")) << r.err;
+  EXPECT_TRUE(contains(r.out, "(landmarks found by `facexfer landmarks`)")) << r.out;
+  EXPECT_TRUE(fs::exists(dir / "m.fxmap"));
+}
+
 }  // namespace
 }  // namespace facexfer
