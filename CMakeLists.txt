@@ -8,6 +8,9 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 # Every library is position-independent: the video stage's module (host/sfm/CMakeLists.txt)
 # links the static core and I/O libraries into a shared object.
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+# ...without -fPIC's assumption that any global function may be replaced at load time, which
+# keeps GCC from inlining one into its callers (nothing here is meant to be interposed).
+add_compile_options(-fno-semantic-interposition)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE RelWithDebInfo)
 endif()
