@@ -27,7 +27,7 @@ struct Input {
 // mapping needs no expressions). Landmarks: `explicit_landmarks`, else a sidecar
 // "<stem>.landmarks.json" / "<name>.landmarks.json" next to the mesh, else the folder's built-in
 // file (ICT vertex_indices.json); none found: empty landmarks.
-Result<Input> load_input(const std::string& what, const fs::path& path, const std::string& explicit_landmarks) {
+Result<Input> load_input(const fs::path& path, const std::string& explicit_landmarks) {
   Input in;
   fs::path builtin;
   if (fs::is_directory(path)) {
@@ -98,9 +98,9 @@ int run_map(const Args& args) {
   options.carry = disp->super_triangle_carry ? mapping::Carry::kSuperTriangles : mapping::Carry::kThinPlate;
 
   std::cerr << "[map] reading " << args.positional()[0] << " and " << args.positional()[1] << "\n";
-  auto source = load_input("source", args.positional()[0], args.get_or("source-landmarks", ""));
+  auto source = load_input(args.positional()[0], args.get_or("source-landmarks", ""));
   if (!source.ok()) return fail("map", source.status());
-  auto target = load_input("target", args.positional()[1], args.get_or("target-landmarks", ""));
+  auto target = load_input(args.positional()[1], args.get_or("target-landmarks", ""));
   if (!target.ok()) return fail("map", target.status());
   // As transfer does: a face without landmarks gets them found, unless --no-find-landmarks.
   for (auto [what, in] : {std::pair{"source", &*source}, std::pair{"target", &*target}}) {
