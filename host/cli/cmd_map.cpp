@@ -105,11 +105,9 @@ int run_map(const Args& args) {
   // As transfer does: a face without landmarks gets them found, unless --no-find-landmarks.
   for (auto [what, in] : {std::pair{"source", &*source}, std::pair{"target", &*target}}) {
     if (!in->landmarks.empty()) continue;
-    const std::string path = in->mesh_path.string();
-    if (args.flag("no-find-landmarks")) return fail("map", error(no_landmarks_message(what, path)));
-    std::cerr << "[map] " << path << " has no landmarks: finding them (render + dlib, as `facexfer landmarks`)\n";
-    auto found = find_landmarks(path, in->mesh, args.get_or("device", ""));
-    if (!found.ok()) return fail("map", error(no_landmarks_message(what, path, found.status().message())));
+    auto found = landmarks_of_face_without("map", what, in->mesh_path.string(), in->mesh,
+                                           args.flag("no-find-landmarks"), args.get_or("device", ""));
+    if (!found.ok()) return fail("map", found.status());
     in->landmarks = std::move(*found);
     in->landmarks_path = "found by `facexfer landmarks`";
   }

@@ -134,12 +134,9 @@ int run_transfer(const Args& args) {
   // --no-find-landmarks. Said here, where the file and the options are known.
   for (auto [what, path, rig] : {std::tuple{"source", *source_path, &*source}, std::tuple{"target", *target_path, &*target}}) {
     if (args.get("mapping") || !rig->landmarks.empty()) continue;
-    if (args.flag("no-find-landmarks")) return fail("transfer", error(no_landmarks_message(what, path)));
-    std::cerr << "[transfer] " << path << " has no landmarks: finding them (render + dlib, as `facexfer landmarks`; "
-              << "to keep or correct them: facexfer landmarks " << path << " -o FILE, then --" << what
-              << "-landmarks FILE)\n";
-    auto found = find_landmarks(path, rig->neutral, args.get_or("device", ""));
-    if (!found.ok()) return fail("transfer", error(no_landmarks_message(what, path, found.status().message())));
+    auto found = landmarks_of_face_without("transfer", what, path, rig->neutral, args.flag("no-find-landmarks"),
+                                           args.get_or("device", ""));
+    if (!found.ok()) return fail("transfer", found.status());
     rig->landmarks = std::move(*found);
   }
   auto picked = transfer::select_shapes(*source, options.shapes);

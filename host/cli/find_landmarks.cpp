@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <iostream>
 #include <vector>
 
 #include "host/cli/cli.h"
@@ -31,10 +32,21 @@ Result<Landmarks> find_landmarks(const std::string& path, const Mesh& mesh, cons
   return found;
 }
 
-std::string no_landmarks_message(const std::string& what, const std::string& path, const std::string& failure) {
-  return "--" + what + " " + path + ": no landmarks found (no <stem>.landmarks.json beside it, none in the file" +
-         (failure.empty() ? std::string() : ", and finding them failed: " + failure) + "; give --" + what +
-         "-landmarks FILE, or place them with `facexfer landmarks`)";
+Result<Landmarks> landmarks_of_face_without(const std::string& command, const std::string& what,
+                                            const std::string& path, const Mesh& mesh, bool no_find,
+                                            const std::string& device) {
+  auto none = [&](const std::string& failure) {
+    return error("--" + what + " " + path + ": no landmarks found (no <stem>.landmarks.json beside it, none in the file" +
+                 (failure.empty() ? std::string() : ", and finding them failed: " + failure) + "; give --" + what +
+                 "-landmarks FILE, or place them with `facexfer landmarks`)");
+  };
+  if (no_find) return none("");
+  std::cerr << "[" << command << "] " << path << " has no landmarks: finding them (render + dlib, as `facexfer "
+            << "landmarks`; to keep or correct them: facexfer landmarks " << path << " -o FILE, then --" << what
+            << "-landmarks FILE)\n";
+  auto found = find_landmarks(path, mesh, device);
+  if (!found.ok()) return none(found.status().message());
+  return found;
 }
 
 }  // namespace facexfer::cli

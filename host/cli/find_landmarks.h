@@ -14,8 +14,12 @@ namespace facexfer::cli {
 // default). Error when it finds no face (an animal, a face turned away) or cannot render.
 Result<Landmarks> find_landmarks(const std::string& path, const Mesh& mesh, const std::string& device);
 
-// The message for a face without landmarks: "--WHAT PATH: no landmarks found (...)" with the
-// ways to give them; `failure` (when finding them failed) is said in the middle.
-std::string no_landmarks_message(const std::string& what, const std::string& path, const std::string& failure = "");
+// The landmarks of the `what` face ("source" or "target") at `path`, given without any: found
+// with find_landmarks after a line on stderr saying so (prefixed "[command]"), or, with
+// `no_find` (--no-find-landmarks) or when none are found, an error "--WHAT PATH: no landmarks
+// found (...)" naming the ways to give them.
+Result<Landmarks> landmarks_of_face_without(const std::string& command, const std::string& what,
+                                            const std::string& path, const Mesh& mesh, bool no_find,
+                                            const std::string& device);
 
 }  // namespace facexfer::cli
