@@ -100,11 +100,13 @@ std::vector<float> pack_fields(const std::vector<MatrixX3f>& fields) {
   const size_t ns = fields.size();
   const int64_t nv = ns ? fields[0].rows() : 0;
   std::vector<float> p(static_cast<size_t>(nv) * 3 * ns);
-  for (size_t s = 0; s < ns; ++s) assert(fields[s].rows() == nv);
   // Vertex-major, so that the writes run through p in order (field-major wrote one float per
   // cache line: 0.2 s for 57 fields on 40k vertices, as long as the 20 iterations' half).
   std::vector<const float*> src(ns);
-  for (size_t s = 0; s < ns; ++s) src[s] = fields[s].data();
+  for (size_t s = 0; s < ns; ++s) {
+    assert(fields[s].rows() == nv);
+    src[s] = fields[s].data();
+  }
   parallel_for(nv, 4096, [&](int64_t begin, int64_t end) {
     for (int64_t i = begin; i < end; ++i)
       for (int c = 0; c < 3; ++c) {
