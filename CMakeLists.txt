@@ -52,7 +52,7 @@ target_link_libraries(facexfer_core PUBLIC Vulkan::Vulkan Eigen3::Eigen facexfer
 # its AVX-512 loops (AVX-512 brings FMA; the shader and the plain loops round twice). None
 # changes a float result (no -ffast-math: rounding, NaNs, infinities and signed zeros keep IEEE
 # semantics).
-set_source_files_properties(cpu_reference/tv_smooth.cpp PROPERTIES
+set_source_files_properties(cpu_reference/tv_smooth.cpp cpu_reference/project.cpp PROPERTIES
   COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-trapping-math;-ffp-contract=off")
 
 # --- the rest of the host: I/O, stages, SfM, CLI ---------------------------------------------

@@ -7,6 +7,10 @@
 #include <cmath>
 #include <limits>
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
+
 namespace facexfer::ref {
 
 namespace {
@@ -29,7 +33,126 @@ Eigen::Vector3f apply_rows(const float* m, int stride, const Eigen::Vector3f& p,
   return q;
 }
 
+// ProjectChunks::corners per chunk.
+constexpr int kSoaStride = 9 * kProjectChunk;
+static_assert(kProjectChunk == 8, "the AVX2 loop holds one chunk in a vector of 8 floats");
+
+#if defined(__x86_64__) && defined(__GNUC__)
+bool cpu_has_avx2() {
+  static const bool has = __builtin_cpu_supports("avx2");
+  return has;
+}
+
+// Squared distances from q to a chunk's 8 triangles: closest_point_on_triangle lane for lane.
+// Every region's foot point is formed and the first region whose test holds (in that function's
+// order) is kept, so each lane does the float operations of the branch it would have taken, in
+// the same order and without FMA (the file is built with -ffp-contract=off); the results of the
+// other regions (divisions by zero among them) are discarded. Degenerate triangles and unused
+// lanes give meaningless values the caller ignores.
+#define FX_AVX2 __attribute__((target("avx2"), always_inline)) inline
+using V8 = __m256;
+FX_AVX2 V8 add(V8 a, V8 b) { return _mm256_add_ps(a, b); }
+FX_AVX2 V8 sub(V8 a, V8 b) { return _mm256_sub_ps(a, b); }
+FX_AVX2 V8 mul(V8 a, V8 b) { return _mm256_mul_ps(a, b); }
+FX_AVX2 V8 le(V8 a, V8 b) { return _mm256_cmp_ps(a, b, _CMP_LE_OQ); }
+FX_AVX2 V8 ge(V8 a, V8 b) { return _mm256_cmp_ps(a, b, _CMP_GE_OQ); }
+FX_AVX2 V8 all3(V8 a, V8 b, V8 c) { return _mm256_and_ps(_mm256_and_ps(a, b), c); }
+// dot3's order: (x * x' + y * y') + z * z'.
+FX_AVX2 V8 dot(V8 ux, V8 uy, V8 uz, V8 vx, V8 vy, V8 vz) { return add(add(mul(ux, vx), mul(uy, vy)), mul(uz, vz)); }
+#undef FX_AVX2
+
+__attribute__((target("avx2"))) void chunk_distances_avx2(const float* __restrict s, const Eigen::Vector3f& q,
+                                                         float* __restrict out) {
+  using V = V8;
+#define ld(k) _mm256_loadu_ps(s + (k) * kProjectChunk)
+  const V zero = _mm256_setzero_ps();
+  const V px = _mm256_set1_ps(q.x()), py = _mm256_set1_ps(q.y()), pz = _mm256_set1_ps(q.z());
+  const V ax = ld(0), ay = ld(1), az = ld(2), bx = ld(3), by = ld(4), bz = ld(5), cx = ld(6), cy = ld(7), cz = ld(8);
+  const V abx = sub(bx, ax), aby = sub(by, ay), abz = sub(bz, az);
+  const V acx = sub(cx, ax), acy = sub(cy, ay), acz = sub(cz, az);
+  const V d1 = dot(abx, aby, abz, sub(px, ax), sub(py, ay), sub(pz, az));
+  const V d2 = dot(acx, acy, acz, sub(px, ax), sub(py, ay), sub(pz, az));
+  const V bpx = sub(px, bx), bpy = sub(py, by), bpz = sub(pz, bz);
+  const V d3 = dot(abx, aby, abz, bpx, bpy, bpz), d4 = dot(acx, acy, acz, bpx, bpy, bpz);
+  const V vc = sub(mul(d1, d4), mul(d3, d2));
+  const V cpx = sub(px, cx), cpy = sub(py, cy), cpz = sub(pz, cz);
+  const V d5 = dot(abx, aby, abz, cpx, cpy, cpz), d6 = dot(acx, acy, acz, cpx, cpy, cpz);
+  const V vb = sub(mul(d5, d2), mul(d1, d6));
+  const V va = sub(mul(d3, d6), mul(d5, d4));
+  const V d43 = sub(d4, d3), d56 = sub(d5, d6);
+  const V r1 = _mm256_and_ps(le(d1, zero), le(d2, zero));
+  const V r2 = _mm256_and_ps(ge(d3, zero), le(d4, d3));
+  const V r3 = all3(le(vc, zero), ge(d1, zero), le(d3, zero));
+  const V r4 = _mm256_and_ps(ge(d6, zero), le(d5, d6));
+  const V r5 = all3(le(vb, zero), ge(d2, zero), le(d6, zero));
+  const V r6 = all3(le(va, zero), ge(d43, zero), ge(d56, zero));
+  // Interior: a + ab * v + ac * w, summed left to right.
+  const V denom = _mm256_div_ps(_mm256_set1_ps(1.0f), add(add(va, vb), vc));
+  const V v7 = mul(vb, denom), w7 = mul(vc, denom);
+  V fx = add(add(ax, mul(abx, v7)), mul(acx, w7));
+  V fy = add(add(ay, mul(aby, v7)), mul(acy, w7));
+  V fz = add(add(az, mul(abz, v7)), mul(acz, w7));
+  // Later takes win: they run in reverse priority.
+#define take(m, x, y, z)            \
+  do {                              \
+    fx = _mm256_blendv_ps(fx, x, m); \
+    fy = _mm256_blendv_ps(fy, y, m); \
+    fz = _mm256_blendv_ps(fz, z, m); \
+  } while (0)
+  const V w6 = _mm256_div_ps(d43, add(d43, d56));  // edge bc: b + w * (c - b)
+  take(r6, add(bx, mul(w6, sub(cx, bx))), add(by, mul(w6, sub(cy, by))), add(bz, mul(w6, sub(cz, bz))));
+  const V w5 = _mm256_div_ps(d2, sub(d2, d6));  // edge ac: a + w * ac
+  take(r5, add(ax, mul(w5, acx)), add(ay, mul(w5, acy)), add(az, mul(w5, acz)));
+  take(r4, cx, cy, cz);
+  const V v3 = _mm256_div_ps(d1, sub(d1, d3));  // edge ab: a + v * ab
+  take(r3, add(ax, mul(v3, abx)), add(ay, mul(v3, aby)), add(az, mul(v3, abz)));
+  take(r2, bx, by, bz);
+  take(r1, ax, ay, az);
+  const V dx = sub(px, fx), dy = sub(py, fy), dz = sub(pz, fz);
+  _mm256_storeu_ps(out, dot(dx, dy, dz, dx, dy, dz));
+#undef take
+#undef ld
+}
+#else
+bool cpu_has_avx2() { return false; }
+#endif
+
+// The candidates within the tie tolerance of the best so far (of all candidates, or of the
+// agreeing ones): the best only falls, so every candidate within the final threshold is among
+// them when the scan ends (one that fell out, or never got in, was farther than an earlier,
+// larger threshold), and the tie rule needs no second scan. A point with more such candidates
+// than fit (a vertex of valence above kNear at the same distance from all its triangles) falls
+// back to a second scan, with the same result.
+struct NearSet {
+  static constexpr int kNear = 16;
+  struct Near {
+    int32_t t;
+    float d;
+  };
+  Near items[kNear];
+  int count = 0;
+  bool overflow = false;
+  float best = 1e38f;  // the shader's kInf
+  void add(int32_t t, float d, float tol) {
+    if (d < best) {
+      best = d;
+      int kept = 0;
+      for (int k = 0; k < count; ++k)
+        if (items[k].d <= best + tol) items[kept++] = items[k];
+      count = kept;
+    }
+    if (!(d <= best + tol)) return;
+    if (count == kNear) {
+      overflow = true;
+      return;
+    }
+    items[count++] = {t, d};
+  }
+};
+
 }  // namespace
+
+bool project_simd_loops_available() { return cpu_has_avx2(); }
 
 MatrixX3f triangle_cross_normals(const MatrixX3f& V, const MatrixX3i& F) {
   MatrixX3f N(F.rows(), 3);
@@ -117,6 +240,17 @@ ProjectChunks project_chunks(const ProjectProblem& pr) {
       }
     }
   }
+  c.corners.assign(static_cast<size_t>(c.base[lists]) * kSoaStride, 0.0f);
+  for (size_t l = 0; l < lists; ++l) {
+    const int32_t begin = pr.candidates.offsets[l], end = pr.candidates.offsets[l + 1];
+    for (int32_t e = begin; e < end; ++e) {
+      const int32_t t = pr.candidates.items[e];
+      float* s = c.corners.data() + static_cast<size_t>(c.base[l] + (e - begin) / kProjectChunk) * kSoaStride +
+                 (e - begin) % kProjectChunk;
+      for (int k = 0; k < 3; ++k)
+        for (int a = 0; a < 3; ++a) s[(3 * k + a) * kProjectChunk] = pr.source_V(pr.source_F(t, k), a);
+    }
+  }
   c.group_base.assign(lists + 1, 0);
   for (size_t l = 0; l < lists; ++l) {
     const int32_t chunks = c.base[l + 1] - c.base[l];
@@ -152,7 +286,7 @@ float box_distance2(const float* box, const Eigen::Vector3f& q) {
   return dot3(d, d);
 }
 
-void project(const ProjectProblem& pr, ProjectResult& out) {
+void project(const ProjectProblem& pr, ProjectResult& out, ProjectLoops loops) {
   const Eigen::Index n = pr.points.rows();
   assert(pr.normals.rows() == n && static_cast<Eigen::Index>(pr.list.size()) == n);
   out.triangle.assign(static_cast<size_t>(n), -1);
@@ -164,7 +298,11 @@ void project(const ProjectProblem& pr, ProjectResult& out) {
   auto corner = [&](int32_t t, int k) -> Eigen::Vector3f { return pr.source_V.row(pr.source_F(t, k)); };
   const ProjectChunks built = pr.chunks.base.empty() ? project_chunks(pr) : ProjectChunks{};
   const ProjectChunks& chunks = pr.chunks.base.empty() ? built : pr.chunks;
-  parallel_for(n, 1024, [&](int64_t first, int64_t last) {
+  const bool simd = loops == ProjectLoops::kFastest && cpu_has_avx2();
+  (void)simd;  // read only where the vector loops exist
+  const std::vector<float>& soa = chunks.corners;
+  parallel_for_dynamic(n, 64, [&](int64_t first, int64_t last) {
+    std::vector<float> group_d2s;  // this point's group box distances, computed once
     for (Eigen::Index i = first; i < last; ++i) {
       const int32_t list = pr.list[i];
       const float* near = pr.maps.data() + static_cast<size_t>(pr.near_map[i]) * kProjectMapStride;
@@ -177,11 +315,13 @@ void project(const ProjectProblem& pr, ProjectResult& out) {
       const Eigen::Vector3f q = q_far + w * dq, m = m_far + w * dm;
       const float mm = dot3(m, m);
       const int32_t begin = pr.candidates.offsets[list], end = pr.candidates.offsets[list + 1];
-      auto candidate = [&](int32_t t, bool use_filter) {
+      auto nondegenerate = [&](int32_t t) {
+        const Eigen::Vector3f nt = pr.source_normals.row(t);
+        return dot3(nt, nt) != 0;
+      };
+      auto agrees = [&](int32_t t) {  // precondition: t non-degenerate
         const Eigen::Vector3f nt = pr.source_normals.row(t);
         const float nn = dot3(nt, nt);
-        if (nn == 0) return false;
-        if (!use_filter) return true;
         const float d = dot3(m, nt);
         return d > 0 && d * d >= pr.cos2 * (mm * nn);
       };
@@ -190,7 +330,6 @@ void project(const ProjectProblem& pr, ProjectResult& out) {
         const Eigen::Vector3f d = q - *foot;
         return dot3(d, d);
       };
-      Eigen::Vector3f foot, bary;
       const int32_t chunk0 = chunks.base[static_cast<size_t>(list)];
       const int32_t group0 = chunks.group_base[static_cast<size_t>(list)];
       const int32_t num_chunks = chunks.base[static_cast<size_t>(list) + 1] - chunk0;
@@ -200,11 +339,15 @@ void project(const ProjectProblem& pr, ProjectResult& out) {
       auto chunk_d2 = [&](int32_t c) {
         return box_distance2(chunks.boxes.data() + static_cast<size_t>(chunk0 + c) * 6, q);
       };
-      auto group_d2 = [&](int32_t g) {
-        return box_distance2(chunks.group_boxes.data() + static_cast<size_t>(group0 + g) * 6, q);
-      };
       const int32_t num_groups = (num_chunks + kProjectGroup - 1) / kProjectGroup;
+      group_d2s.resize(static_cast<size_t>(num_groups));
+      for (int32_t g = 0; g < num_groups; ++g)
+        group_d2s[static_cast<size_t>(g)] =
+            box_distance2(chunks.group_boxes.data() + static_cast<size_t>(group0 + g) * 6, q);
       auto group_end = [&](int32_t g) { return std::min(num_chunks, (g + 1) * kProjectGroup); };
+
+      NearSet all, agree;  // every candidate, and those whose normal agrees
+
       // One scan for the nearest agreeing candidate and the nearest of all. A chunk is skipped
       // when it can improve neither: farther than the nearest of all so far, and farther than
       // the nearest agreeing one so far or than the detour limit (an agreeing candidate beyond
@@ -212,23 +355,33 @@ void project(const ProjectProblem& pr, ProjectResult& out) {
       // bounds only tighten, so the outcome does not depend on the order chunks are scanned in:
       // a seed chunk goes first (the nearest chunk of the nearest group, the first of equally
       // near ones), so that the others meet tight bounds, then the rest.
-      float best_agree = inf, best_all = inf;
+      auto consider = [&](int32_t t, float d) {
+        if (!nondegenerate(t)) return;
+        all.add(t, d, pr.tie_tolerance);
+        if (agrees(t)) agree.add(t, d, pr.tie_tolerance);
+      };
       auto scan = [&](int32_t c) {
-        const int32_t e = begin + c * kProjectChunk;
-        for (int32_t k = e; k < std::min(end, e + kProjectChunk); ++k) {
+        const int32_t e = begin + c * kProjectChunk, count = std::min(end - e, kProjectChunk);
+#if defined(__x86_64__) && defined(__GNUC__)
+        if (simd) {
+          float d[kProjectChunk];
+          chunk_distances_avx2(soa.data() + static_cast<size_t>(chunk0 + c) * kSoaStride, q, d);
+          for (int32_t k = 0; k < count; ++k) consider(pr.candidates.items[e + k], d[k]);
+          return;
+        }
+#endif
+        for (int32_t k = e; k < e + count; ++k) {
           const int32_t t = pr.candidates.items[k];
-          if (!candidate(t, false)) continue;
-          const float d = dist2(t, &foot, &bary);
-          if (d < best_all) best_all = d;
-          if (candidate(t, true) && d < best_agree) best_agree = d;
+          if (!nondegenerate(t)) continue;
+          Eigen::Vector3f foot, bary;
+          consider(t, dist2(t, &foot, &bary));
         }
       };
       int32_t seed = -1, seed_group = -1;
       float seed_d2 = inf;
       for (int32_t g = 0; g < num_groups; ++g) {
-        const float b = group_d2(g);
-        if (b < seed_d2) {
-          seed_d2 = b;
+        if (group_d2s[static_cast<size_t>(g)] < seed_d2) {
+          seed_d2 = group_d2s[static_cast<size_t>(g)];
           seed_group = g;
         }
       }
@@ -243,34 +396,46 @@ void project(const ProjectProblem& pr, ProjectResult& out) {
       if (seed >= 0) scan(seed);
       for (int32_t g = 0; g < num_groups; ++g) {
         auto limit = [&] {
-          return std::max(best_all, std::min(best_agree, pr.detour_factor2 * best_all + pr.detour_add2));
+          return std::max(all.best, std::min(agree.best, pr.detour_factor2 * all.best + pr.detour_add2));
         };
-        if (skip_chunk(group_d2(g), limit(), pr.tie_tolerance)) continue;
+        if (skip_chunk(group_d2s[static_cast<size_t>(g)], limit(), pr.tie_tolerance)) continue;
         for (int32_t c = g * kProjectGroup; c < group_end(g); ++c) {
           if (c == seed || skip_chunk(chunk_d2(c), limit(), pr.tie_tolerance)) continue;
           scan(c);
         }
       }
+      const float best_agree = agree.best, best_all = all.best;
       const bool filter = best_agree != inf && best_agree <= pr.detour_factor2 * best_all + pr.detour_add2;
       const float best = filter ? best_agree : best_all;
       if (best == inf) continue;  // next point
       const float threshold = best + pr.tie_tolerance;
-      // Every chunk that can hold a candidate within the threshold; the lowest id wins.
+      // Tie rule: of the candidates within the threshold, the lowest id.
       int32_t chosen = -1;
-      for (int32_t g = 0; g < num_groups; ++g) {
-        if (skip_chunk(group_d2(g), threshold, pr.tie_tolerance)) continue;
-        for (int32_t c = g * kProjectGroup; c < group_end(g); ++c) {
-          if (skip_chunk(chunk_d2(c), threshold, pr.tie_tolerance)) continue;
-          const int32_t e = begin + c * kProjectChunk;
-          for (int32_t k = e; k < std::min(end, e + kProjectChunk); ++k) {
-            const int32_t t = pr.candidates.items[k];
-            if (chosen >= 0 && t > chosen) continue;
-            if (!candidate(t, filter)) continue;
-            Eigen::Vector3f f, b;
-            if (dist2(t, &f, &b) <= threshold) {
-              chosen = t;
-              foot = f;
-              bary = b;
+      Eigen::Vector3f foot, bary;
+      const NearSet& near_set = filter ? agree : all;
+      if (!near_set.overflow) {
+        for (int k = 0; k < near_set.count; ++k) {
+          const NearSet::Near& x = near_set.items[k];
+          if (x.d <= threshold && (chosen < 0 || x.t < chosen)) chosen = x.t;
+        }
+        if (chosen >= 0) dist2(chosen, &foot, &bary);
+      } else {
+        // Every chunk that can hold a candidate within the threshold, again.
+        for (int32_t g = 0; g < num_groups; ++g) {
+          if (skip_chunk(group_d2s[static_cast<size_t>(g)], threshold, pr.tie_tolerance)) continue;
+          for (int32_t c = g * kProjectGroup; c < group_end(g); ++c) {
+            if (skip_chunk(chunk_d2(c), threshold, pr.tie_tolerance)) continue;
+            const int32_t e = begin + c * kProjectChunk;
+            for (int32_t k = e; k < std::min(end, e + kProjectChunk); ++k) {
+              const int32_t t = pr.candidates.items[k];
+              if (chosen >= 0 && t > chosen) continue;
+              if (!nondegenerate(t) || (filter && !agrees(t))) continue;
+              Eigen::Vector3f f, b;
+              if (dist2(t, &f, &b) <= threshold) {
+                chosen = t;
+                foot = f;
+                bary = b;
+              }
             }
           }
         }

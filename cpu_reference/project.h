@@ -37,6 +37,10 @@ struct ProjectChunks {
   std::vector<float> boxes;         // #chunks * 6
   std::vector<int32_t> group_base;  // #lists + 1
   std::vector<float> group_boxes;   // #groups * 6
+  // For the CPU's vector loops (ProjectLoops): per chunk 9 * kProjectChunk floats, the corner
+  // coordinates a.x, a.y, a.z, b.x, ..., c.z of its entries' triangles, each kProjectChunk wide
+  // (lanes past the list's end zero). The GPU kernel reads the mesh instead.
+  std::vector<float> corners;
 };
 // Everything project reads. Built by host/mapping/build_mapping.cpp; the kernel takes the same.
 struct ProjectProblem {
@@ -107,6 +111,15 @@ MatrixX3f triangle_cross_normals(const MatrixX3f& V, const MatrixX3i& F);
 Eigen::Vector3f closest_point_on_triangle(const Eigen::Vector3f& p, const Eigen::Vector3f& a, const Eigen::Vector3f& b,
                                           const Eigen::Vector3f& c, Eigen::Vector3f* bary);
 
-void project(const ProjectProblem& problem, ProjectResult& result);
+// Which loops project runs. kPlain: one candidate at a time through closest_point_on_triangle
+// (the text of the specification). kFastest: on x86-64 CPUs with AVX2, a chunk's 8 candidates
+// at once, every Voronoi region's formula in each lane and the first region that holds picked,
+// the same float operations as closest_point_on_triangle lane for lane (no FMA); the plain loops
+// elsewhere. The two give the same bits (tested).
+enum class ProjectLoops { kFastest, kPlain };
+// Whether kFastest runs other loops than kPlain on this CPU.
+bool project_simd_loops_available();
+
+void project(const ProjectProblem& problem, ProjectResult& result, ProjectLoops loops = ProjectLoops::kFastest);
 
 }  // namespace facexfer::ref

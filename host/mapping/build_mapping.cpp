@@ -347,7 +347,9 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
     if (outside) lists[2 * kNumSuperTriangles + c].push_back(t);
   }
   // An empty list falls back to every source triangle of that class (the nearest in the
-  // canonical frame decides), and to all triangles when the source has no such class.
+  // canonical frame decides), and to all triangles when the source has no such class: the wide
+  // list of that class below, which its points scan instead (stored once, not once per empty
+  // list: most regions hold no triangle of the inner class).
   std::vector<int32_t> all(static_cast<size_t>(source.num_faces()));
   std::iota(all.begin(), all.end(), 0);
   const std::vector<uint32_t> morton = centroid_morton(source);
@@ -359,9 +361,7 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   pr.candidates.offsets.assign(1, 0);
   for (int l = 0; l < num_lists; ++l) {
     if (l < 2 * kNumSuperTriangles) report.candidates_per_region[l / 2] += static_cast<int64_t>(lists[l].size());
-    const std::vector<int32_t>& use =
-        !lists[l].empty() ? lists[l] : (!class_all[l % 2].empty() ? class_all[l % 2] : all);
-    pr.candidates.items.insert(pr.candidates.items.end(), use.begin(), use.end());
+    pr.candidates.items.insert(pr.candidates.items.end(), lists[l].begin(), lists[l].end());
     pr.candidates.offsets.push_back(static_cast<int32_t>(pr.candidates.items.size()));
   }
   // Wide list of a class, index 2R + 2 + class: every source triangle of that class, for the
@@ -372,6 +372,8 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
     pr.candidates.items.insert(pr.candidates.items.end(), use.begin(), use.end());
     pr.candidates.offsets.push_back(static_cast<int32_t>(pr.candidates.items.size()));
   }
+  // The list a point of list l scans.
+  auto scanned_list = [&](int32_t l) { return lists[size_t(l)].empty() ? wide_list + l % 2 : l; };
   timer.lap("candidate lists");
 
   // 5. Maps: per region r, target mesh -> canonical target -> (super-triangle r's affine map) ->
@@ -436,17 +438,18 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   for (int32_t v = 0; v < target.num_vertices(); ++v) {
     pr.near_map[v] = tgt_label[v];
     if (thin_plate) {
-      pr.list[v] = tgt_classified[v] >= 0 ? 2 * tgt_label[v] + tgt_class[v] : 2 * kNumSuperTriangles + tgt_class[v];
+      pr.list[v] = scanned_list(tgt_classified[v] >= 0 ? 2 * tgt_label[v] + tgt_class[v]
+                                                      : 2 * kNumSuperTriangles + tgt_class[v]);
       pr.near_map[v] = pr.far_map[v] = carried_map;
       pr.blend[v] = 1;
     } else if (tgt_classified[v] >= 0) {
-      pr.list[v] = 2 * tgt_label[v] + tgt_class[v];
+      pr.list[v] = scanned_list(2 * tgt_label[v] + tgt_class[v]);
       pr.blend[v] = 1;
     } else {
       // Outside every super-triangle: carried by the nearest super-triangle's map (nearest in
       // the canonical frame, depth below the gate counted), faded into the similarity with the
       // distance. Purely geometric, so it does not depend on how the KNN labels spread.
-      pr.list[v] = 2 * kNumSuperTriangles + tgt_class[v];
+      pr.list[v] = scanned_list(2 * kNumSuperTriangles + tgt_class[v]);
       const Eigen::Vector2d p = tgt_c.row(v).head<2>().cast<double>().transpose();
       double best = std::numeric_limits<double>::infinity();
       for (int r = 0; r < kNumSuperTriangles; ++r) {
@@ -508,25 +511,42 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
       if (pr.list[v] < 2 * kNumSuperTriangles &&
           (res.triangle[v] < 0 || res.distance[v] * res.distance[v] > pr.detour_add2))
         sub.push_back(v);
-    ref::ProjectProblem wide = pr;
+    // The subset's per-point arrays take the place of all points' for this pass: the source,
+    // the lists and their boxes are shared, and copying them would cost more than the scan.
+    struct PerPoint {
+      MatrixX3f points, normals;
+      std::vector<int32_t> list, near_map, far_map;
+      std::vector<float> blend;
+    } part;
+    auto swap_points = [&pr](PerPoint& x) {
+      std::swap(pr.points, x.points);
+      std::swap(pr.normals, x.normals);
+      std::swap(pr.list, x.list);
+      std::swap(pr.near_map, x.near_map);
+      std::swap(pr.far_map, x.far_map);
+      std::swap(pr.blend, x.blend);
+    };
     const auto ns = static_cast<Eigen::Index>(sub.size());
-    wide.points.resize(ns, 3);
-    wide.normals.resize(ns, 3);
-    wide.list.resize(sub.size());
-    wide.near_map.resize(sub.size());
-    wide.far_map.resize(sub.size());
-    wide.blend.resize(sub.size());
+    part.points.resize(ns, 3);
+    part.normals.resize(ns, 3);
+    part.list.resize(sub.size());
+    part.near_map.resize(sub.size());
+    part.far_map.resize(sub.size());
+    part.blend.resize(sub.size());
     for (Eigen::Index i = 0; i < ns; ++i) {
       const int32_t v = sub[size_t(i)];
-      wide.points.row(i) = pr.points.row(v);
-      wide.normals.row(i) = pr.normals.row(v);
-      wide.list[i] = wide_list + tgt_class[v];
-      wide.near_map[i] = pr.near_map[v];
-      wide.far_map[i] = pr.far_map[v];
-      wide.blend[i] = pr.blend[v];
+      part.points.row(i) = pr.points.row(v);
+      part.normals.row(i) = pr.normals.row(v);
+      part.list[i] = wide_list + tgt_class[v];
+      part.near_map[i] = pr.near_map[v];
+      part.far_map[i] = pr.far_map[v];
+      part.blend[i] = pr.blend[v];
     }
     ref::ProjectResult wres;
-    FX_RETURN_IF_ERROR(run_project(wide, wres));
+    swap_points(part);
+    const Status wide_status = run_project(pr, wres);
+    swap_points(part);
+    FX_RETURN_IF_ERROR(wide_status);
     for (Eigen::Index i = 0; i < ns; ++i) {
       const int32_t v = sub[size_t(i)];
       if (wres.triangle[i] < 0) continue;

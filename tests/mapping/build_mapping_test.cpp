@@ -9,6 +9,7 @@
 #include <limits>
 #include <map>
 #include <cstdlib>
+#include <cstring>
 #include <numeric>
 #include <set>
 
@@ -149,6 +150,26 @@ TEST(BuildMapping, ChunkPruningIsExact) {
       EXPECT_EQ(pruned.offset, r->offset) << t.name << ", " << what;
       EXPECT_EQ((pruned.bary - r->bary).cwiseAbs().maxCoeff(), 0.0f) << t.name << ", " << what;
     }
+  }
+}
+
+// project's vector loops (a chunk's 8 candidates at once, ProjectLoops::kFastest) give the plain
+// loops' bits on every shared mesh: triangles, barycentrics, offsets and distances.
+TEST(BuildMapping, ProjectVectorLoopsGiveThePlainLoopsBits) {
+  if (!ref::project_simd_loops_available()) GTEST_SKIP() << "no AVX2 on this CPU: only the plain loops run";
+  for (const Target& t : all_targets()) {
+    const CachedMapping& c = cpu_mapping(t.name, *t.mesh, *t.landmarks);
+    ref::ProjectProblem pr = c.report.detail.problem;
+    pr.chunks = ref::project_chunks(pr);
+    ref::ProjectResult fast, plain;
+    ref::project(pr, fast, ref::ProjectLoops::kFastest);
+    ref::project(pr, plain, ref::ProjectLoops::kPlain);
+    EXPECT_EQ(fast.triangle, plain.triangle) << t.name;
+    EXPECT_EQ(fast.offset, plain.offset) << t.name;
+    EXPECT_EQ(fast.distance, plain.distance) << t.name;
+    ASSERT_EQ(fast.bary.size(), plain.bary.size());
+    EXPECT_EQ(std::memcmp(fast.bary.data(), plain.bary.data(), sizeof(float) * size_t(fast.bary.size())), 0) << t.name;
+    std::printf("%s: %lld points, vector and plain loops identical\n", t.name.c_str(), (long long)pr.points.rows());
   }
 }
 

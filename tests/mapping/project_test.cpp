@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "kernels/project.h"
 #include "tests/common/vk_fixture.h"
 
@@ -83,6 +85,43 @@ TEST(Project, TieRuleAndNormalAgreement) {
   const Eigen::Vector3f foot = r.bary(0, 0) * pr.source_V.row(0) + r.bary(0, 1) * pr.source_V.row(1) +
                                r.bary(0, 2) * pr.source_V.row(2);
   EXPECT_LT((foot - Eigen::Vector3f(1, 0.25f, 0)).norm(), 1e-6);
+}
+
+// A fan of `spokes` triangles around the origin in z = 0, listed in a shuffled id order, one list.
+ref::ProjectProblem fan(int spokes) {
+  ref::ProjectProblem pr = two_triangles_and_a_roof();
+  pr.source_V.resize(spokes + 1, 3);
+  pr.source_V.row(0).setZero();
+  for (int k = 0; k < spokes; ++k) {
+    const double a = 2 * 3.14159265358979 * k / spokes;
+    pr.source_V.row(k + 1) << float(std::cos(a)), float(std::sin(a)), 0;
+  }
+  pr.source_F.resize(spokes, 3);
+  for (int k = 0; k < spokes; ++k) pr.source_F.row(k) << 0, k + 1, (k + 1) % spokes + 1;
+  pr.source_normals = ref::triangle_cross_normals(pr.source_V, pr.source_F);
+  pr.candidates.offsets = {0, spokes};
+  pr.candidates.items.clear();
+  for (int k = 0; k < spokes; ++k) pr.candidates.items.push_back((k * 7 + 3) % spokes);  // 7 coprime to spokes
+  return pr;
+}
+
+// The tie rule holds however many candidates tie: above the hub of a fan every triangle is at
+// the same distance, more of them than project keeps in its tie set (16) for 24 spokes, so that
+// case takes the second scan. The lowest id wins, with either loops.
+TEST(Project, TiesBeyondTheTieSetTakeTheLowestId) {
+  for (int spokes : {6, 16, 17, 24}) {
+    ref::ProjectProblem pr = fan(spokes);
+    add_point(pr, {0, 0, 0.5f}, {0, 0, 1});      // above the hub: all tie
+    add_point(pr, {0, 0, -0.5f}, {0, 0, 1});     // below it, facing up: all tie too
+    add_point(pr, {0.3f, 0.01f, 0.2f}, {0, 0, 1});  // inside triangle 0
+    for (ref::ProjectLoops loops : {ref::ProjectLoops::kFastest, ref::ProjectLoops::kPlain}) {
+      ref::ProjectResult r;
+      ref::project(pr, r, loops);
+      EXPECT_EQ(r.triangle, (std::vector<int32_t>{0, 0, 0})) << spokes << " spokes";
+      EXPECT_NEAR(r.distance[0], 0.5f, 1e-6);
+      EXPECT_NEAR(r.bary(0, 0), 1.0f, 1e-6);  // the hub
+    }
+  }
 }
 
 class ProjectGpuTest : public VulkanTest {};
