@@ -118,10 +118,19 @@ std::vector<float> pack_fields(const std::vector<MatrixX3f>& fields) {
 }
 
 std::vector<MatrixX3f> unpack_fields(const std::vector<float>& p, int64_t nv, size_t ns) {
+  std::vector<MatrixX3f> out;
+  unpack_fields_into(p, nv, ns, out);
+  return out;
+}
+
+void unpack_fields_into(const std::vector<float>& p, int64_t nv, size_t ns, std::vector<MatrixX3f>& out) {
   assert(p.size() == static_cast<size_t>(nv) * 3 * ns);
-  std::vector<MatrixX3f> out(ns, MatrixX3f(nv, 3));
+  out.resize(ns);
   std::vector<float*> dst(ns);
-  for (size_t s = 0; s < ns; ++s) dst[s] = out[s].data();
+  for (size_t s = 0; s < ns; ++s) {
+    if (out[s].rows() != nv) out[s].resize(nv, 3);
+    dst[s] = out[s].data();
+  }
   parallel_for(nv, 4096, [&](int64_t begin, int64_t end) {
     for (int64_t i = begin; i < end; ++i)
       for (int c = 0; c < 3; ++c) {
@@ -129,7 +138,6 @@ std::vector<MatrixX3f> unpack_fields(const std::vector<float>& p, int64_t nv, si
         for (size_t s = 0; s < ns; ++s) dst[s][3 * i + c] = in[s];
       }
   });
-  return out;
 }
 
 namespace {
@@ -377,7 +385,7 @@ Result<TvSmoother> TvSmoother::create(const Mesh& mesh, const std::vector<int32_
   return t;
 }
 
-Status TvSmoother::set_fields(std::vector<MatrixX3f> d0) {
+Status TvSmoother::set_fields(const std::vector<MatrixX3f>& d0) {
   for (size_t s = 0; s < d0.size(); ++s)
     if (d0[s].rows() != num_vertices_)
       return error("smoothing: field " + std::to_string(s) + " has " + std::to_string(d0[s].rows()) +

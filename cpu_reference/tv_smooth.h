@@ -77,6 +77,11 @@ std::vector<TvFieldParams> tv_field_params(const std::vector<MatrixX3f>& d0, con
 // lanes read neighbouring floats. Preconditions: every field has the same number of rows.
 std::vector<float> pack_fields(const std::vector<MatrixX3f>& fields);
 std::vector<MatrixX3f> unpack_fields(const std::vector<float>& packed, int64_t num_vertices, size_t num_fields);
+// The same into `out` (#S matrices after the call), reusing its matrices' storage where they have
+// the right size already: on a machine where memory touched for the first time is slow (this
+// VM: about 12 us per 4 KiB page), 57 fresh fields of 40k vertices cost more than unpacking them.
+void unpack_fields_into(const std::vector<float>& packed, int64_t num_vertices, size_t num_fields,
+                        std::vector<MatrixX3f>& out);
 
 // Which loops tv_iterate_packed runs. kPlain: one loop over fields per neighbour, written for the
 // compiler to vectorise (the text of the specification). kFastest: on x86-64 CPUs with AVX-512,
@@ -111,10 +116,11 @@ class TvSmoother {
   static Result<TvSmoother> create(const Mesh& mesh, const std::vector<int32_t>& fixed,
                                    const TvSmoothOptions& options = {});
   // The data d0 (each #V x 3); the iterate restarts from it.
-  Status set_fields(std::vector<MatrixX3f> d0);
+  Status set_fields(const std::vector<MatrixX3f>& d0);
   void run(int iterations);
   std::vector<double> energy() const { return tv_energy_packed(nbrs_, params_, d0_, d_); }
   std::vector<MatrixX3f> fields() const { return unpack_fields(d_, num_vertices_, params_.size()); }
+  void fields_into(std::vector<MatrixX3f>& out) const { unpack_fields_into(d_, num_vertices_, params_.size(), out); }
   const TvNeighbours& neighbours() const { return nbrs_; }
   const std::vector<TvFieldParams>& params() const { return params_; }
 

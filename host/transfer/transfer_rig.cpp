@@ -26,12 +26,32 @@ Status smooth_fields(const Mesh& target, const std::vector<int32_t>& fixed, std:
   if (fields.empty()) return ok_status();
   if (!device) {
     FX_ASSIGN_OR_RETURN(ref::TvSmoother s, ref::TvSmoother::create(target, fixed, options));
-    FX_RETURN_IF_ERROR(s.set_fields(fields));
-    before = s.energy();
-    s.run(options.iterations);
-    after = s.energy();
-    fields = s.fields();
-    if (progress) progress("smoothing", fields.size(), fields.size());
+    // 16 fields at a time (one block of the reference's AVX-512 loops): each field is smoothed
+    // on its own (cpu_reference/tv_smooth.h), so the bits are those of all fields at once
+    // (TvSmoother.FieldsAreSmoothedIndependently), while the three packed copies a batch needs
+    // (data, iterate, next iterate) take 23 MB instead of 81 MB for 57 shapes on 40k vertices,
+    // and later batches reuse the first one's memory, where fresh memory is slow (about 12 us
+    // per 4 KiB page on the 2-core VM of bench/README.md). There, 57 shapes on 40k vertices:
+    // smoothing 0.70 -> 0.48 s.
+    constexpr size_t kBatch = 16;
+    std::vector<MatrixX3f> part;
+    for (size_t first = 0; first < fields.size(); first += kBatch) {
+      const size_t count = std::min(kBatch, fields.size() - first);
+      part.resize(count);
+      for (size_t k = 0; k < count; ++k) std::swap(part[k], fields[first + k]);
+      Status st = s.set_fields(part);
+      if (st.ok()) {
+        const std::vector<double> e0 = s.energy();
+        s.run(options.iterations);
+        const std::vector<double> e1 = s.energy();
+        s.fields_into(part);  // into the fields' own storage
+        before.insert(before.end(), e0.begin(), e0.end());
+        after.insert(after.end(), e1.begin(), e1.end());
+      }
+      for (size_t k = 0; k < count; ++k) std::swap(part[k], fields[first + k]);
+      FX_RETURN_IF_ERROR(st);
+      if (progress) progress("smoothing", first + count, fields.size());
+    }
     return ok_status();
   }
   FX_ASSIGN_OR_RETURN(kernels::TvSmoother s, kernels::TvSmoother::create(*device, target, fixed, options));

@@ -190,6 +190,39 @@ TEST(TvIterate, BlockedLoopsGiveThePlainLoopsBits) {
   }
 }
 
+// Each field is smoothed on its own: 21 fields (a zero one among them) at once, and the same in
+// parts of 16 and 5 and of 1 and 20, give the same bits, fields and energies.
+// The transfer stage relies on it to smooth in batches (host/transfer/transfer_rig.cpp).
+TEST(TvSmoother, FieldsAreSmoothedIndependently) {
+  const Rig& ict = shared_rig("ict-facekit");
+  std::vector<MatrixX3f> d0 = with_noise(fields_of(ict, 21), 0.05f, 9);
+  d0[4].setZero();
+  auto s = ref::TvSmoother::create(ict.neutral, some_vertices(ict.neutral.num_vertices(), 40));
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  auto smooth = [&](const std::vector<MatrixX3f>& f, std::vector<double>* energy) {
+    EXPECT_TRUE(s->set_fields(f).ok());
+    s->run(4);
+    *energy = s->energy();
+    return s->fields();
+  };
+  std::vector<double> e_all;
+  const std::vector<MatrixX3f> all = smooth(d0, &e_all);
+  for (const size_t cut : {size_t{16}, size_t{1}}) {
+    std::vector<double> e_a, e_b;
+    std::vector<MatrixX3f> a = smooth({d0.begin(), d0.begin() + long(cut)}, &e_a);
+    const std::vector<MatrixX3f> b = smooth({d0.begin() + long(cut), d0.end()}, &e_b);
+    a.insert(a.end(), b.begin(), b.end());
+    e_a.insert(e_a.end(), e_b.begin(), e_b.end());
+    ASSERT_EQ(a.size(), all.size());
+    for (size_t k = 0; k < all.size(); ++k) {
+      EXPECT_EQ(std::memcmp(a[k].data(), all[k].data(), sizeof(float) * size_t(all[k].size())), 0)
+          << "field " << k << " differs when cut at " << cut;
+      EXPECT_EQ(e_a[k], e_all[k]) << "energy of field " << k << " when cut at " << cut;
+    }
+  }
+  EXPECT_NE(all[0], d0[0]) << "the smoothing must have moved the fields";
+}
+
 void expect_monotone(const std::vector<std::vector<double>>& curve, const std::string& what) {
   for (size_t s = 0; s < curve[0].size(); ++s) {
     std::cerr << what << " field " << s << " energy:";
