@@ -9,6 +9,7 @@
 #include <iostream>
 
 #include "bench/bench_util.h"
+#include "host/core/process_memory.h"
 #include "host/core/context.h"
 #include "host/eval/protocols.h"
 #include "host/core/file_util.h"
@@ -16,6 +17,7 @@
 using namespace facexfer;
 
 int main(int argc, char** argv) {
+  tune_process_memory(argv);  // as the facexfer binary does
   eval::EvalOptions o;
   o.data_dir = bench::data_dir();
   o.ict_folder = o.data_dir / "ict-facekit";

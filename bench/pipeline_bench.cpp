@@ -26,6 +26,7 @@
 #include "host/eval/metrics.h"
 #include "host/eval/protocols.h"
 #include "host/core/file_util.h"
+#include "host/core/process_memory.h"
 #include "host/io/landmarks_json.h"
 #include "host/io/obj.h"
 #include "host/io/rig.h"
@@ -148,6 +149,7 @@ struct Target {
 }  // namespace
 
 int main(int argc, char** argv) {
+  tune_process_memory(argv);  // as the facexfer binary does
   std::string wanted;
   long max_vertices = 1'200'000, cpu_max = 1'200'000;
   bool headline = true, scaling = true, peer = false;
@@ -332,7 +334,9 @@ int main(int argc, char** argv) {
       }
       idx["shapes"] = shapes;
       (void)io::write_file_atomically(truth / "index.json", idx.dump(1));
-      const std::string cmd = peer_script.string() + " --out " + peer_out.string() +
+      // Blender with the environment this bench was started with, not the huge-page tunable
+      // facexfer's processes add for themselves (host/core/process_memory.h).
+      const std::string cmd = original_tunables_prefix() + peer_script.string() + " --out " + peer_out.string() +
                               " --source-neutral " + (ict / "generic_neutral_mesh.obj").string() + " --source-shapes " +
                               ict.string() + " --target " + obj.string() + " --truth " + truth.string() +
                               " --source-landmarks " + (ict / "vertex_indices.json").string() + " --target-landmarks " +

@@ -1,10 +1,9 @@
 // facexfer: give any 3D face the expressions of another. Subcommands register themselves from
 // host/cli/cmd_*.cpp; this file only dispatches.
-#include <malloc.h>
-
 #include <iostream>
 
 #include "host/cli/cli.h"
+#include "host/core/process_memory.h"
 
 using namespace facexfer::cli;
 
@@ -19,12 +18,7 @@ static void print_help() {
 }
 
 int main(int argc, char** argv) {
-  // A run allocates and frees buffers of tens of MB (meshes, 57 shapes, the GLB's bytes). glibc
-  // hands each back to the kernel on free and the next one page-faults its way in again, which
-  // costs on virtual machines; keep freed memory in the heap instead (a command is short-lived).
-  // On the 57-shape 40k transfer of bench/README.md: 1.25 -> 1.12 s wall.
-  mallopt(M_MMAP_THRESHOLD, 1 << 30);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  facexfer::tune_process_memory(argv);  // host/core/process_memory.h
   if (argc < 2) {
     print_help();
     return kExitUsage;

@@ -196,6 +196,33 @@ TEST(cliStart, CommandsOutsideTheVideoStageLoadNeitherOpenCvNorDlib) {
   EXPECT_FALSE(contains(loaded, "libdlib")) << loaded;
 }
 
+// Where the kernel gives transparent huge pages on request, facexfer re-executes itself once with
+// glibc's huge-page tunable (host/core/process_memory.h): its libraries are loaded twice, then
+// the command runs once. Not when turned off, nor when the tunable is set already.
+TEST(cliStart, ReExecutesOnceForHugePagesUnlessTold) {
+  std::ifstream thp("/sys/kernel/mm/transparent_hugepage/enabled");
+  std::string mode;
+  if (!std::getline(thp, mode) || !contains(mode, "[madvise]"))
+    GTEST_SKIP() << "transparent huge pages are not 'madvise' here (" << mode << "): no re-exec to test";
+  const fs::path dir = testing::temp_dir("cli_start_thp");
+  auto loads = [&](const std::string& env) {
+    const std::string cmd = env + " LD_DEBUG=files " + quoted((testing::binary_dir() / "facexfer").string()) +
+                            " --version >" + quoted((dir / "out").string()) + " 2>" + quoted((dir / "err").string());
+    const int status = std::system(cmd.c_str());
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << env << ": " << slurp(dir / "err");
+    const std::string out = slurp(dir / "out"), err = slurp(dir / "err");
+    EXPECT_TRUE(contains(out, "facexfer")) << env << ": " << out;
+    EXPECT_EQ(out.find("facexfer"), out.rfind("facexfer")) << env << ": the command ran twice: " << out;
+    int n = 0;
+    const std::string load = "file=libvulkan.so.1 [0];  generating link map";  // once per load
+    for (size_t at = err.find(load); at != std::string::npos; at = err.find(load, at + 1)) ++n;
+    return n;
+  };
+  EXPECT_EQ(loads("env -u GLIBC_TUNABLES -u FACEXFER_NO_HUGE_PAGES"), 2);
+  EXPECT_EQ(loads("FACEXFER_NO_HUGE_PAGES=1"), 1);
+  EXPECT_EQ(loads("GLIBC_TUNABLES=glibc.malloc.hugetlb=0"), 1);
+}
+
 TEST(cliStart, AMissingVideoStageModuleIsNamedAndNothingIsWritten) {
   const fs::path dir = testing::temp_dir("cli_start_module");
   const fs::path out = dir / "face.glb";
