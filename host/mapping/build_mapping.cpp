@@ -331,7 +331,12 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   const int num_lists = 2 * kNumSuperTriangles + 2;
   std::vector<std::vector<int32_t>> lists(num_lists);
   std::vector<int32_t> class_all[2];
-  for (int32_t t = 0; t < source.num_faces(); ++t) {
+  // Triangles visited in the Morton order of their centroids (ids breaking ties), so that every
+  // list comes out in that order (spatial_order) without a sort of its own.
+  std::vector<int32_t> all(static_cast<size_t>(source.num_faces()));
+  std::iota(all.begin(), all.end(), 0);
+  spatial_order(all, centroid_morton(source));
+  for (const int32_t t : all) {
     const int32_t c = src_class[source.F(t, 0)];
     class_all[c].push_back(t);
     int32_t seen[3] = {-1, -1, -1};
@@ -350,12 +355,6 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   // canonical frame decides), and to all triangles when the source has no such class: the wide
   // list of that class below, which its points scan instead (stored once, not once per empty
   // list: most regions hold no triangle of the inner class).
-  std::vector<int32_t> all(static_cast<size_t>(source.num_faces()));
-  std::iota(all.begin(), all.end(), 0);
-  const std::vector<uint32_t> morton = centroid_morton(source);
-  for (auto& l : lists) spatial_order(l, morton);
-  for (auto& l : class_all) spatial_order(l, morton);
-  spatial_order(all, morton);
   report.candidates_per_region.assign(kNumSuperTriangles, 0);
   ref::ProjectProblem pr;
   pr.candidates.offsets.assign(1, 0);
