@@ -34,7 +34,7 @@ Eigen::Vector3f apply_rows(const float* m, int stride, const Eigen::Vector3f& p,
 }
 
 // ProjectChunks::corners per chunk.
-constexpr int kSoaStride = 9 * kProjectChunk;
+constexpr int kSoaStride = 12 * kProjectChunk;
 static_assert(kProjectChunk == 8, "the AVX2 loop holds one chunk in a vector of 8 floats");
 
 #if defined(__x86_64__) && defined(__GNUC__)
@@ -61,8 +61,12 @@ FX_AVX2 V8 all3(V8 a, V8 b, V8 c) { return _mm256_and_ps(_mm256_and_ps(a, b), c)
 FX_AVX2 V8 dot(V8 ux, V8 uy, V8 uz, V8 vx, V8 vy, V8 vz) { return add(add(mul(ux, vx), mul(uy, vy)), mul(uz, vz)); }
 #undef FX_AVX2
 
+// Also the candidate and agreement tests of project per lane, as bit masks: nondegenerate
+// (dot3(n, n) != 0) and agrees (d = dot3(m, n) > 0 and d * d >= cos2 * (mm * dot3(n, n))).
 __attribute__((target("avx2"))) void chunk_distances_avx2(const float* __restrict s, const Eigen::Vector3f& q,
-                                                         float* __restrict out) {
+                                                         const Eigen::Vector3f& m, float mm, float cos2,
+                                                         float* __restrict out, int* __restrict nondegenerate,
+                                                         int* __restrict agrees) {
   using V = V8;
 #define ld(k) _mm256_loadu_ps(s + (k) * kProjectChunk)
   const V zero = _mm256_setzero_ps();
@@ -110,6 +114,14 @@ __attribute__((target("avx2"))) void chunk_distances_avx2(const float* __restric
   take(r1, ax, ay, az);
   const V dx = sub(px, fx), dy = sub(py, fy), dz = sub(pz, fz);
   _mm256_storeu_ps(out, dot(dx, dy, dz, dx, dy, dz));
+  const V nx = ld(9), ny = ld(10), nz = ld(11);
+  const V nn = dot(nx, ny, nz, nx, ny, nz);
+  const V md = dot(_mm256_set1_ps(m.x()), _mm256_set1_ps(m.y()), _mm256_set1_ps(m.z()), nx, ny, nz);
+  const V ok = _mm256_cmp_ps(nn, zero, _CMP_NEQ_UQ);  // scalar !=: true for NaN too
+  *nondegenerate = _mm256_movemask_ps(ok);
+  const V agree = _mm256_and_ps(_mm256_cmp_ps(md, zero, _CMP_GT_OQ),
+                                ge(mul(md, md), mul(_mm256_set1_ps(cos2), mul(_mm256_set1_ps(mm), nn))));
+  *agrees = _mm256_movemask_ps(_mm256_and_ps(ok, agree));
 #undef take
 #undef ld
 }
@@ -249,6 +261,7 @@ ProjectChunks project_chunks(const ProjectProblem& pr) {
                  (e - begin) % kProjectChunk;
       for (int k = 0; k < 3; ++k)
         for (int a = 0; a < 3; ++a) s[(3 * k + a) * kProjectChunk] = pr.source_V(pr.source_F(t, k), a);
+      for (int a = 0; a < 3; ++a) s[(9 + a) * kProjectChunk] = pr.source_normals(t, a);
     }
   }
   c.group_base.assign(lists + 1, 0);
@@ -365,8 +378,16 @@ void project(const ProjectProblem& pr, ProjectResult& out, ProjectLoops loops) {
 #if defined(__x86_64__) && defined(__GNUC__)
         if (simd) {
           float d[kProjectChunk];
-          chunk_distances_avx2(soa.data() + static_cast<size_t>(chunk0 + c) * kSoaStride, q, d);
-          for (int32_t k = 0; k < count; ++k) consider(pr.candidates.items[e + k], d[k]);
+          int usable = 0, agreeing = 0;
+          chunk_distances_avx2(soa.data() + static_cast<size_t>(chunk0 + c) * kSoaStride, q, m, mm, pr.cos2, d, &usable,
+                               &agreeing);
+          usable &= (1 << count) - 1;
+          for (int32_t k = 0; k < count; ++k) {
+            if (!(usable >> k & 1)) continue;
+            const int32_t t = pr.candidates.items[e + k];
+            all.add(t, d[k], pr.tie_tolerance);
+            if (agreeing >> k & 1) agree.add(t, d[k], pr.tie_tolerance);
+          }
           return;
         }
 #endif

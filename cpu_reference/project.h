@@ -37,9 +37,10 @@ struct ProjectChunks {
   std::vector<float> boxes;         // #chunks * 6
   std::vector<int32_t> group_base;  // #lists + 1
   std::vector<float> group_boxes;   // #groups * 6
-  // For the CPU's vector loops (ProjectLoops): per chunk 9 * kProjectChunk floats, the corner
-  // coordinates a.x, a.y, a.z, b.x, ..., c.z of its entries' triangles, each kProjectChunk wide
-  // (lanes past the list's end zero). The GPU kernel reads the mesh instead.
+  // For the CPU's vector loops (ProjectLoops): per chunk 12 * kProjectChunk floats, the corner
+  // coordinates a.x, a.y, a.z, b.x, ..., c.z of its entries' triangles and their source_normals
+  // x, y, z, each kProjectChunk wide (lanes past the list's end zero: degenerate). The GPU
+  // kernel reads the mesh instead.
   std::vector<float> corners;
 };
 // Everything project reads. Built by host/mapping/build_mapping.cpp; the kernel takes the same.
