@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cassert>
 
+#include "cpu_reference/parallel.h"
+
 namespace facexfer::ref {
 
 // Written as plain float operations one at a time; the project compiles in ISO C++ mode, where
@@ -32,24 +34,27 @@ void classify(const MatrixX3f& points, float min_z, const MatrixX2f& corners, co
     const float area = edge_function(corners, a, b, corners(c, 0), corners(c, 1));
     sign[t] = area > 0 ? 1.0f : (area < 0 ? -1.0f : 0.0f);
   }
-  for (Eigen::Index p = 0; p < n; ++p) {
-    if (!(points(p, 2) >= min_z)) continue;
-    const float px = points(p, 0), py = points(p, 1);
-    for (Eigen::Index t = 0; t < triangles.rows(); ++t) {
-      const float s = sign[t];
-      if (s == 0) continue;
-      const int32_t a = triangles(t, 0), b = triangles(t, 1), c = triangles(t, 2);
-      const float e_bc = edge_function(corners, b, c, px, py);
-      const float e_ca = edge_function(corners, c, a, px, py);
-      const float e_ab = edge_function(corners, a, b, px, py);
-      if (s * e_bc >= 0 && s * e_ca >= 0 && s * e_ab >= 0) {
-        label[p] = static_cast<int32_t>(t);
-        const float sum = e_bc + e_ca + e_ab;
-        bary.row(p) << e_bc / sum, e_ca / sum, e_ab / sum;
-        break;
+  // Each point on its own: the same labels on any number of threads.
+  parallel_for(n, 4096, [&](int64_t first, int64_t last) {
+    for (Eigen::Index p = first; p < last; ++p) {
+      if (!(points(p, 2) >= min_z)) continue;
+      const float px = points(p, 0), py = points(p, 1);
+      for (Eigen::Index t = 0; t < triangles.rows(); ++t) {
+        const float s = sign[t];
+        if (s == 0) continue;
+        const int32_t a = triangles(t, 0), b = triangles(t, 1), c = triangles(t, 2);
+        const float e_bc = edge_function(corners, b, c, px, py);
+        const float e_ca = edge_function(corners, c, a, px, py);
+        const float e_ab = edge_function(corners, a, b, px, py);
+        if (s * e_bc >= 0 && s * e_ca >= 0 && s * e_ab >= 0) {
+          label[p] = static_cast<int32_t>(t);
+          const float sum = e_bc + e_ca + e_ab;
+          bary.row(p) << e_bc / sum, e_ca / sum, e_ab / sum;
+          break;
+        }
       }
     }
-  }
+  });
 }
 
 }  // namespace facexfer::ref

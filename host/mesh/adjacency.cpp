@@ -25,24 +25,43 @@ Csr vertex_faces(const MatrixX3i& F, int64_t num_vertices) {
 }
 
 Csr vertex_neighbors(const MatrixX3i& F, int64_t num_vertices) {
-  std::vector<std::vector<int32_t>> lists(num_vertices);
+  // Every edge end into one flat array, bucketed by vertex (a vertex list per vertex cost 40k
+  // small allocations at 40k vertices), then each bucket sorted, deduplicated and moved down.
+  std::vector<int32_t> start(static_cast<size_t>(num_vertices) + 1, 0);
   for (Eigen::Index t = 0; t < F.rows(); ++t)
     for (int c = 0; c < 3; ++c) {
-      int32_t a = F(t, c), b = F(t, (c + 1) % 3);
+      const int32_t a = F(t, c), b = F(t, (c + 1) % 3);
       if (a == b) continue;
-      lists[a].push_back(b);
-      lists[b].push_back(a);
+      ++start[static_cast<size_t>(a) + 1];
+      ++start[static_cast<size_t>(b) + 1];
+    }
+  for (int64_t v = 0; v < num_vertices; ++v) start[v + 1] += start[v];
+  std::vector<int32_t> items(static_cast<size_t>(start.back()));
+  std::vector<int32_t> fill(start.begin(), start.end() - 1);
+  for (Eigen::Index t = 0; t < F.rows(); ++t)
+    for (int c = 0; c < 3; ++c) {
+      const int32_t a = F(t, c), b = F(t, (c + 1) % 3);
+      if (a == b) continue;
+      items[static_cast<size_t>(fill[a]++)] = b;
+      items[static_cast<size_t>(fill[b]++)] = a;
     }
   Csr csr;
-  csr.offsets.assign(num_vertices + 1, 0);
+  csr.offsets.assign(static_cast<size_t>(num_vertices) + 1, 0);
+  int32_t out = 0;
   for (int64_t v = 0; v < num_vertices; ++v) {
-    auto& l = lists[v];
-    std::sort(l.begin(), l.end());
-    l.erase(std::unique(l.begin(), l.end()), l.end());
-    csr.offsets[v + 1] = csr.offsets[v] + static_cast<int32_t>(l.size());
+    int32_t* const first = items.data() + start[v];
+    int32_t* const last = items.data() + start[v + 1];
+    std::sort(first, last);
+    int32_t* const end = std::unique(first, last);
+    // out <= start[v]: the bucket moves down (std::move needs its target outside the range).
+    if (out == start[v])
+      out = static_cast<int32_t>(end - items.data());
+    else
+      out = static_cast<int32_t>(std::move(first, end, items.data() + out) - items.data());
+    csr.offsets[v + 1] = out;
   }
-  csr.items.reserve(csr.offsets.back());
-  for (auto& l : lists) csr.items.insert(csr.items.end(), l.begin(), l.end());
+  items.resize(static_cast<size_t>(out));
+  csr.items = std::move(items);
   return csr;
 }
 
