@@ -4,6 +4,7 @@
 #include <chrono>
 #include <set>
 
+#include "cpu_reference/parallel.h"
 #include "cpu_reference/transfer.h"
 #include "kernels/transfer.h"
 #include "kernels/tv_smooth.h"
@@ -212,10 +213,14 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
     if (!topt.lid_fit.empty()) in.lid_fit = &topt.lid_fit;
     const std::vector<uint8_t> reached = reached_source_vertices(mapping, source.neutral);
     in.source_reached = &reached;
-    for (size_t i = 0; i < picked.size(); ++i) {
-      r.quality.push_back(compute_quality(in, r.rig.names[i], source.deltas[picked[i]], r.rig.deltas[i]));
-      if (progress) progress("quality", i + 1, picked.size());
-    }
+    // Shapes on the CPU reference's threads, each on its own (compute_quality only reads).
+    r.quality.resize(picked.size());
+    ref::parallel_for_dynamic(static_cast<int64_t>(picked.size()), 1, [&](int64_t first, int64_t last) {
+      for (int64_t i = first; i < last; ++i)
+        r.quality[size_t(i)] = compute_quality(in, r.rig.names[size_t(i)], source.deltas[picked[size_t(i)]],
+                                               r.rig.deltas[size_t(i)]);
+    });
+    if (progress) progress("quality", picked.size(), picked.size());
     r.timings.quality_ms = ms_since(t0);
   }
   r.mapping = std::move(mapping);
