@@ -349,15 +349,18 @@ int main(int argc, char** argv) {
         nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
         if (!j.is_discarded() && j.contains("timings")) {
           const auto& tm = j["timings"];
+          const double sd = tm.value("total_s", 0.0);
           std::printf("Blender Surface Deform on the same target (measured in this run, %s): bind %.2f s + %zu shapes "
-                      "%.2f s = **%.2f s**; facexfer GPU path %.2f s: Surface Deform / facexfer = %.2f (without "
-                      "the smoothing: %.2f s, ratio %.2f; CPU reference without it: %.2f s, ratio %.2f).\n"
-                      "(Surface Deform's time excludes its OBJ import and triangulation; facexfer's includes "
-                      "everything after loading.)\n\n",
+                      "%.2f s = **%.2f s** (its OBJ import and triangulation excluded; facexfer's times include "
+                      "everything after loading).\n\n"
+                      "| facexfer path | total s | Surface Deform / facexfer |\n|---|---|---|\n"
+                      "| %s, with smoothing | %.2f | **%.2f** |\n| %s, without smoothing (the default) | %.2f | %.2f |\n"
+                      "| CPU reference, with smoothing | %.2f | **%.2f** |\n"
+                      "| CPU reference, without smoothing (the default) | %.2f | %.2f |\n\n",
                       j.value("method_version", "Blender").c_str(), tm.value("bind_s", 0.0), j["shapes"].size(),
-                      tm.value("shapes_s", 0.0), tm.value("total_s", 0.0), gpu_total,
-                      tm.value("total_s", 0.0) / gpu_total, gpu_unsmoothed, tm.value("total_s", 0.0) / gpu_unsmoothed,
-                      cpu_unsmoothed, tm.value("total_s", 0.0) / cpu_unsmoothed);
+                      tm.value("shapes_s", 0.0), sd, info.name.c_str(), gpu_total, sd / gpu_total, info.name.c_str(),
+                      gpu_unsmoothed, sd / gpu_unsmoothed, cpu_total, sd / cpu_total, cpu_unsmoothed,
+                      sd / cpu_unsmoothed);
           measured = true;
         }
       }
