@@ -55,9 +55,10 @@ int run_reconstruct(const Args& args) {
                    get_double("min-rotation", o.min_rotation_deg), get_double("track-fraction", o.min_track_fraction),
                    get_double("late-fraction", o.min_late_fraction)})
     if (!s.ok()) return usage_error(self, s.message());
+  // Before the module loads: a bad option is a usage error whether or not the module is there.
+  if (Status s = sfm::validate_reconstruct_options(o); !s.ok()) return usage_error(self, s.message());
   auto sfm_api = cli::sfm_module();
   if (!sfm_api.ok()) return fail(kName, sfm_api.status());
-  if (Status s = (*sfm_api)->validate_reconstruct_options(o); !s.ok()) return usage_error(self, s.message());
   o.shape_predictor = args.get_or("model", o.shape_predictor);
   o.scale_to_cm = !args.flag("pixels");
   o.mouth_opening = !args.flag("fill-mouth");

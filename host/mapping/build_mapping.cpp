@@ -504,7 +504,7 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
     // or eye the other side is within millimetres, never a detour.
     // Only a point whose region's nearest is farther than detour_add can be a detour (d^2 >
     // f2 * d_all^2 + add2 needs d^2 > add2): the others keep their region without the scan, with
-    // the same result.
+    // the same result. A point of an empty region list scanned the wide list already.
     std::vector<int32_t> sub;
     for (int32_t v = 0; v < target.num_vertices(); ++v)
       if (pr.list[v] < 2 * kNumSuperTriangles &&

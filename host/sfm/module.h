@@ -17,13 +17,12 @@
 namespace facexfer::sfm {
 
 // Raised whenever the table or a type in it changes.
-inline constexpr int kModuleVersion = 1;
+inline constexpr int kModuleVersion = 2;  // 2: validate_reconstruct_options left the table (the CLI has its own)
 
 struct Module {
   int version;
   size_t size;  // sizeof(Module) as the module was built
   Result<Reconstruction> (*reconstruct)(const std::filesystem::path& video, const ReconstructOptions& options);
-  Status (*validate_reconstruct_options)(const ReconstructOptions& options);
   std::string (*report_to_json)(const ReconstructReport& report);
   // Every face in `image`, largest first, with the shape predictor at `model_path`
   // (FaceDetector::create, then detect_all).

@@ -17,8 +17,7 @@ Result<sfm::Reconstruction> reconstruct(const std::filesystem::path& video, cons
   return sfm::reconstruct(video, options);
 }
 
-const sfm::Module kModule{sfm::kModuleVersion,       sizeof(sfm::Module),       &reconstruct,
-                          &sfm::validate_reconstruct_options, &sfm::report_to_json, &detect_faces};
+const sfm::Module kModule{sfm::kModuleVersion, sizeof(sfm::Module), &reconstruct, &sfm::report_to_json, &detect_faces};
 
 }  // namespace
 

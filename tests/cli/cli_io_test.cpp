@@ -238,6 +238,23 @@ TEST(cliStart, AMissingVideoStageModuleIsNamedAndNothingIsWritten) {
   EXPECT_FALSE(fs::exists(out));
 }
 
+// A bad option of the video stage is refused before its module is loaded: a usage error naming
+// the option, even where the module is missing.
+TEST(cliStart, ABadReconstructOptionIsRefusedBeforeTheModuleLoads) {
+  const fs::path dir = testing::temp_dir("cli_start_option");
+  const std::string cmd = "FACEXFER_SFM_MODULE=/no/such/libfacexfer_sfm.so " +
+                          quoted((testing::binary_dir() / "facexfer").string()) + " reconstruct " +
+                          quoted((dir / "clip.mp4").string()) + " -o " + quoted((dir / "face.glb").string()) +
+                          " --stride 0 2>" + quoted((dir / "err").string());
+  const int status = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  const std::string err = slurp(dir / "err");
+  EXPECT_TRUE(contains(err, "--stride must be >= 1")) << err;
+  EXPECT_FALSE(contains(err, "module")) << err;
+  EXPECT_FALSE(fs::exists(dir / "face.glb"));
+}
+
 // `map` as `transfer`: a face without landmarks gets them found (MediaPipe's face, which dlib
 // finds on its render), or with --no-find-landmarks an error naming the file.
 TEST(cliMap, FindsTheLandmarksOfAFaceWithoutThemOrSaysSo) {
