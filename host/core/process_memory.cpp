@@ -32,6 +32,9 @@ void tune_process_memory(char** argv) {
   if (off && *off && std::strcmp(off, "0") != 0) return;
   const char* tunables = std::getenv("GLIBC_TUNABLES");
   if (tunables && std::strstr(tunables, "glibc.malloc.hugetlb")) return;  // set: by us, or by the user
+  // Under valgrind the new image would run outside it (it follows no exec by default).
+  const char* preload = std::getenv("LD_PRELOAD");
+  if (preload && std::strstr(preload, "vgpreload")) return;
   if (!argv || !argv[0] || !huge_pages_on_request()) return;
   std::string value = "glibc.malloc.hugetlb=1";
   if (tunables && *tunables) value = std::string(tunables) + ":" + value;

@@ -15,7 +15,8 @@ namespace facexfer {
 //    re-executes itself once with GLIBC_TUNABLES=glibc.malloc.hugetlb=1, so that malloc asks for
 //    2 MiB pages: one fault per 2 MiB instead of 512. A tunable is read only at start-up, hence
 //    the exec; if it fails, the run goes on as it is. FACEXFER_NO_HUGE_PAGES=1 turns it off, and
-//    a GLIBC_TUNABLES that names glibc.malloc.hugetlb already is left as the user set it.
+//    a GLIBC_TUNABLES that names glibc.malloc.hugetlb already is left as the user set it. Not
+//    under valgrind, which does not follow an exec unless told to.
 // Returns only in the process that runs the command.
 void tune_process_memory(char** argv);
 
