@@ -222,7 +222,7 @@ Eigen::Vector3f closest_point_on_triangle(const Eigen::Vector3f& p, const Eigen:
   return a + ab * v + ac * w;
 }
 
-ProjectChunks project_chunks(const ProjectProblem& pr) {
+ProjectChunks project_chunks(const ProjectProblem& pr, bool with_corners) {
   ProjectChunks c;
   const size_t lists = pr.candidates.offsets.empty() ? 0 : pr.candidates.offsets.size() - 1;
   c.base.assign(lists + 1, 0);
@@ -252,8 +252,8 @@ ProjectChunks project_chunks(const ProjectProblem& pr) {
       }
     }
   }
-  c.corners.assign(static_cast<size_t>(c.base[lists]) * kSoaStride, 0.0f);
-  for (size_t l = 0; l < lists; ++l) {
+  if (with_corners) c.corners.assign(static_cast<size_t>(c.base[lists]) * kSoaStride, 0.0f);
+  for (size_t l = 0; with_corners && l < lists; ++l) {
     const int32_t begin = pr.candidates.offsets[l], end = pr.candidates.offsets[l + 1];
     for (int32_t e = begin; e < end; ++e) {
       const int32_t t = pr.candidates.items[e];
@@ -311,7 +311,8 @@ void project(const ProjectProblem& pr, ProjectResult& out, ProjectLoops loops) {
   auto corner = [&](int32_t t, int k) -> Eigen::Vector3f { return pr.source_V.row(pr.source_F(t, k)); };
   const ProjectChunks built = pr.chunks.base.empty() ? project_chunks(pr) : ProjectChunks{};
   const ProjectChunks& chunks = pr.chunks.base.empty() ? built : pr.chunks;
-  const bool simd = loops == ProjectLoops::kFastest && cpu_has_avx2();
+  const bool simd = loops == ProjectLoops::kFastest && cpu_has_avx2() &&
+                    chunks.corners.size() == static_cast<size_t>(chunks.base.back()) * kSoaStride;
   (void)simd;  // read only where the vector loops exist
   const std::vector<float>& soa = chunks.corners;
   parallel_for_dynamic(n, 64, [&](int64_t first, int64_t last) {

@@ -84,7 +84,9 @@ struct ProjectProblem {
   float tie_tolerance = 0;
 };
 
-ProjectChunks project_chunks(const ProjectProblem& problem);
+// with_corners: also ProjectChunks::corners (the CPU's vector loops read them; the GPU kernel
+// does not, and project falls back to its plain loops without them).
+ProjectChunks project_chunks(const ProjectProblem& problem, bool with_corners = true);
 
 // The pruning rule both the CPU reference and the shader apply, with the same float operations:
 // the squared distance from q to the box (0 inside), and whether a chunk at that distance can be

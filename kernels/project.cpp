@@ -58,7 +58,7 @@ Status project(const vk::Device& device, const ref::ProjectProblem& pr, ref::Pro
   FX_ASSIGN_OR_RETURN(auto sv, device.create_buffer_from(span_of(pr.source_V)));
   FX_ASSIGN_OR_RETURN(auto sf, device.create_buffer_from(span_of(pr.source_F)));
   FX_ASSIGN_OR_RETURN(auto sn, device.create_buffer_from(span_of(pr.source_normals)));
-  const ref::ProjectChunks built = pr.chunks.base.empty() ? ref::project_chunks(pr) : ref::ProjectChunks{};
+  const ref::ProjectChunks built = pr.chunks.base.empty() ? ref::project_chunks(pr, /*with_corners=*/false) : ref::ProjectChunks{};
   const ref::ProjectChunks& chunks = pr.chunks.base.empty() ? built : pr.chunks;
   // Chunks and groups share two buffers (shaders/project.comp): bases, then boxes. A problem
   // without candidates has no box: one dummy box keeps the buffer non-empty.

@@ -490,7 +490,7 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
     return ok_status();
   };
   // The chunk boxes once, for both passes (the region fallback scans the same lists again).
-  if (options.region_fallback) pr.chunks = ref::project_chunks(pr);
+  if (options.region_fallback) pr.chunks = ref::project_chunks(pr, /*with_corners=*/device == nullptr);
   ref::ProjectResult res;
   FX_RETURN_IF_ERROR(run_project(pr, res));
   timer.lap("project");
