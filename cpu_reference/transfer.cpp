@@ -29,14 +29,16 @@ Status validate_transfer_map(const TransferMap& map, const std::string& what) {
 std::vector<MatrixX3f> transfer(const TransferMap& map, const std::vector<MatrixX3f>& deltas) {
   const int64_t nt = map.num_target_vertices();
   std::vector<MatrixX3f> out(deltas.size());
-  // One field per thread at a time; each output element is written by one (field, vertex).
-  parallel_for(static_cast<int64_t>(deltas.size()), 1, [&](int64_t first, int64_t last) {
-    for (int64_t f = first; f < last; ++f) {
-      const MatrixX3f& delta = deltas[static_cast<size_t>(f)];
+  for (MatrixX3f& d : out) d.resize(nt, 3);
+  // Blocks of target vertices, every field for each: a block's map entries are read once for all
+  // fields instead of once per field. Each output element is written by one (field, vertex), with
+  // the same float operations in any order, so the result does not depend on the blocking.
+  parallel_for_dynamic(nt, 512, [&](int64_t first, int64_t last) {
+    for (size_t f = 0; f < deltas.size(); ++f) {
+      const MatrixX3f& delta = deltas[f];
       assert(delta.rows() == map.num_source_vertices);
-      MatrixX3f& d = out[static_cast<size_t>(f)];
-      d.resize(nt, 3);
-      for (int64_t p = 0; p < nt; ++p) {
+      MatrixX3f& d = out[f];
+      for (int64_t p = first; p < last; ++p) {
         float s[3];
         for (int c = 0; c < 3; ++c) {
           s[c] = map.weights(p, 0) * delta(map.corners(p, 0), c);
