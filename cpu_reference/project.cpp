@@ -369,10 +369,10 @@ void project(const ProjectProblem& pr, ProjectResult& out, ProjectLoops loops) {
       // bounds only tighten, so the outcome does not depend on the order chunks are scanned in:
       // a seed chunk goes first (the nearest chunk of the nearest group, the first of equally
       // near ones), so that the others meet tight bounds, then the rest.
-      auto consider = [&](int32_t t, float d) {
-        if (!nondegenerate(t)) return;
+      // A non-degenerate candidate at squared distance d, and whether its normal agrees.
+      auto consider = [&](int32_t t, float d, bool agreeing) {
         all.add(t, d, pr.tie_tolerance);
-        if (agrees(t)) agree.add(t, d, pr.tie_tolerance);
+        if (agreeing) agree.add(t, d, pr.tie_tolerance);
       };
       auto scan = [&](int32_t c) {
         const int32_t e = begin + c * kProjectChunk, count = std::min(end - e, kProjectChunk);
@@ -382,13 +382,8 @@ void project(const ProjectProblem& pr, ProjectResult& out, ProjectLoops loops) {
           int usable = 0, agreeing = 0;
           chunk_distances_avx2(soa.data() + static_cast<size_t>(chunk0 + c) * kSoaStride, q, m, mm, pr.cos2, d, &usable,
                                &agreeing);
-          usable &= (1 << count) - 1;
-          for (int32_t k = 0; k < count; ++k) {
-            if (!(usable >> k & 1)) continue;
-            const int32_t t = pr.candidates.items[e + k];
-            all.add(t, d[k], pr.tie_tolerance);
-            if (agreeing >> k & 1) agree.add(t, d[k], pr.tie_tolerance);
-          }
+          for (int32_t k = 0; k < count; ++k)
+            if (usable >> k & 1) consider(pr.candidates.items[e + k], d[k], agreeing >> k & 1);
           return;
         }
 #endif
@@ -396,7 +391,7 @@ void project(const ProjectProblem& pr, ProjectResult& out, ProjectLoops loops) {
           const int32_t t = pr.candidates.items[k];
           if (!nondegenerate(t)) continue;
           Eigen::Vector3f foot, bary;
-          consider(t, dist2(t, &foot, &bary));
+          consider(t, dist2(t, &foot, &bary), agrees(t));
         }
       };
       int32_t seed = -1, seed_group = -1;
