@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <chrono>
 #include <functional>
 #include <map>
 #include <optional>
@@ -20,6 +21,11 @@ namespace facexfer::cli {
 constexpr int kExitOk = 0;
 constexpr int kExitFailure = 1;
 constexpr int kExitUsage = 2;
+
+// Seconds since t0 on the steady clock: the time a command reports for its steps.
+inline double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 
 // Parsed command line of one subcommand. Options are `--name value` or `--name=value`; flags are
 // `--name`; `-o` is an alias of `--output`. Everything else is positional.

@@ -122,7 +122,7 @@ int run_demo(const Args& args) {
       return fail(self, s.with_context("contact sheet"));
   }
   std::cerr << transfer::quality_table(result->quality);
-  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double secs = seconds_since(t0);
   std::string cells;
   for (size_t i = 0; i < order.size(); ++i) cells += (i ? ", " : "") + order[i];
   std::cout << "face: " << face->rig.neutral.num_vertices() << " vertices, " << face->rig.neutral.num_faces()

@@ -105,7 +105,7 @@ int run_evaluate(const Args& args) {
       add(eval::to_markdown(*r), eval::to_json(*r));
     }
   }
-  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double secs = seconds_since(t0);
   json += "], \"seconds\": " + std::to_string(secs) + "}\n";
   std::cerr << "[evaluate] done in " << secs << " s\n";
   if (auto out = args.get("json"))

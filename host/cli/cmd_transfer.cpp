@@ -122,9 +122,7 @@ int run_transfer(const Args& args) {
   io::LoadRigOptions sl, tl;
   sl.landmarks = args.get_or("source-landmarks", "");
   tl.landmarks = args.get_or("target-landmarks", "");
-  using Clock = std::chrono::steady_clock;
-  auto ms_since = [](Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); };
-  const auto t_command = Clock::now();
+  const auto t_command = std::chrono::steady_clock::now();
   std::cerr << "[transfer] loading source " << *source_path << "\n";
   auto source = io::load_rig(*source_path, sl);
   if (!source.ok()) return fail("transfer", source.status().with_context("--source " + *source_path));
@@ -133,7 +131,7 @@ int run_transfer(const Args& args) {
   std::cerr << "[transfer] loading target " << *target_path << "\n";
   auto target = io::load_rig(*target_path, tl);
   if (!target.ok()) return fail("transfer", target.status().with_context("--target " + *target_path));
-  const double load_ms = ms_since(t_command);
+  const double load_ms = 1000 * seconds_since(t_command);
   // A face without landmarks gets them found as `facexfer landmarks` finds them, unless
   // --no-find-landmarks. Said here, where the file and the options are known.
   for (auto [what, path, rig] : {std::tuple{"source", *source_path, &*source}, std::tuple{"target", *target_path, &*target}}) {
@@ -172,10 +170,10 @@ int run_transfer(const Args& args) {
   if (!r.ok()) return fail("transfer", r.status());
 
   // Outputs.
-  const auto t_write = Clock::now();
+  const auto t_write = std::chrono::steady_clock::now();
   Status written = perf ? transfer::write_gltf_animation(r->rig, perf->times, perf->weights, *out)
                         : io::save_rig(r->rig, *out);
-  const double write_ms = ms_since(t_write);
+  const double write_ms = 1000 * seconds_since(t_write);
   if (!written.ok()) return fail("transfer", written.with_context("-o"));
   std::cerr << "[transfer] wrote " << *out << " (" << r->rig.num_shapes() << " morph targets"
             << (r->rig.landmarks.empty() ? "" : ", 68 landmarks") << (perf ? ", 1 animation" : "") << ")\n";
@@ -234,7 +232,7 @@ int run_transfer(const Args& args) {
                "%.1f, report %.1f, total %.1f; reading the inputs %.1f, writing %s %.1f; the command %.1f\n",
                r->rig.num_shapes(), r->device.c_str(), flagged, t.mapping_ms, r->mapping_built ? "" : " (given)",
                t.transfer_ms, t.smooth_ms, t.quality_ms, t.total_ms, load_ms, out->c_str(), write_ms,
-               ms_since(t_command));
+               1000 * seconds_since(t_command));
   return kExitOk;
 }
 
