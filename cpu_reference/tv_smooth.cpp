@@ -210,45 +210,127 @@ void iterate_finish(size_t ns, const float* __restrict x0, const float* __restri
 // arithmetic, bounded them). Lane for lane the operations of iterate_neighbour and
 // iterate_finish in the same order: mul, add, sqrt, the select, div, no FMA (the file is built
 // with -ffp-contract=off, as AVX-512 brings FMA with it), so the bits are the plain loops'
-// (TvIterate.BlockedLoopsGiveThePlainLoopsBits). A field count that is not a multiple of 16
-// ends in a masked block; masked-out lanes read and write nothing.
+// (TvIterate.BlockedLoopsGiveThePlainLoopsBits). Two exact rewrites: max(e, r) is the select
+// r < e ? e : r (vmaxps returns its second operand unless the first is greater, NaN included),
+// and t * w is computed again only when the weight changes (a list holds one weight per ring,
+// in ring order). Full blocks of 16 fields use plain loads; only a last block of fewer fields
+// (a count that is not a multiple of 16) masks its loads and stores (with the mask on every
+// operation GCC reloaded the mask register at every neighbour). Together: one iteration at 16
+// fields on ICT FaceKit 1.51 -> 1.01 ms (bench/tv_smooth_bench, 2-core Zen 5).
+template <bool kFull>
+__attribute__((target("avx512f"), always_inline)) inline __m512 load_block(const float* p, __mmask16 m) {
+  return kFull ? _mm512_loadu_ps(p) : _mm512_maskz_loadu_ps(m, p);
+}
+template <bool kFull>
+__attribute__((target("avx512f"), always_inline)) inline void store_block(float* p, __mmask16 m, __m512 v) {
+  if (kFull)
+    _mm512_storeu_ps(p, v);
+  else
+    _mm512_mask_storeu_ps(p, m, v);
+}
+
+template <bool kFull>
+__attribute__((target("avx512f"), always_inline)) inline void iterate_block_avx512(
+    const int32_t* __restrict items, const float* __restrict weights, int32_t k0, int32_t k1, size_t ns,
+    const float* __restrict din, size_t oi, const float* __restrict x0, const float* __restrict tl,
+    const float* __restrict ep, float* __restrict xo, size_t s0, __mmask16 m) {
+  const auto load = [m](const float* p) __attribute__((target("avx512f"))) { return load_block<kFull>(p, m); };
+  const __m512 one = _mm512_set1_ps(1.0f);
+  const float* xi = din + oi + s0;
+  const __m512 xix = load(xi), xiy = load(xi + ns), xiz = load(xi + 2 * ns);
+  const __m512 e = load(ep + s0), t = load(tl + s0);
+  __m512 sc = _mm512_setzero_ps(), ax = sc, ay = sc, az = sc, tw = sc;
+  float w = 0.0f;
+  bool have_w = false;
+  const float* const base = din + s0;
+  for (int32_t k = k0; k < k1; ++k) {
+    const float* xj = base + 3 * ns * static_cast<size_t>(items[k]);
+    const __m512 x = load(xj), y = load(xj + ns), z = load(xj + 2 * ns);
+    const __m512 dx = _mm512_sub_ps(x, xix), dy = _mm512_sub_ps(y, xiy), dz = _mm512_sub_ps(z, xiz);
+    const __m512 q = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), _mm512_mul_ps(dz, dz));
+    // mask_sqrt and mask_max with every lane: GCC 12's _mm512_sqrt_ps and _mm512_max_ps pass an
+    // uninitialised vector (-Wmaybe-uninitialized). Lanes past a last block's fields compute on
+    // zeros and are not stored.
+    const __mmask16 all = 0xffff;
+    const __m512 r = _mm512_mask_sqrt_ps(q, all, q);
+    if (!have_w || weights[k] != w) {
+      w = weights[k];
+      have_w = true;
+      tw = _mm512_mul_ps(t, _mm512_set1_ps(w));
+    }
+    const __m512 c = _mm512_div_ps(tw, _mm512_mask_max_ps(e, all, e, r));
+    sc = _mm512_add_ps(sc, c);
+    ax = _mm512_add_ps(ax, _mm512_mul_ps(c, x));
+    ay = _mm512_add_ps(ay, _mm512_mul_ps(c, y));
+    az = _mm512_add_ps(az, _mm512_mul_ps(c, z));
+  }
+  const __m512 inv = _mm512_div_ps(one, _mm512_add_ps(one, sc));
+  const __mmask16 keep = _mm512_cmp_ps_mask(t, _mm512_setzero_ps(), _CMP_EQ_OQ);  // a zero field
+  const float* a0 = x0 + s0;
+  const __m512 a = load(a0), b = load(a0 + ns), c = load(a0 + 2 * ns);
+  float* o = xo + s0;
+  store_block<kFull>(o, m, _mm512_mask_blend_ps(keep, _mm512_mul_ps(_mm512_add_ps(a, ax), inv), a));
+  store_block<kFull>(o + ns, m, _mm512_mask_blend_ps(keep, _mm512_mul_ps(_mm512_add_ps(b, ay), inv), b));
+  store_block<kFull>(o + 2 * ns, m, _mm512_mask_blend_ps(keep, _mm512_mul_ps(_mm512_add_ps(c, az), inv), c));
+}
+
 __attribute__((target("avx512f"))) void iterate_vertex_avx512(
     const int32_t* __restrict items, const float* __restrict weights, int32_t k0, int32_t k1, size_t ns,
     const float* __restrict din, size_t oi, const float* __restrict x0, const float* __restrict tl,
     const float* __restrict ep, float* __restrict xo) {
-  const __m512 one = _mm512_set1_ps(1.0f);
-  for (size_t s0 = 0; s0 < ns; s0 += 16) {
-    const __mmask16 m = ns - s0 >= 16 ? __mmask16(0xffff) : __mmask16((1u << (ns - s0)) - 1u);
-    const float* xi = din + oi + s0;
-    const __m512 xix = _mm512_maskz_loadu_ps(m, xi), xiy = _mm512_maskz_loadu_ps(m, xi + ns),
-                 xiz = _mm512_maskz_loadu_ps(m, xi + 2 * ns);
-    const __m512 e = _mm512_maskz_loadu_ps(m, ep + s0), t = _mm512_maskz_loadu_ps(m, tl + s0);
-    __m512 sc = _mm512_setzero_ps(), ax = sc, ay = sc, az = sc;
-    for (int32_t k = k0; k < k1; ++k) {
-      const float* xj = din + 3 * static_cast<size_t>(items[k]) * ns + s0;
-      const __m512 x = _mm512_maskz_loadu_ps(m, xj), y = _mm512_maskz_loadu_ps(m, xj + ns),
-                   z = _mm512_maskz_loadu_ps(m, xj + 2 * ns);
-      const __m512 dx = _mm512_sub_ps(x, xix), dy = _mm512_sub_ps(y, xiy), dz = _mm512_sub_ps(z, xiz);
-      // maskz_sqrt: GCC 12's _mm512_sqrt_ps passes an uninitialised vector (-Wmaybe-uninitialized).
-      const __m512 r = _mm512_maskz_sqrt_ps(
-          m, _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), _mm512_mul_ps(dz, dz)));
-      const __m512 rm = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(r, e, _CMP_LT_OQ), r, e);  // r < e ? e : r
-      const __m512 c = _mm512_div_ps(_mm512_mul_ps(t, _mm512_set1_ps(weights[k])), rm);
-      sc = _mm512_add_ps(sc, c);
-      ax = _mm512_add_ps(ax, _mm512_mul_ps(c, x));
-      ay = _mm512_add_ps(ay, _mm512_mul_ps(c, y));
-      az = _mm512_add_ps(az, _mm512_mul_ps(c, z));
-    }
-    const __m512 inv = _mm512_div_ps(one, _mm512_add_ps(one, sc));
-    const __mmask16 keep = _mm512_cmp_ps_mask(t, _mm512_setzero_ps(), _CMP_EQ_OQ);  // a zero field
-    const float* a0 = x0 + s0;
-    const __m512 a = _mm512_maskz_loadu_ps(m, a0), b = _mm512_maskz_loadu_ps(m, a0 + ns),
-                 c = _mm512_maskz_loadu_ps(m, a0 + 2 * ns);
-    float* o = xo + s0;
-    _mm512_mask_storeu_ps(o, m, _mm512_mask_blend_ps(keep, _mm512_mul_ps(_mm512_add_ps(a, ax), inv), a));
-    _mm512_mask_storeu_ps(o + ns, m, _mm512_mask_blend_ps(keep, _mm512_mul_ps(_mm512_add_ps(b, ay), inv), b));
-    _mm512_mask_storeu_ps(o + 2 * ns, m, _mm512_mask_blend_ps(keep, _mm512_mul_ps(_mm512_add_ps(c, az), inv), c));
+  size_t s0 = 0;
+  for (; s0 + 16 <= ns; s0 += 16)
+    iterate_block_avx512<true>(items, weights, k0, k1, ns, din, oi, x0, tl, ep, xo, s0, __mmask16(0xffff));
+  if (s0 < ns)
+    iterate_block_avx512<false>(items, weights, k0, k1, ns, din, oi, x0, tl, ep, xo, s0,
+                                __mmask16((1u << (ns - s0)) - 1u));
+}
+
+// The energy terms of one vertex for every field, as energy_neighbour and energy_finish
+// compute them lane by lane (the same operations in the same order; 2 e and 0.5 e are the same
+// products at every neighbour, so they are formed once), with the sum in registers.
+template <bool kFull>
+__attribute__((target("avx512f"), always_inline)) inline void energy_block_avx512(
+    const int32_t* __restrict items, const float* __restrict weights, int32_t k0, int32_t k1, size_t ns,
+    const float* __restrict d, size_t oi, const float* __restrict x0, const float* __restrict ep,
+    const float* __restrict la, float* __restrict terms, size_t s0, __mmask16 m) {
+  const auto load = [m](const float* p) __attribute__((target("avx512f"))) { return load_block<kFull>(p, m); };
+  const __mmask16 all = 0xffff;
+  const float* xi = d + oi + s0;
+  const __m512 xix = load(xi), xiy = load(xi + ns), xiz = load(xi + 2 * ns);
+  const __m512 e = load(ep + s0);
+  const __m512 two_e = _mm512_mul_ps(_mm512_set1_ps(2.0f), e), half_e = _mm512_mul_ps(_mm512_set1_ps(0.5f), e);
+  __m512 tv = _mm512_setzero_ps();
+  const float* const base = d + s0;
+  for (int32_t k = k0; k < k1; ++k) {
+    const float* xj = base + 3 * ns * static_cast<size_t>(items[k]);
+    const __m512 dx = _mm512_sub_ps(load(xj), xix), dy = _mm512_sub_ps(load(xj + ns), xiy),
+                 dz = _mm512_sub_ps(load(xj + 2 * ns), xiz);
+    const __m512 q = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), _mm512_mul_ps(dz, dz));
+    const __m512 r = _mm512_mask_sqrt_ps(q, all, q);
+    const __m512 huber = _mm512_add_ps(_mm512_div_ps(_mm512_mul_ps(r, r), two_e), half_e);
+    const __m512 phi = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(r, e, _CMP_GE_OQ), huber, r);  // r >= e ? r : huber
+    tv = _mm512_add_ps(tv, _mm512_mul_ps(_mm512_set1_ps(weights[k]), phi));
   }
+  const float* a0 = x0 + s0;
+  const __m512 ex = _mm512_sub_ps(xix, load(a0)), ey = _mm512_sub_ps(xiy, load(a0 + ns)),
+               ez = _mm512_sub_ps(xiz, load(a0 + 2 * ns));
+  const __m512 sq = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(ex, ex), _mm512_mul_ps(ey, ey)), _mm512_mul_ps(ez, ez));
+  store_block<kFull>(terms + s0, m,
+                     _mm512_add_ps(_mm512_mul_ps(_mm512_set1_ps(0.5f), sq), _mm512_mul_ps(load(la + s0), tv)));
+}
+
+__attribute__((target("avx512f"))) void energy_vertex_avx512(const int32_t* __restrict items,
+                                                             const float* __restrict weights, int32_t k0, int32_t k1,
+                                                             size_t ns, const float* __restrict d, size_t oi,
+                                                             const float* __restrict x0, const float* __restrict ep,
+                                                             const float* __restrict la, float* __restrict terms) {
+  size_t s0 = 0;
+  for (; s0 + 16 <= ns; s0 += 16)
+    energy_block_avx512<true>(items, weights, k0, k1, ns, d, oi, x0, ep, la, terms, s0, __mmask16(0xffff));
+  if (s0 < ns)
+    energy_block_avx512<false>(items, weights, k0, k1, ns, d, oi, x0, ep, la, terms, s0,
+                               __mmask16((1u << (ns - s0)) - 1u));
 }
 
 bool cpu_has_avx512() {
@@ -335,7 +417,7 @@ void tv_iterate(const TvNeighbours& nbrs, const std::vector<uint8_t>& fixed, con
 }
 
 std::vector<double> tv_energy_packed(const TvNeighbours& nbrs, const std::vector<TvFieldParams>& params,
-                                     const std::vector<float>& d0, const std::vector<float>& d) {
+                                     const std::vector<float>& d0, const std::vector<float>& d, TvLoops loops) {
   const size_t ns = params.size();
   std::vector<double> e(ns, 0.0);
   const int64_t nv = static_cast<int64_t>(nbrs.offsets.size()) - 1;
@@ -347,6 +429,16 @@ std::vector<double> tv_energy_packed(const TvNeighbours& nbrs, const std::vector
   std::vector<float> terms(static_cast<size_t>(nv) * ns);
   const float* const dd = d.data();
   const float* const dd0 = d0.data();
+#ifdef FX_HAVE_AVX512_LOOPS
+  if (loops == TvLoops::kFastest && cpu_has_avx512()) {
+    parallel_for(nv, kGrain, [&](int64_t begin, int64_t end) {
+      for (int64_t i = begin; i < end; ++i)
+        energy_vertex_avx512(nbrs.items.data(), nbrs.weights.data(), nbrs.offsets[i], nbrs.offsets[i + 1], ns, dd,
+                             3 * static_cast<size_t>(i) * ns, dd0 + 3 * static_cast<size_t>(i) * ns, pp.eps.data(),
+                             pp.lambda.data(), terms.data() + static_cast<size_t>(i) * ns);
+    });
+  } else
+#endif
   parallel_for(nv, kGrain, [&](int64_t begin, int64_t end) {
     std::vector<float> tv(ns);
     for (int64_t i = begin; i < end; ++i) {

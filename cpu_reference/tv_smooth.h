@@ -86,8 +86,8 @@ void unpack_fields_into(const std::vector<float>& packed, int64_t num_vertices, 
 // Which loops tv_iterate_packed runs. kPlain: one loop over fields per neighbour, written for the
 // compiler to vectorise (the text of the specification). kFastest: on x86-64 CPUs with AVX-512,
 // the same operations in 16-lane blocks with the sums held in registers over a vertex's whole
-// neighbour list (2.9x at 3 fields, 1.5x at 57 on ICT FaceKit, 2-core Zen 5: bench/tv_smooth_bench); the
-// plain loops elsewhere. The two give the same bits (tested).
+// neighbour list (3.1x at 3 fields, 4.1-4.6x at 16, 1.8-2.1x at 57 on ICT FaceKit, 2-core
+// Zen 5: bench/tv_smooth_bench); the plain loops elsewhere. The two give the same bits (tested).
 enum class TvLoops { kFastest, kPlain };
 // Whether kFastest runs other loops than kPlain on this CPU.
 bool tv_blocked_loops_available();
@@ -104,8 +104,10 @@ void tv_iterate(const TvNeighbours& nbrs, const std::vector<uint8_t>& fixed, con
 
 // Per-vertex energy terms 1/2|d_i - d0_i|^2 + lambda_s sum_j w_ij phi(|d_i - d_j|) in float
 // (as the shader computes them), summed per field in double in vertex order: E(d) for each field.
+// `loops` as for tv_iterate_packed: the same bits either way.
 std::vector<double> tv_energy_packed(const TvNeighbours& nbrs, const std::vector<TvFieldParams>& params,
-                                     const std::vector<float>& d0, const std::vector<float>& d);
+                                     const std::vector<float>& d0, const std::vector<float>& d,
+                                     TvLoops loops = TvLoops::kFastest);
 std::vector<double> tv_energy(const TvNeighbours& nbrs, const std::vector<TvFieldParams>& params,
                               const std::vector<MatrixX3f>& d0, const std::vector<MatrixX3f>& d);
 

@@ -187,6 +187,13 @@ TEST(TvIterate, BlockedLoopsGiveThePlainLoopsBits) {
     for (size_t i = 0; i < plain.size(); ++i) differ += std::memcmp(&plain[i], &fast[i], sizeof(float)) != 0;
     EXPECT_EQ(differ, 0u) << count << " fields: " << differ << " of " << plain.size() << " floats differ";
     EXPECT_NE(plain, p0) << count << " fields: the iteration must have moved the fields";
+    // The energy's loops likewise, on the moved fields (a term off by one bit shows in the sum).
+    const std::vector<double> e_plain = ref::tv_energy_packed(nbrs, params, p0, plain, ref::TvLoops::kPlain);
+    const std::vector<double> e_fast = ref::tv_energy_packed(nbrs, params, p0, plain, ref::TvLoops::kFastest);
+    ASSERT_EQ(e_plain.size(), count);
+    for (size_t s = 0; s < count; ++s)
+      EXPECT_EQ(std::memcmp(&e_plain[s], &e_fast[s], sizeof(double)), 0)
+          << count << " fields, field " << s << ": energy " << e_plain[s] << " (plain) vs " << e_fast[s];
   }
 }
 
