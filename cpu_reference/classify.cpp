@@ -35,7 +35,7 @@ void classify(const MatrixX3f& points, float min_z, const MatrixX2f& corners, co
     sign[t] = area > 0 ? 1.0f : (area < 0 ? -1.0f : 0.0f);
   }
   // Each point on its own: the same labels on any number of threads.
-  parallel_for(n, 4096, [&](int64_t first, int64_t last) {
+  parallel_for(n, 1024, [&](int64_t first, int64_t last) {
     for (Eigen::Index p = first; p < last; ++p) {
       if (!(points(p, 2) >= min_z)) continue;
       const float px = points(p, 0), py = points(p, 1);

@@ -1,5 +1,5 @@
-// The CPU reference's one concurrency tool: a loop over [0, n) cut into contiguous ranges, one
-// per hardware thread. Every kernel here writes each output element from one index alone, so
+// The CPU reference's one concurrency tool: a loop over [0, n) in blocks the hardware threads
+// take in turn. Every kernel here writes each output element from one index alone, so
 // the result does not depend on the number of threads or their order (the parity tests compare
 // against it bit for bit where they say so).
 #pragma once
@@ -18,34 +18,16 @@ inline int reference_threads() {
   return n == 0 ? 1 : static_cast<int>(n);
 }
 
-// Calls fn(begin, end) on disjoint ranges covering [0, n), in parallel. Ranges are at least
-// `grain` long, so small problems stay on the calling thread. fn must not throw.
+// Calls fn(begin, end) on disjoint blocks of `block` indices (the last one shorter) covering
+// [0, n), in parallel: the threads take the blocks in turn from a shared counter, so none idles
+// while another still holds a costly range. Costs per index vary (project: a point beyond every
+// super-triangle scans thousands of candidates, one inside a few dozen; classify skips the back
+// of the head), and so do the cores: on the 2-core VM of bench/README.md one runs about 15 %
+// slower than the other, and a loop cut into two fixed halves waited for it (the smoothing onto
+// the 40k person took 288-333 ms in halves, 243-254 ms in blocks). Problems of at most `block`
+// indices stay on the calling thread. fn must not throw.
 template <typename Fn>
-void parallel_for(int64_t n, int64_t grain, Fn&& fn) {
-  if (n <= 0) return;
-  const int64_t parts = std::clamp<int64_t>(n / std::max<int64_t>(grain, 1), 1, reference_threads());
-  if (parts == 1) {
-    fn(int64_t{0}, n);
-    return;
-  }
-  std::vector<std::thread> pool;
-  pool.reserve(static_cast<size_t>(parts - 1));
-  const int64_t step = (n + parts - 1) / parts;
-  for (int64_t p = 1; p < parts; ++p) {
-    const int64_t b = p * step, e = std::min(n, b + step);
-    if (b < e) pool.emplace_back([&fn, b, e] { fn(b, e); });
-  }
-  fn(int64_t{0}, std::min(n, step));
-  for (std::thread& t : pool) t.join();
-}
-
-// The same contract as parallel_for, for loops whose cost per index varies (project: a point
-// beyond every super-triangle scans thousands of candidates, one inside a few dozen): the
-// threads take blocks of `block` indices in turn from a shared counter, so none idles while
-// another still holds a costly range. Problems of at most `block` indices stay on the calling
-// thread.
-template <typename Fn>
-void parallel_for_dynamic(int64_t n, int64_t block, Fn&& fn) {
+void parallel_for(int64_t n, int64_t block, Fn&& fn) {
   if (n <= 0) return;
   block = std::max<int64_t>(block, 1);
   const int64_t blocks = (n + block - 1) / block;

@@ -315,7 +315,7 @@ void project(const ProjectProblem& pr, ProjectResult& out, ProjectLoops loops) {
                     chunks.corners.size() == static_cast<size_t>(chunks.base.back()) * kSoaStride;
   (void)simd;  // read only where the vector loops exist
   const std::vector<float>& soa = chunks.corners;
-  parallel_for_dynamic(n, 64, [&](int64_t first, int64_t last) {
+  parallel_for(n, 64, [&](int64_t first, int64_t last) {
     std::vector<float> group_d2s;  // this point's group box distances, computed once
     for (Eigen::Index i = first; i < last; ++i) {
       const int32_t list = pr.list[i];

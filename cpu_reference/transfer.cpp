@@ -33,7 +33,7 @@ std::vector<MatrixX3f> transfer(const TransferMap& map, const std::vector<Matrix
   // Blocks of target vertices, every field for each: a block's map entries are read once for all
   // fields instead of once per field. Each output element is written by one (field, vertex), with
   // the same float operations in any order, so the result does not depend on the blocking.
-  parallel_for_dynamic(nt, 512, [&](int64_t first, int64_t last) {
+  parallel_for(nt, 512, [&](int64_t first, int64_t last) {
     for (size_t f = 0; f < deltas.size(); ++f) {
       const MatrixX3f& delta = deltas[f];
       assert(delta.rows() == map.num_source_vertices);

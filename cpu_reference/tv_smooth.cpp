@@ -142,8 +142,9 @@ void unpack_fields_into(const std::vector<float>& p, int64_t nv, size_t ns, std:
 
 namespace {
 
-// Vertices per thread below which one thread does the work (a few hundred microseconds).
-constexpr int64_t kGrain = 2048;
+// Vertices per block the threads take in turn (parallel_for); a mesh of one block stays on the
+// calling thread.
+constexpr int64_t kBlock = 1024;
 
 struct PackedParams {
   std::vector<float> two_lambda, lambda, eps;
@@ -379,7 +380,7 @@ void tv_iterate_packed(const TvNeighbours& nbrs, const std::vector<uint8_t>& fix
   float* const dout = out.data();
 #ifdef FX_HAVE_AVX512_LOOPS
   if (loops == TvLoops::kFastest && cpu_has_avx512()) {
-    parallel_for(nv, kGrain, [&](int64_t begin, int64_t end) {
+    parallel_for(nv, kBlock, [&](int64_t begin, int64_t end) {
       for (int64_t i = begin; i < end; ++i) {
         const size_t oi = 3 * static_cast<size_t>(i) * ns;
         if (fixed[i])
@@ -392,7 +393,7 @@ void tv_iterate_packed(const TvNeighbours& nbrs, const std::vector<uint8_t>& fix
     return;
   }
 #endif
-  parallel_for(nv, kGrain, [&](int64_t begin, int64_t end) {
+  parallel_for(nv, kBlock, [&](int64_t begin, int64_t end) {
     std::vector<float> acc(4 * ns);
     for (int64_t i = begin; i < end; ++i) {
       const size_t oi = 3 * static_cast<size_t>(i) * ns;
@@ -431,7 +432,7 @@ std::vector<double> tv_energy_packed(const TvNeighbours& nbrs, const std::vector
   const float* const dd0 = d0.data();
 #ifdef FX_HAVE_AVX512_LOOPS
   if (loops == TvLoops::kFastest && cpu_has_avx512()) {
-    parallel_for(nv, kGrain, [&](int64_t begin, int64_t end) {
+    parallel_for(nv, kBlock, [&](int64_t begin, int64_t end) {
       for (int64_t i = begin; i < end; ++i)
         energy_vertex_avx512(nbrs.items.data(), nbrs.weights.data(), nbrs.offsets[i], nbrs.offsets[i + 1], ns, dd,
                              3 * static_cast<size_t>(i) * ns, dd0 + 3 * static_cast<size_t>(i) * ns, pp.eps.data(),
@@ -439,7 +440,7 @@ std::vector<double> tv_energy_packed(const TvNeighbours& nbrs, const std::vector
     });
   } else
 #endif
-  parallel_for(nv, kGrain, [&](int64_t begin, int64_t end) {
+  parallel_for(nv, kBlock, [&](int64_t begin, int64_t end) {
     std::vector<float> tv(ns);
     for (int64_t i = begin; i < end; ++i) {
       const size_t oi = 3 * static_cast<size_t>(i) * ns;

@@ -479,7 +479,7 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
     // The points go into the source by the landmarks' thin-plate spline instead of the
     // super-triangles' affine maps (MappingOptions::carry).
     FX_ASSIGN_OR_RETURN(const ThinPlate warp, fit_thin_plate(tgt_lm, src_lm));
-    ref::parallel_for(pr.points.rows(), 2048, [&](int64_t first, int64_t last) {
+    ref::parallel_for(pr.points.rows(), 1024, [&](int64_t first, int64_t last) {
       for (int64_t v = first; v < last; ++v) pr.points.row(v) = warp.apply(pr.points.row(v).transpose()).transpose();
     });
   }

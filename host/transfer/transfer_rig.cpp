@@ -215,7 +215,7 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
     in.source_reached = &reached;
     // Shapes on the CPU reference's threads, each on its own (compute_quality only reads).
     r.quality.resize(picked.size());
-    ref::parallel_for_dynamic(static_cast<int64_t>(picked.size()), 1, [&](int64_t first, int64_t last) {
+    ref::parallel_for(static_cast<int64_t>(picked.size()), 1, [&](int64_t first, int64_t last) {
       for (int64_t i = first; i < last; ++i)
         r.quality[size_t(i)] = compute_quality(in, r.rig.names[size_t(i)], source.deltas[picked[size_t(i)]],
                                                r.rig.deltas[size_t(i)]);
