@@ -430,6 +430,7 @@ std::vector<double> tv_energy_packed(const TvNeighbours& nbrs, const std::vector
   std::vector<float> terms(static_cast<size_t>(nv) * ns);
   const float* const dd = d.data();
   const float* const dd0 = d0.data();
+  bool blocked = false;
 #ifdef FX_HAVE_AVX512_LOOPS
   if (loops == TvLoops::kFastest && cpu_has_avx512()) {
     parallel_for(nv, kBlock, [&](int64_t begin, int64_t end) {
@@ -438,9 +439,10 @@ std::vector<double> tv_energy_packed(const TvNeighbours& nbrs, const std::vector
                              3 * static_cast<size_t>(i) * ns, dd0 + 3 * static_cast<size_t>(i) * ns, pp.eps.data(),
                              pp.lambda.data(), terms.data() + static_cast<size_t>(i) * ns);
     });
-  } else
+    blocked = true;
+  }
 #endif
-  parallel_for(nv, kBlock, [&](int64_t begin, int64_t end) {
+  if (!blocked) parallel_for(nv, kBlock, [&](int64_t begin, int64_t end) {
     std::vector<float> tv(ns);
     for (int64_t i = begin; i < end; ++i) {
       const size_t oi = 3 * static_cast<size_t>(i) * ns;
