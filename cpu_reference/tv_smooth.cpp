@@ -7,6 +7,7 @@
 #include <immintrin.h>
 #endif
 #include <string>
+#include <type_traits>
 
 #include "cpu_reference/parallel.h"
 #include "host/mesh/adjacency.h"
@@ -275,16 +276,23 @@ __attribute__((target("avx512f"), always_inline)) inline void iterate_block_avx5
   store_block<kFull>(o + 2 * ns, m, _mm512_mask_blend_ps(keep, _mm512_mul_ps(_mm512_add_ps(c, az), inv), c));
 }
 
+// Calls block(full, s0, mask) on the blocks of 16 fields covering ns: full (a
+// std::bool_constant) for each whole block, then once with false and the lanes of a last,
+// shorter block.
+template <typename Block>
+__attribute__((always_inline)) inline void for_each_block16(size_t ns, Block&& block) {
+  size_t s0 = 0;
+  for (; s0 + 16 <= ns; s0 += 16) block(std::true_type{}, s0, __mmask16(0xffff));
+  if (s0 < ns) block(std::false_type{}, s0, __mmask16((1u << (ns - s0)) - 1u));
+}
+
 __attribute__((target("avx512f"))) void iterate_vertex_avx512(
     const int32_t* __restrict items, const float* __restrict weights, int32_t k0, int32_t k1, size_t ns,
     const float* __restrict din, size_t oi, const float* __restrict x0, const float* __restrict tl,
     const float* __restrict ep, float* __restrict xo) {
-  size_t s0 = 0;
-  for (; s0 + 16 <= ns; s0 += 16)
-    iterate_block_avx512<true>(items, weights, k0, k1, ns, din, oi, x0, tl, ep, xo, s0, __mmask16(0xffff));
-  if (s0 < ns)
-    iterate_block_avx512<false>(items, weights, k0, k1, ns, din, oi, x0, tl, ep, xo, s0,
-                                __mmask16((1u << (ns - s0)) - 1u));
+  for_each_block16(ns, [&](auto full, size_t s0, __mmask16 m) __attribute__((target("avx512f"))) {
+    iterate_block_avx512<decltype(full)::value>(items, weights, k0, k1, ns, din, oi, x0, tl, ep, xo, s0, m);
+  });
 }
 
 // The energy terms of one vertex for every field, as energy_neighbour and energy_finish
@@ -326,12 +334,9 @@ __attribute__((target("avx512f"))) void energy_vertex_avx512(const int32_t* __re
                                                              size_t ns, const float* __restrict d, size_t oi,
                                                              const float* __restrict x0, const float* __restrict ep,
                                                              const float* __restrict la, float* __restrict terms) {
-  size_t s0 = 0;
-  for (; s0 + 16 <= ns; s0 += 16)
-    energy_block_avx512<true>(items, weights, k0, k1, ns, d, oi, x0, ep, la, terms, s0, __mmask16(0xffff));
-  if (s0 < ns)
-    energy_block_avx512<false>(items, weights, k0, k1, ns, d, oi, x0, ep, la, terms, s0,
-                               __mmask16((1u << (ns - s0)) - 1u));
+  for_each_block16(ns, [&](auto full, size_t s0, __mmask16 m) __attribute__((target("avx512f"))) {
+    energy_block_avx512<decltype(full)::value>(items, weights, k0, k1, ns, d, oi, x0, ep, la, terms, s0, m);
+  });
 }
 
 bool cpu_has_avx512() {
