@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <limits>
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
 #endif
@@ -231,6 +232,21 @@ __attribute__((target("avx512f"), always_inline)) inline void store_block(float*
     _mm512_mask_storeu_ps(p, m, v);
 }
 
+// Neighbour j's values x, y, z (its 3 rows of the block at xj) and r = |d_j - d_i|, in the
+// plain loops' order: (dx dx + dy dy) + dz dz, then sqrt. mask_sqrt with every lane: GCC 12's
+// _mm512_sqrt_ps passes an uninitialised vector (-Wmaybe-uninitialized). Lanes past a last
+// block's fields compute on zeros and are not stored.
+template <bool kFull>
+__attribute__((target("avx512f"), always_inline)) inline __m512 neighbour_distance(
+    const float* xj, size_t ns, __mmask16 m, __m512 xix, __m512 xiy, __m512 xiz, __m512& x, __m512& y, __m512& z) {
+  x = load_block<kFull>(xj, m);
+  y = load_block<kFull>(xj + ns, m);
+  z = load_block<kFull>(xj + 2 * ns, m);
+  const __m512 dx = _mm512_sub_ps(x, xix), dy = _mm512_sub_ps(y, xiy), dz = _mm512_sub_ps(z, xiz);
+  const __m512 q = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), _mm512_mul_ps(dz, dz));
+  return _mm512_mask_sqrt_ps(q, __mmask16(0xffff), q);
+}
+
 template <bool kFull>
 __attribute__((target("avx512f"), always_inline)) inline void iterate_block_avx512(
     const int32_t* __restrict items, const float* __restrict weights, int32_t k0, int32_t k1, size_t ns,
@@ -242,25 +258,18 @@ __attribute__((target("avx512f"), always_inline)) inline void iterate_block_avx5
   const __m512 xix = load(xi), xiy = load(xi + ns), xiz = load(xi + 2 * ns);
   const __m512 e = load(ep + s0), t = load(tl + s0);
   __m512 sc = _mm512_setzero_ps(), ax = sc, ay = sc, az = sc, tw = sc;
-  float w = 0.0f;
-  bool have_w = false;
+  float w = std::numeric_limits<float>::quiet_NaN();  // unequal to the first weight
   const float* const base = din + s0;
   for (int32_t k = k0; k < k1; ++k) {
-    const float* xj = base + 3 * ns * static_cast<size_t>(items[k]);
-    const __m512 x = load(xj), y = load(xj + ns), z = load(xj + 2 * ns);
-    const __m512 dx = _mm512_sub_ps(x, xix), dy = _mm512_sub_ps(y, xiy), dz = _mm512_sub_ps(z, xiz);
-    const __m512 q = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), _mm512_mul_ps(dz, dz));
-    // mask_sqrt and mask_max with every lane: GCC 12's _mm512_sqrt_ps and _mm512_max_ps pass an
-    // uninitialised vector (-Wmaybe-uninitialized). Lanes past a last block's fields compute on
-    // zeros and are not stored.
-    const __mmask16 all = 0xffff;
-    const __m512 r = _mm512_mask_sqrt_ps(q, all, q);
-    if (!have_w || weights[k] != w) {
+    __m512 x, y, z;
+    const __m512 r =
+        neighbour_distance<kFull>(base + 3 * ns * static_cast<size_t>(items[k]), ns, m, xix, xiy, xiz, x, y, z);
+    if (weights[k] != w) {
       w = weights[k];
-      have_w = true;
       tw = _mm512_mul_ps(t, _mm512_set1_ps(w));
     }
-    const __m512 c = _mm512_div_ps(tw, _mm512_mask_max_ps(e, all, e, r));
+    // mask_max with every lane, for the reason neighbour_distance gives.
+    const __m512 c = _mm512_div_ps(tw, _mm512_mask_max_ps(e, __mmask16(0xffff), e, r));
     sc = _mm512_add_ps(sc, c);
     ax = _mm512_add_ps(ax, _mm512_mul_ps(c, x));
     ay = _mm512_add_ps(ay, _mm512_mul_ps(c, y));
@@ -304,7 +313,6 @@ __attribute__((target("avx512f"), always_inline)) inline void energy_block_avx51
     const float* __restrict d, size_t oi, const float* __restrict x0, const float* __restrict ep,
     const float* __restrict la, float* __restrict terms, size_t s0, __mmask16 m) {
   const auto load = [m](const float* p) __attribute__((target("avx512f"))) { return load_block<kFull>(p, m); };
-  const __mmask16 all = 0xffff;
   const float* xi = d + oi + s0;
   const __m512 xix = load(xi), xiy = load(xi + ns), xiz = load(xi + 2 * ns);
   const __m512 e = load(ep + s0);
@@ -312,11 +320,9 @@ __attribute__((target("avx512f"), always_inline)) inline void energy_block_avx51
   __m512 tv = _mm512_setzero_ps();
   const float* const base = d + s0;
   for (int32_t k = k0; k < k1; ++k) {
-    const float* xj = base + 3 * ns * static_cast<size_t>(items[k]);
-    const __m512 dx = _mm512_sub_ps(load(xj), xix), dy = _mm512_sub_ps(load(xj + ns), xiy),
-                 dz = _mm512_sub_ps(load(xj + 2 * ns), xiz);
-    const __m512 q = _mm512_add_ps(_mm512_add_ps(_mm512_mul_ps(dx, dx), _mm512_mul_ps(dy, dy)), _mm512_mul_ps(dz, dz));
-    const __m512 r = _mm512_mask_sqrt_ps(q, all, q);
+    __m512 x, y, z;
+    const __m512 r =
+        neighbour_distance<kFull>(base + 3 * ns * static_cast<size_t>(items[k]), ns, m, xix, xiy, xiz, x, y, z);
     const __m512 huber = _mm512_add_ps(_mm512_div_ps(_mm512_mul_ps(r, r), two_e), half_e);
     const __m512 phi = _mm512_mask_blend_ps(_mm512_cmp_ps_mask(r, e, _CMP_GE_OQ), huber, r);  // r >= e ? r : huber
     tv = _mm512_add_ps(tv, _mm512_mul_ps(_mm512_set1_ps(weights[k]), phi));
