@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
+#include <map>
 #include <set>
 
 #include "host/transfer/quality.h"
@@ -47,10 +49,40 @@ constexpr double kMinRatio = 0.1, kMaxRatio = 1.0;
 // several gaps and throw the lid far past the lower one (21-30 mm off on person-5k-face).
 constexpr double kMoveCap = 2.0;
 
-}  // namespace
+// The corners that carry the lid landmarks of `pairs` (a landmark given as a vertex: that vertex;
+// else its triangle's corners of non-zero weight), each with its lid: 1 upper, 0 lower. A corner
+// of both an upper and a lower landmark is left out.
+std::map<int32_t, double> landmark_corner_sides(const MatrixX3i& F, const Landmarks& l,
+                                                std::initializer_list<const LandmarkPair*> pairs) {
+  std::set<int32_t> upper, lower;
+  auto corners = [&](int k, std::set<int32_t>& out) {
+    const SurfacePoint& p = l.points[size_t(k)];
+    if (p.vertex >= 0) {
+      out.insert(p.vertex);
+      return;
+    }
+    for (int c = 0; c < 3; ++c)
+      if (p.bary(c) > 0) out.insert(F(p.triangle, c));
+  };
+  for (const LandmarkPair* pair : pairs) {
+    corners(pair->upper, upper);
+    corners(pair->lower, lower);
+  }
+  std::map<int32_t, double> side;
+  for (int32_t v : upper)
+    if (!lower.count(v)) side[v] = 1.0;
+  for (int32_t v : lower)
+    if (!upper.count(v)) side[v] = 0.0;
+  return side;
+}
 
-Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vector<MatrixX3f>& shapes,
-                        const Mesh& target, const Landmarks& tl, const Mapping& mapping) {
+
+// fit_lids with the landmarks' corners on their lids for the eyes of `corners_on_lids` (kEyes
+// order); `capped` (per eye) is set where a pair's move ends at its cap after the re-aim.
+Result<LidFit> fit_lids_with(const Mesh& source, const Landmarks& sl, const std::vector<MatrixX3f>& shapes,
+                             const Mesh& target, const Landmarks& tl, const Mapping& mapping,
+                             std::array<bool, 2> corners_on_lids, std::array<bool, 2>* capped) {
+  *capped = {false, false};
   if (sl.empty() || tl.empty()) return error("lid fit: both faces need their 68 landmarks");
   for (size_t k = 0; k < shapes.size(); ++k)
     if (shapes[k].rows() != source.V.rows())
@@ -157,6 +189,14 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vect
     const double radius_up = std::max(kRadiusUp, 1.2 * opening);
     // The upper lid: above the eye's middle line, fading in over the middle half of the opening.
     const double half_band = 0.25 * 0.5 * ((P(po.upper) - P(po.lower)).norm() + (P(pi.upper) - P(pi.lower)).norm());
+    // The landmarks take the move through their triangles' corners. On a mesh too coarse to
+    // resolve a lid, an upper landmark's triangle can reach below the band (a corner at the eye's
+    // corner, 2 mm under its middle line, on person-5k-face), and the lid then never reaches the
+    // lower one however far the move is re-aimed. Those corners are on their landmark's lid:
+    // 1 for an upper landmark's, 0 for a lower's (a corner of both keeps the band's value).
+    const std::map<int32_t, double> lid_corner = corners_on_lids[size_t(&eye - kEyes)]
+                                                     ? landmark_corner_sides(target.F, tl, {&po, &pi})
+                                                     : std::map<int32_t, double>{};
     std::set<int32_t> parts;
     for (int k = 0; k < 6; ++k) parts.insert(component[size_t(vertex_of(target.F, tl.points[size_t(eye.first_landmark + k)]))]);
     for (Eigen::Index v = 0; v < target.V.rows(); ++v) {
@@ -173,7 +213,8 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vect
       const double ratio = r_outer + t * (r_inner - r_outer);
       if (scales) factor[size_t(v)] *= static_cast<float>(1 + w * (ratio - 1));
       const double yu = p.dot(up);
-      const double side = half_band > 0 ? std::clamp((yu + half_band) / (2 * half_band), 0.0, 1.0) : (yu > 0 ? 1.0 : 0.0);
+      double side = half_band > 0 ? std::clamp((yu + half_band) / (2 * half_band), 0.0, 1.0) : (yu > 0 ? 1.0 : 0.0);
+      if (const auto it = lid_corner.find(static_cast<int32_t>(v)); it != lid_corner.end()) side = it->second;
       const double wu = w * side * side * (3 - 2 * side);
       if (moves && wu > 0) {
         fit.move_vertex.push_back(static_cast<int32_t>(v));
@@ -208,8 +249,26 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vect
         fit.move[size_t(i)] = cap(fit.move[size_t(i)] + goals[size_t(i)] - g, move_cap[size_t(i)]);
       }
     }
+    for (int i = 0; i < 4; ++i)
+      if (fit.fitted_gap[size_t(i)] >= 0 && double(fit.move[size_t(i)].norm()) >= (1 - 1e-4) * move_cap[size_t(i)])
+        (*capped)[i == 0 || i == 1 ? 0 : 1] = true;
   }
   return fit;
+}
+
+}  // namespace
+
+Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vector<MatrixX3f>& shapes,
+                        const Mesh& target, const Landmarks& tl, const Mapping& mapping) {
+  // With the landmarks' corners on their lids first. Where that still leaves a pair's move at
+  // its cap, the landmark's triangle reaches too far for any move (person-5k-face's left inner
+  // lid: corners 2 mm under the eye's middle and 10 mm above it), and moving those corners whole
+  // throws them: 17 mm on a blink whose truth moves 7 mm at most. That eye keeps the band alone.
+  std::array<bool, 2> capped{false, false};
+  FX_ASSIGN_OR_RETURN(LidFit fit, fit_lids_with(source, sl, shapes, target, tl, mapping, {true, true}, &capped));
+  if (!capped[0] && !capped[1]) return fit;
+  std::array<bool, 2> again{false, false};
+  return fit_lids_with(source, sl, shapes, target, tl, mapping, {!capped[0], !capped[1]}, &again);
 }
 
 void add_lid_moves(const LidFit& fit, const Mesh& source, const Landmarks& sl,

@@ -15,7 +15,9 @@
 //  - what the scale does not reach (a wider eye, or carried motion that runs across the gap
 //    rather than along it, as on MediaPipe): a move of the upper lid, added after the kernel
 //    (add_lid_moves) to each shape in proportion to how far it closes the source's lid, so
-//    shapes that do not close it (eyeLookIn, eyeWide) are left as carried.
+//    shapes that do not close it (eyeLookIn, eyeWide) are left as carried. The upper lid is the
+//    part of the bump above the eye's middle line, and always the corners that carry the upper
+//    lid landmarks (never those of the lower ones), wherever a coarse mesh puts them.
 #pragma once
 
 #include <array>

@@ -8,7 +8,9 @@
 #include <cstdio>
 #include <map>
 
+#include "host/eval/protocols.h"
 #include "host/io/rig.h"
+#include "host/mapping/remesh.h"
 #include "host/transfer/lid_fit.h"
 #include "host/transfer/quality.h"
 #include "host/transfer/transfer_rig.h"
@@ -173,6 +175,38 @@ TEST_F(LidFitTest, AWiderEyeClosesByTheMoveAndLeavesTheOtherShapes) {
   EXPECT_EQ(change["jawOpen"], 0.0);
   EXPECT_GT(change["eyeLookDown_L"], 0.01);
   EXPECT_LT(change["eyeLookIn_L"], 0.25 * change["eyeLookDown_L"]);
+}
+
+// A mesh too coarse to resolve a lid: the far person of `facexfer evaluate`, its skin remeshed by
+// rays to ~5k vertices (person-5k-uniform). There a lid landmark's triangle can span the eye (a
+// corner under the eye's middle line, another near the brow), and the upper lid's band alone
+// moved only part of it: the left outer pair ended 3.1 mm off the source's closed gap after
+// eyeBlink_L (measured before the change). With the landmarks' corners on their lids every pair
+// comes within 0.5 mm (0.22 mm the worst).
+TEST_F(LidFitTest, OnACoarseMeshTheLidLandmarksTakeTheirLidsMove) {
+  const Rig& ict = shared_rig("ict-facekit");
+  auto person = mapping::make_ict_person(testing::data_path("ict-facekit"), {3, -3, 3, -3, -3});
+  ASSERT_TRUE(person.ok()) << person.status().message();
+  auto target = eval::remeshed_person(*person, 5000, /*uniform=*/true);
+  ASSERT_TRUE(target.ok()) << target.status().message();
+  transfer::TransferOptions o;
+  o.shapes = {"eyeBlink_L", "eyeBlink_R"};
+  o.fit_lids = false;
+  auto plain = transfer::transfer_rig(ict, target->rig, o, nullptr);
+  ASSERT_TRUE(plain.ok()) << plain.status().message();
+  o.fit_lids = true;
+  auto fitted = transfer::transfer_rig(ict, target->rig, o, nullptr, &plain->mapping);
+  ASSERT_TRUE(fitted.ok()) << fitted.status().message();
+  const std::vector<double> before = lid_misses(*plain), after = lid_misses(*fitted);
+  ASSERT_EQ(after.size(), 4u);
+  double worst_before = 0;
+  for (size_t k = 0; k < 4; ++k) {
+    std::printf("person-5k-uniform lid pair %zu: off the source's closed gap by %.2f mm carried, %.2f mm fitted\n", k,
+                10 * before[k], 10 * after[k]);
+    worst_before = std::max(worst_before, before[k]);
+    EXPECT_LE(after[k], 0.05) << "pair " << k;  // cm: the 0.5 mm
+  }
+  EXPECT_GT(worst_before, 0.05);  // the carried blink leaves a lid open: the fit has work to do
 }
 
 TEST_F(LidFitTest, AFaceOntoItselfIsLeftAlone) {
