@@ -76,7 +76,6 @@ std::map<int32_t, double> landmark_corner_sides(const MatrixX3i& F, const Landma
   return side;
 }
 
-
 // fit_lids with the landmarks' corners on their lids for the eyes of `corners_on_lids` (kEyes
 // order); `capped` (per eye) is set where a pair's move ends at its cap after the re-aim.
 Result<LidFit> fit_lids_with(const Mesh& source, const Landmarks& sl, const std::vector<MatrixX3f>& shapes,
