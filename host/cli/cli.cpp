@@ -118,9 +118,11 @@ Result<MappingChoice> parse_mapping_choice(const Args& args) {
   MappingChoice c;
   const std::string carry = args.get_or("carry", "thin-plate");
   if (carry == "super-triangles") {
-    c.super_triangle_carry = true;
+    c.carry = mapping::Carry::kSuperTriangles;
+  } else if (carry == "thin-plate-direct") {
+    c.carry = mapping::Carry::kThinPlateDirect;
   } else if (carry != "thin-plate") {
-    return error("--carry: '" + carry + "' is not thin-plate or super-triangles");
+    return error("--carry: '" + carry + "' is not thin-plate, thin-plate-direct or super-triangles");
   }
   const std::string map = args.get_or("displacement-map", "similarity");
   if (map == "affine") {

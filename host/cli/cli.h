@@ -14,6 +14,7 @@
 
 #include "host/core/context.h"
 #include "host/core/status.h"
+#include "host/mapping/build_mapping.h"
 
 namespace facexfer::cli {
 
@@ -81,19 +82,21 @@ Result<std::unique_ptr<vk::Context>> open_device(const Args& args);
 // `what` is the option's name for the message.
 Result<Eigen::Vector3f> parse_vec3(const std::string& text, const std::string& what);
 
-// --carry thin-plate|super-triangles, --displacement-map similarity|affine and
+// --carry thin-plate|thin-plate-direct|super-triangles, --displacement-map similarity|affine and
 // --displacement-scale auto|size|FACTOR (host/mapping/build_mapping.h); the message names the
 // bad option.
 struct MappingChoice {
-  bool super_triangle_carry = false;
+  mapping::Carry carry = mapping::Carry::kThinPlate;
   bool affine = false;
   double scale = 0;  // mapping::kScaleAuto (0), kScaleBySize (-1) or a factor > 0
 };
 Result<MappingChoice> parse_mapping_choice(const Args& args);
 inline const char* kMappingChoiceHelp =
     "  --carry C                  how target points reach the source before the closest point:\n"
-    "                             thin-plate (default: the landmarks' thin-plate spline) or\n"
-    "                             super-triangles (the paper's per-triangle affine maps)\n"
+    "                             thin-plate (default: the landmarks' thin-plate splines through\n"
+    "                             their midway shape, so that B -> A is the inverse of A -> B),\n"
+    "                             thin-plate-direct (one spline, target landmarks onto the source's)\n"
+    "                             or super-triangles (the paper's per-triangle affine maps)\n"
     "  --displacement-map M       how a source displacement becomes the target's: similarity (default:\n"
     "                             one rotation for the face, from brows, nose and eyes) or affine (the\n"
     "                             paper's per-super-triangle maps)\n"

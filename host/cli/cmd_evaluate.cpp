@@ -59,6 +59,12 @@ int run_evaluate(const Args& args) {
   if (args.flag("fit-lids") && args.flag("no-fit-lids")) return usage_error(self, "--fit-lids and --no-fit-lids together");
   o.transfer.fit_lids = !args.flag("no-fit-lids");
   o.transfer.fill_tears = !args.flag("no-fill-tears");
+  auto choice = parse_mapping_choice(args);
+  if (!choice.ok()) return usage_error(self, choice.status().message());
+  o.transfer.mapping.carry = choice->carry;
+  o.transfer.mapping.displacement_map =
+      choice->affine ? mapping::DisplacementMap::kAffine : mapping::DisplacementMap::kSimilarity;
+  o.transfer.mapping.displacement_scale = choice->scale;
   o.peer_dir = args.get_or("peer", "");
   o.export_dir = args.get_or("export", "");
   if (auto w = args.get("person-weights")) {
@@ -148,11 +154,12 @@ const Register reg(
          "  --smooth              smooth the transferred displacements (as `transfer --smooth`)\n"
          "  --fit-lids            fit the lids (as `transfer --fit-lids`; the default)\n"
          "  --no-fit-lids         carry the lids' motion as it is (as `transfer --no-fit-lids`)\n"
-         "  --no-fill-tears       leave the mapping's tears unfilled (as `transfer --no-fill-tears`)\n") +
-         kDeviceHelp,
+         "  --no-fill-tears       leave the mapping's tears unfilled (as `transfer --no-fill-tears`)\n"
+         "mapping (as for `facexfer map`; each protocol runs with them):\n") +
+         kMappingChoiceHelp + kDeviceHelp,
      {"cpu", "quick", "smooth", "fit-lids", "no-fit-lids", "no-fill-tears"},
      {"protocol", "source", "data", "landmarks-dir", "person-weights", "peer", "export", "json", "markdown",
-      "device"},
+      "device", "carry", "displacement-map", "displacement-scale"},
      run_evaluate});
 
 }  // namespace

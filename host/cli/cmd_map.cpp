@@ -95,7 +95,7 @@ int run_map(const Args& args) {
   if (!disp.ok()) return usage_error(self, disp.status().message());
   options.displacement_map = disp->affine ? mapping::DisplacementMap::kAffine : mapping::DisplacementMap::kSimilarity;
   options.displacement_scale = disp->scale;
-  options.carry = disp->super_triangle_carry ? mapping::Carry::kSuperTriangles : mapping::Carry::kThinPlate;
+  options.carry = disp->carry;
 
   std::cerr << "[map] reading " << args.positional()[0] << " and " << args.positional()[1] << "\n";
   auto source = load_input(args.positional()[0], args.get_or("source-landmarks", ""));
@@ -142,7 +142,8 @@ const Register reg({"map", "map every target vertex onto the source surface (the
                                 "triangle, barycentric coordinates and normal offset (DESIGN §3). Both faces are\n"
                                 "aligned on their 68 landmarks, cut into 97 super-triangles, each vertex is\n"
                                 "classified into one (KNN over mesh neighbours for the rest), carried into the\n"
-                                "source by the landmarks' thin-plate spline (or --carry super-triangles: its\n"
+                                "source by the landmarks' thin-plate splines through their midway shape, so that\n"
+                                "mapping B onto A inverts A onto B (or --carry super-triangles: its\n"
                                 "super-triangle's affine map) and projected onto the nearest source triangle of\n"
                                 "that region that faces its way. SOURCE and TARGET are OBJ files or rig\n"
                                 "folders (ICT FaceKit, Jeeliz: only the neutral is read).\n\n"

@@ -98,7 +98,7 @@ int run_transfer(const Args& args) {
   options.mapping.displacement_map =
       disp->affine ? mapping::DisplacementMap::kAffine : mapping::DisplacementMap::kSimilarity;
   options.mapping.displacement_scale = disp->scale;
-  options.mapping.carry = disp->super_triangle_carry ? mapping::Carry::kSuperTriangles : mapping::Carry::kThinPlate;
+  options.mapping.carry = disp->carry;
   auto levels = args.get_int("smooth-levels", options.smoothing.levels);
   auto iterations = args.get_int("smooth-iterations", options.smoothing.iterations);
   auto sigma = args.get_double("smooth-sigma", options.smoothing.sigma);

@@ -16,6 +16,7 @@
 #include "cpu_reference/vertex_normals.h"
 #include "host/mapping/canonical.h"
 #include "host/mapping/face_template.h"
+#include "host/mapping/landmark_warp.h"
 #include "host/mapping/mapping_io.h"
 #include "host/mesh/adjacency.h"
 #include "kernels/classify.h"
@@ -101,56 +102,6 @@ double distance_to_triangle_2d(const Eigen::Vector2d& p, const Eigen::Vector2d& 
     return (u + t * e - p).norm();
   };
   return std::min({seg(a, b), seg(b, c), seg(c, a)});
-}
-
-// The 3D thin-plate (biharmonic, phi(r) = r) interpolant taking points a_i onto b_i exactly
-// (coincident a_i: the first one's b_i):
-// f(p) = c + M p + sum_i w_i |p - a_i|, with sum w_i = 0 and sum w_i a_i^T = 0.
-struct ThinPlate {
-  MatrixX3f centres;
-  Eigen::MatrixX3d weights;  // #centres x 3
-  Eigen::RowVector3d c;
-  Eigen::Matrix3d M;         // row k: d f / d p_k
-  Eigen::Vector3f apply(const Eigen::Vector3f& p) const {
-    Eigen::RowVector3d q = c + p.cast<double>().transpose() * M;
-    for (Eigen::Index i = 0; i < centres.rows(); ++i)
-      q += double((p.transpose() - centres.row(i)).norm()) * weights.row(i);
-    return q.transpose().cast<float>();
-  }
-};
-
-Result<ThinPlate> fit_thin_plate(const MatrixX3f& a_in, const MatrixX3f& b_in) {
-  // Coincident points (a closed mouth's upper and lower inner lip landmarks can be one surface
-  // point) would make the system singular: the first of them is kept.
-  const double spread = (a_in.colwise().maxCoeff() - a_in.colwise().minCoeff()).cast<double>().norm();
-  std::vector<Eigen::Index> keep;
-  for (Eigen::Index i = 0; i < a_in.rows(); ++i) {
-    bool dup = false;
-    for (Eigen::Index j : keep) dup = dup || (a_in.row(i) - a_in.row(j)).cast<double>().norm() <= 1e-6 * spread;
-    if (!dup) keep.push_back(i);
-  }
-  const auto n = static_cast<Eigen::Index>(keep.size());
-  MatrixX3f a(n, 3), b(n, 3);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    a.row(i) = a_in.row(keep[size_t(i)]);
-    b.row(i) = b_in.row(keep[size_t(i)]);
-  }
-  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n + 4, n + 4), rhs = Eigen::MatrixXd::Zero(n + 4, 3);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    for (Eigen::Index j = 0; j < n; ++j) K(i, j) = (a.row(i) - a.row(j)).cast<double>().norm();
-    K(i, n) = K(n, i) = 1;
-    for (int k = 0; k < 3; ++k) K(i, n + 1 + k) = K(n + 1 + k, i) = a(i, k);
-    rhs.row(i) = b.row(i).cast<double>();
-  }
-  const Eigen::FullPivLU<Eigen::MatrixXd> lu(K);
-  if (!lu.isInvertible()) return error("the landmarks are degenerate (coplanar or repeated): no thin-plate warp");
-  const Eigen::MatrixXd W = lu.solve(rhs);
-  ThinPlate t;
-  t.centres = a;
-  t.weights = W.topRows(n);
-  t.c = W.row(n);
-  t.M = W.bottomRows(3);
-  return t;
 }
 
 // 3D Morton code of each triangle's centroid (10 bits an axis over the mesh's bounding box).
@@ -416,7 +367,7 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   store(kNumSuperTriangles, from_src_c * to_tgt_c);
   // With the thin-plate carry the points arrive already carried (below): one more map, the
   // identity on points and the similarity's normal map on normals, serves every point.
-  const bool thin_plate = options.carry == Carry::kThinPlate;
+  const bool thin_plate = options.carry != Carry::kSuperTriangles;
   const int carried_map = kNumSuperTriangles + 1;
   if (thin_plate) {
     pr.maps.resize(static_cast<size_t>(carried_map + 1) * ref::kProjectMapStride, 0.0f);
@@ -478,10 +429,10 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   if (thin_plate) {
     // The points go into the source by the landmarks' thin-plate spline instead of the
     // super-triangles' affine maps (MappingOptions::carry).
-    FX_ASSIGN_OR_RETURN(const ThinPlate warp, fit_thin_plate(tgt_lm, src_lm));
-    ref::parallel_for(pr.points.rows(), 1024, [&](int64_t first, int64_t last) {
-      for (int64_t v = first; v < last; ++v) pr.points.row(v) = warp.apply(pr.points.row(v).transpose()).transpose();
-    });
+    FX_ASSIGN_OR_RETURN(const LandmarkWarp warp, options.carry == Carry::kThinPlate
+                                                     ? LandmarkWarp::inverse_consistent(src_lm, tgt_lm)
+                                                     : LandmarkWarp::one_way(src_lm, tgt_lm));
+    report.carry_fallbacks = warp.apply_all(pr.points);
   }
   timer.lap("projection set-up");
   auto run_project = [&](const ref::ProjectProblem& problem, ref::ProjectResult& result) -> Status {
@@ -646,6 +597,9 @@ std::string MappingReport::format(bool per_region) const {
   add("source: classified %lld (%.1f %%), by KNN %lld (%d passes), by nearest %lld\n", (long long)source_classified,
       pct(source_classified, source_vertices), (long long)source_by_knn, source_knn_passes,
       (long long)source_by_nearest);
+  if (carry_fallbacks > 0)
+    add("target points the inverse-consistent carry could not invert (carried one way): %lld\n",
+        (long long)carry_fallbacks);
   add("projection distance (source units): mean %.4f, max %.4f\n", mean_distance, max_distance);
   add("face size ratio (target / source, landmarks 17-47): %.4f; displacements scaled by %.4f\n", size_ratio,
       displacement_scale);

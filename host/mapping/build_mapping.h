@@ -54,11 +54,22 @@ Result<DisplacementFrame> displacement_frame(const MatrixX3f& source_landmarks, 
 
 // How a target point is carried into the source before its closest source point is taken.
 enum class Carry {
-  // The 3D thin-plate spline through the 68 landmark pairs: smooth across the super-triangles'
-  // edges and exact at the landmarks. The default: on the ground-truth fixture it cut e_disp
-  // from 15.4 / 20.9 / 15.2 / 18.0 % to 11.2 / 19.2 / 11.1 / 14.0 % (the four persons), and left
-  // the double transfer onto the shared meshes within 0.6 points.
+  // The 3D thin-plate splines of both faces' landmarks onto their midway shape, composed so that
+  // the map from B to A is the inverse of the map from A to B (host/mapping/landmark_warp.h):
+  // smooth across the super-triangles' edges and exact at the landmarks. The default. Against
+  // the one-way spline (kThinPlateDirect), `facexfer evaluate --carry thin-plate-direct`:
+  // - double transfer (there and back), mean e_disp: Jeeliz boy 17.67 -> 15.14 %, fox
+  //   30.76 -> 20.42 %, Lee Perry-Smith 6.56 -> 6.23 %, MediaPipe 36.01 -> 36.05 %, the four
+  //   persons 16.45 / 20.64 / 13.56 / 14.29 -> 16.53 / 20.35 / 13.34 / 14.25 %;
+  // - ground truth: 11.7 / 20.3 / 10.6 / 11.5 -> 11.4 / 20.1 / 10.3 / 11.5 % (and within 0.2
+  //   points on two other persons, --person-weights -3,3,-3,3,3 and 3,3,3,3,3);
+  // - cost: the carry of a 40k-vertex target 7 -> 37-48 ms (two Newton steps a point).
   kThinPlate,
+  // The one-way thin-plate spline from the target's landmarks onto the source's. Against the
+  // paper's carry it cut the ground-truth e_disp from 15.4 / 20.9 / 15.2 / 18.0 % to
+  // 11.2 / 19.2 / 11.1 / 14.0 % (the four persons), and left the double transfer onto the shared
+  // meshes within 0.6 points.
+  kThinPlateDirect,
   // The paper's: the point's super-triangle's affine map (outside them, blended into the
   // canonical frames' similarity, see blend_distance).
   kSuperTriangles,
@@ -147,6 +158,7 @@ struct MappingReport {
   int64_t source_vertices = 0, source_triangles = 0, target_vertices = 0;
   int64_t target_classified = 0, target_by_knn = 0, target_by_nearest = 0;
   int64_t target_by_fallback = 0;  // region candidates a detour: the nearest of the class taken
+  int64_t carry_fallbacks = 0;     // points Carry::kThinPlate could not invert (carried one way)
   int64_t source_classified = 0, source_by_knn = 0, source_by_nearest = 0;
   int32_t target_knn_passes = 0, source_knn_passes = 0;
   int64_t target_inner = 0;  // target vertices in components without a landmark

@@ -272,5 +272,34 @@ TEST(cliMap, FindsTheLandmarksOfAFaceWithoutThemOrSaysSo) {
   EXPECT_TRUE(fs::exists(dir / "m.fxmap"));
 }
 
+
+// --carry picks how target points reach the source (host/mapping/landmark_warp.h): the default
+// inverse-consistent splines and the one-way spline both map, to different places; a value that
+// is neither is a usage error naming the option and the value, with nothing written.
+TEST(cliMap, CarryOptionPicksTheWarpOrNamesTheBadValue) {
+  const fs::path dir = testing::temp_dir("cli_map_carry");
+  const std::string source = testing::data_path("ict-facekit").string();
+  const std::string target = testing::data_path("lee-perry-smith/LeePerrySmith.obj").string();
+  const std::string lm = (testing::source_dir() / "tests/data/landmarks/lee-perry-smith.landmarks.json").string();
+  std::string bytes[2];
+  const char* carries[2] = {"thin-plate", "thin-plate-direct"};
+  for (int k = 0; k < 2; ++k) {
+    const fs::path out = dir / (std::string(carries[k]) + ".fxmap");
+    Outcome r = run_facexfer({"map", source, target, "--target-landmarks", lm, "--carry", carries[k], "-o", out.string()});
+    ASSERT_EQ(r.exit_code, 0) << carries[k] << ": " << r.err;
+    bytes[k] = slurp(out);
+    EXPECT_FALSE(bytes[k].empty()) << carries[k];
+  }
+  EXPECT_NE(bytes[0], bytes[1]) << "the two carries gave the same mapping";
+  Outcome bad = run_facexfer({"map", source, target, "--target-landmarks", lm, "--carry", "bogus", "-o",
+                              (dir / "bad.fxmap").string()});
+  EXPECT_EQ(bad.exit_code, 2) << bad.err;
+  EXPECT_TRUE(contains(bad.err, "--carry: 'bogus'")) << bad.err;
+  EXPECT_FALSE(fs::exists(dir / "bad.fxmap"));
+  Outcome eval = run_facexfer({"evaluate", "--carry", "bogus"});
+  EXPECT_EQ(eval.exit_code, 2) << eval.err;
+  EXPECT_TRUE(contains(eval.err, "--carry: 'bogus'")) << eval.err;
+}
+
 }  // namespace
 }  // namespace facexfer

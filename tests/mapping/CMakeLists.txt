@@ -3,5 +3,5 @@ target_link_libraries(facexfer_mapping_testing PUBLIC facexfer_testing facexfer_
   PRIVATE facexfer_warnings)
 
 facexfer_add_test(mapping_test
-  SOURCES super_triangles_test.cpp classify_test.cpp knn_relabel_test.cpp project_test.cpp build_mapping_test.cpp mapping_io_test.cpp displacement_frame_test.cpp
+  SOURCES super_triangles_test.cpp classify_test.cpp knn_relabel_test.cpp project_test.cpp build_mapping_test.cpp mapping_io_test.cpp displacement_frame_test.cpp landmark_warp_test.cpp
   LIBS facexfer_mapping_testing)
