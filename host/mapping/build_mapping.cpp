@@ -522,6 +522,32 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   mapping.bary = res.bary;
   mapping.offset = res.offset;
   mapping.source_landmarks = source_landmarks;
+  if (options.lip_sides) {
+    // MappingOptions::lip_sides: a corner on the other lip gives up its weight to the others.
+    for (int32_t v = 0; v < target.num_vertices(); ++v) {
+      const int side = lip_side(tgt_label[v]);
+      const int32_t t = mapping.source_triangle[v];
+      if (side == 0 || t < 0) continue;
+      float kept = 0;
+      int own = 0;
+      bool other = false;
+      for (int k = 0; k < 3; ++k) {
+        if (lip_side(src_label[source.F(t, k)]) == -side) {
+          other = other || mapping.bary(v, k) != 0;
+        } else {
+          kept += mapping.bary(v, k);
+          ++own;
+        }
+      }
+      if (!other || own == 0) continue;  // all on the other lip: nothing of its own to take
+      // The foot point on the other lip's edge (its own corners' weights 0): their corners.
+      for (int k = 0; k < 3; ++k)
+        mapping.bary(v, k) = lip_side(src_label[source.F(t, k)]) == -side ? 0.0f
+                             : kept > 0                                   ? mapping.bary(v, k) / kept
+                                                                          : 1.0f / float(own);
+      ++report.target_lip_sides_kept;
+    }
+  }
   std::vector<char> taken(static_cast<size_t>(target.num_vertices()), 0);
   const Csr src_inc = vertex_faces(source.F, source.num_vertices());
   for (int i = 0; i < kNumLandmarks; ++i) {
@@ -597,6 +623,7 @@ std::string MappingReport::format(bool per_region) const {
   add("source: classified %lld (%.1f %%), by KNN %lld (%d passes), by nearest %lld\n", (long long)source_classified,
       pct(source_classified, source_vertices), (long long)source_by_knn, source_knn_passes,
       (long long)source_by_nearest);
+  add("target lip points kept off the other lip's corners: %lld\n", (long long)target_lip_sides_kept);
   if (carry_fallbacks > 0)
     add("target points the inverse-consistent carry could not invert (carried one way): %lld\n",
         (long long)carry_fallbacks);

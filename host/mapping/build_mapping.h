@@ -129,6 +129,20 @@ struct MappingOptions {
   // nearest corners raised the error of the true correspondence from 2.1 to 4.8 % e_disp, and
   // to 38 mm at a lip vertex that took an inner-lip landmark of the other lip.
   bool snap_landmarks = true;
+  // Lip sides: a target point of an upper-lip region (face_template.h lip_side) whose source
+  // triangle has a corner labelled lower lip, or the reverse, drops that corner and takes the
+  // rest of the triangle's weights, renormalised (a foot point on the other lip's edge: its own
+  // corners equally). Each lip then moves with its own lip only. It matters where the source's
+  // lips are welded, one row of vertices serving both, and triangles span the slit: a target
+  // lip point that landed on them took part of the other lip's motion (at the slit, a jaw
+  // opening's whole travel). Landmark vertices keep their snap.
+  // `facexfer evaluate --protocol double`, where each target is the source on the way back,
+  // mean e_disp: the four welded persons 16.53 / 20.35 / 13.34 / 14.25 -> 12.99 / 16.29 / 10.90 /
+  // 10.72 %, Jeeliz boy 15.14 -> 14.15 %, MediaPipe 36.05 -> 36.35 %, Lee Perry-Smith
+  // 6.23 -> 6.34 %, fox 20.42 -> 20.44 %. The ground truth, the openings and the Jeeliz
+  // comparison (ICT FaceKit, lips apart, as the source) are unchanged. The same rule for the lids
+  // raised the double transfer on five of the eight targets (up to 0.4 points): lips only.
+  bool lip_sides = true;
   // Keep intermediate results in the report (MappingReport::detail), for tests.
   bool keep_detail = false;
 };
@@ -158,6 +172,7 @@ struct MappingReport {
   int64_t source_vertices = 0, source_triangles = 0, target_vertices = 0;
   int64_t target_classified = 0, target_by_knn = 0, target_by_nearest = 0;
   int64_t target_by_fallback = 0;  // region candidates a detour: the nearest of the class taken
+  int64_t target_lip_sides_kept = 0;  // MappingOptions::lip_sides: points moved off the other lip
   int64_t carry_fallbacks = 0;     // points Carry::kThinPlate could not invert (carried one way)
   int64_t source_classified = 0, source_by_knn = 0, source_by_nearest = 0;
   int32_t target_knn_passes = 0, source_knn_passes = 0;

@@ -569,5 +569,66 @@ TEST(BuildMapping, AnyMeshBinds) {
   EXPECT_LT(d[d.size() * 95 / 100], 5.0);
 }
 
+
+// MappingOptions::lip_sides on a source with welded lips: the Jeeliz boy's closed mouth is one
+// surface, its slit spanned by triangles with a corner on each lip. Mapped onto ICT FaceKit
+// (lips apart), a lip point that lands on such a triangle must take its own lip's corners only;
+// without the rule some do take the other lip's (the situation is real, not constructed), and
+// the rule changes no other point.
+TEST(BuildMapping, LipPointsTakeTheirOwnLipsCornersOnly) {
+  const LandmarkedMesh& ict = ict_neutral();
+  const LandmarkedMesh* boy = nullptr;
+  for (const LandmarkedMesh& m : landmarked_shared_meshes())
+    if (m.name == "jeeliz-boy") boy = &m;
+  ASSERT_NE(boy, nullptr);
+  Mapping maps[2];
+  MappingReport reports[2];
+  for (int k = 0; k < 2; ++k) {
+    MappingOptions o;
+    o.lip_sides = k == 0;
+    o.keep_detail = true;
+    auto m = build_mapping(boy->mesh, boy->landmarks, ict.mesh, ict.landmarks, o, nullptr, &reports[k]);
+    ASSERT_TRUE(m.ok()) << m.status().message();
+    maps[k] = std::move(*m);
+  }
+  const std::vector<int32_t>& source_labels = reports[0].detail.source_labels;
+  // Points of a lip region with weight on a corner of the other lip.
+  auto crossing = [&](const Mapping& m, int32_t v) {
+    const int side = mapping::lip_side(m.region[v]);
+    const int32_t t = m.source_triangle[v];
+    if (side == 0 || t < 0) return false;
+    bool other = false, own = false;
+    for (int k = 0; k < 3; ++k) {
+      const bool opposite = mapping::lip_side(source_labels[boy->mesh.F(t, k)]) == -side;
+      other = other || (opposite && m.bary(v, k) > 0);
+      own = own || !opposite;
+    }
+    return other && own;  // a triangle all on the other lip has nothing of its own to give
+  };
+  // Landmark vertices are left out: they keep their snap onto the source's landmark, which on a
+  // welded mouth can be the other lip's (ICT's inner-lip landmarks onto the boy's one slit).
+  std::vector<char> landmark(static_cast<size_t>(ict.mesh.num_vertices()), 0);
+  for (int32_t v : maps[0].landmark_target_vertex) landmark[v] = 1;
+  int64_t crossing_off = 0, crossing_on = 0, changed = 0;
+  for (int32_t v = 0; v < ict.mesh.num_vertices(); ++v) {
+    if (landmark[v]) continue;
+    crossing_off += crossing(maps[1], v);
+    crossing_on += crossing(maps[0], v);
+    const bool same = maps[0].source_triangle[v] == maps[1].source_triangle[v] && maps[0].bary.row(v) == maps[1].bary.row(v);
+    changed += !same;
+    EXPECT_EQ(maps[0].source_triangle[v], maps[1].source_triangle[v]) << v;
+    EXPECT_NEAR(maps[0].bary.row(v).sum(), 1.0f, 1e-5f) << v;
+    EXPECT_GE(maps[0].bary.row(v).minCoeff(), 0.0f) << v;
+  }
+  std::printf("ICT points on the boy's slit: %lld take the other lip without the rule, %lld with it (%lld changed)\n",
+              (long long)crossing_off, (long long)crossing_on, (long long)changed);
+  EXPECT_GT(crossing_off, 100);
+  EXPECT_EQ(crossing_on, 0);
+  EXPECT_EQ(changed, crossing_off);  // those points and no other
+  EXPECT_GE(reports[0].target_lip_sides_kept, changed);
+  EXPECT_LE(reports[0].target_lip_sides_kept, changed + kNumLandmarks);
+  EXPECT_EQ(reports[1].target_lip_sides_kept, 0);
+}
+
 }  // namespace
 }  // namespace facexfer::testing
