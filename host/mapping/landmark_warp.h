@@ -28,7 +28,8 @@ struct ThinPlate {
   Eigen::Vector3d apply(const Eigen::Vector3d& p, Eigen::Matrix3d* J) const;
 };
 
-// Errors: fewer than 4 distinct points, or all of them coplanar.
+// Errors: fewer than 4 distinct points, all of them coplanar, or more than 128 (the carry's
+// stack arrays).
 Result<ThinPlate> fit_thin_plate(const MatrixX3f& a, const MatrixX3f& b);
 
 // The similarity that takes landmark set a onto b (both #n x 3) and whose inverse is the one that
@@ -46,11 +47,15 @@ Similarity symmetric_similarity(const MatrixX3f& a, const MatrixX3f& b);
 // construction gives exactly the inverse map (sigma becomes sigma^-1, the midway set
 // sigma^-1(m), and a thin plate's output follows an affine map of its targets), so carrying a
 // face to another and back returns every point to its place, up to the projection; the one-way
-// spline does not (on ICT FaceKit and the Jeeliz boy a point comes back ~1 mm off on average).
+// spline does not (sampled over each shared head and back through ICT FaceKit's landmarks, a
+// point comes back off by 0.2-8 % of the face's landmark spread on average; the inverse-consistent
+// carry, by 5e-8 at worst: tests/mapping/landmark_warp_test.cpp).
 //
 // One way (Carry::kThinPlateDirect): the thin plate taking the target landmarks onto the source's.
 //
-// Both are exact at the landmarks (a coincident pair, a closed mouth's inner lips: the first).
+// Both are exact at the landmarks. A coincident pair (a closed mouth's inner lips) on the target
+// goes to the first's source landmark; on the source, with the target's pair apart, the second
+// target landmark lands beside the shared point, not on it.
 class LandmarkWarp {
  public:
   // Errors: degenerate landmarks (fit_thin_plate).

@@ -73,8 +73,9 @@ TEST(LandmarkWarp, SymmetricSimilarityIsInvertedBySwappingItsSets) {
 
 // The contract of Carry::kThinPlate: the carry from B into A undoes the carry from A into B, on
 // every pair of shared faces (ICT FaceKit against each, each against ICT FaceKit), for points
-// all over the face. The one-way spline, for comparison, brings the points back ~1 mm off
-// (printed); the bound here is a micrometre on a 20 cm head, so a one-way carry fails it.
+// all over the head. The one-way spline, for comparison, brings the points back off by
+// 1.8e-3 (MediaPipe) to 8.4e-2 (fox) of the face's landmark spread on average (printed); the
+// bound here is 1e-6 of it, so a one-way carry fails it.
 TEST(LandmarkWarp, InverseConsistentCarryUndoesItselfOneWayDoesNot) {
   const LandmarkedMesh& ict = ict_neutral();
   const MatrixX3f ict_lm = landmark_positions(ict.mesh, ict.landmarks);
