@@ -322,6 +322,30 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
     pr.candidates.items.insert(pr.candidates.items.end(), use.begin(), use.end());
     pr.candidates.offsets.push_back(static_cast<int32_t>(pr.candidates.items.size()));
   }
+  // With lip_sides, each class's wide list once more for the points of an upper-lip region and
+  // once for those of a lower-lip region, without the triangles wholly on the other lip: the
+  // region fallback must not send a lip point across the mouth (index wide_list + 2 + 2 * class
+  // + 0 upper, + 1 lower).
+  auto wholly_on = [&](int32_t t, int side) {
+    for (int k = 0; k < 3; ++k)
+      if (lip_side(src_label[source.F(t, k)]) != side) return false;
+    return true;
+  };
+  for (int c = 0; c < 2; ++c)
+    for (int side : {1, -1}) {
+      const std::vector<int32_t>& use = !class_all[c].empty() ? class_all[c] : all;
+      if (options.lip_sides)
+        for (int32_t t : use) {
+          if (!wholly_on(t, -side)) pr.candidates.items.push_back(t);
+        }
+      pr.candidates.offsets.push_back(static_cast<int32_t>(pr.candidates.items.size()));
+    }
+  auto wide_list_of = [&](int32_t v, int32_t c) {
+    const int side = options.lip_sides ? lip_side(tgt_label[v]) : 0;
+    if (side == 0) return wide_list + c;
+    const int32_t l = wide_list + 2 + 2 * c + (side > 0 ? 0 : 1);
+    return pr.candidates.offsets[size_t(l) + 1] > pr.candidates.offsets[size_t(l)] ? l : wide_list + c;
+  };
   // The list a point of list l scans.
   auto scanned_list = [&](int32_t l) { return lists[size_t(l)].empty() ? wide_list + l % 2 : l; };
   timer.lap("candidate lists");
@@ -487,7 +511,7 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
       const int32_t v = sub[size_t(i)];
       part.points.row(i) = pr.points.row(v);
       part.normals.row(i) = pr.normals.row(v);
-      part.list[i] = wide_list + tgt_class[v];
+      part.list[i] = wide_list_of(v, tgt_class[v]);
       part.near_map[i] = pr.near_map[v];
       part.far_map[i] = pr.far_map[v];
       part.blend[i] = pr.blend[v];

@@ -135,7 +135,9 @@ struct MappingOptions {
   // corners equally). Each lip then moves with its own lip only. It matters where the source's
   // lips are welded, one row of vertices serving both, and triangles span the slit: a target
   // lip point that landed on them took part of the other lip's motion (at the slit, a jaw
-  // opening's whole travel). Landmark vertices keep their snap.
+  // opening's whole travel). Landmark vertices keep their snap. And the region fallback (below)
+  // takes for such a point the nearest triangle not wholly on the other lip (Jeeliz boy
+  // 14.15 -> 13.72 %, the others within 0.04 points; Jeeliz comparison 101.6 -> 101.4 %).
   // `facexfer evaluate --protocol double`, where each target is the source on the way back,
   // mean e_disp: the four welded persons 16.53 / 20.35 / 13.34 / 14.25 -> 12.99 / 16.29 / 10.90 /
   // 10.72 %, Jeeliz boy 15.14 -> 14.15 %, MediaPipe 36.05 -> 36.35 %, Lee Perry-Smith

@@ -574,7 +574,8 @@ TEST(BuildMapping, AnyMeshBinds) {
 // surface, its slit spanned by triangles with a corner on each lip. Mapped onto ICT FaceKit
 // (lips apart), a lip point that lands on such a triangle must take its own lip's corners only;
 // without the rule some do take the other lip's (the situation is real, not constructed), and
-// the rule changes no other point.
+// the rule changes no other point's weights. The region fallback likewise keeps a lip point off
+// triangles wholly on the other lip.
 TEST(BuildMapping, LipPointsTakeTheirOwnLipsCornersOnly) {
   const LandmarkedMesh& ict = ict_neutral();
   const LandmarkedMesh* boy = nullptr;
@@ -609,25 +610,58 @@ TEST(BuildMapping, LipPointsTakeTheirOwnLipsCornersOnly) {
   // welded mouth can be the other lip's (ICT's inner-lip landmarks onto the boy's one slit).
   std::vector<char> landmark(static_cast<size_t>(ict.mesh.num_vertices()), 0);
   for (int32_t v : maps[0].landmark_target_vertex) landmark[v] = 1;
-  int64_t crossing_off = 0, crossing_on = 0, changed = 0;
+  // A triangle wholly on the other lip from the point's region.
+  auto wholly_other = [&](const Mapping& m, int32_t v) {
+    const int side = mapping::lip_side(m.region[v]);
+    const int32_t t = m.source_triangle[v];
+    if (side == 0 || t < 0) return false;
+    for (int k = 0; k < 3; ++k)
+      if (mapping::lip_side(source_labels[boy->mesh.F(t, k)]) != -side) return false;
+    return true;
+  };
+  int64_t crossing_off = 0, crossing_on = 0, changed = 0, moved = 0, moved_across = 0;
   for (int32_t v = 0; v < ict.mesh.num_vertices(); ++v) {
     if (landmark[v]) continue;
-    crossing_off += crossing(maps[1], v);
     crossing_on += crossing(maps[0], v);
-    const bool same = maps[0].source_triangle[v] == maps[1].source_triangle[v] && maps[0].bary.row(v) == maps[1].bary.row(v);
-    changed += !same;
-    EXPECT_EQ(maps[0].source_triangle[v], maps[1].source_triangle[v]) << v;
     EXPECT_NEAR(maps[0].bary.row(v).sum(), 1.0f, 1e-5f) << v;
     EXPECT_GE(maps[0].bary.row(v).minCoeff(), 0.0f) << v;
+    if (maps[0].source_triangle[v] != maps[1].source_triangle[v]) {
+      // Only the region fallback picks another triangle, mostly where the pick without the rule
+      // was across the mouth.
+      ++moved;
+      moved_across += wholly_other(maps[1], v);
+      continue;
+    }
+    crossing_off += crossing(maps[1], v);
+    changed += maps[0].bary.row(v) != maps[1].bary.row(v);
   }
-  std::printf("ICT points on the boy's slit: %lld take the other lip without the rule, %lld with it (%lld changed)\n",
-              (long long)crossing_off, (long long)crossing_on, (long long)changed);
+  std::printf("ICT points on the boy's slit: %lld take the other lip without the rule, %lld with it (%lld changed); "
+              "%lld on another triangle, %lld of them off one across the mouth\n",
+              (long long)crossing_off, (long long)crossing_on, (long long)changed, (long long)moved,
+              (long long)moved_across);
   EXPECT_GT(crossing_off, 100);
   EXPECT_EQ(crossing_on, 0);
   EXPECT_EQ(changed, crossing_off);  // those points and no other
+  // The others (measured 7 of 137) lie where the fallback's side list, lacking the far lip,
+  // changes which candidates the normal gate compares (ref::ProjectProblem::cos2); none of them
+  // ends across the mouth (checked below).
+  EXPECT_GT(moved_across, 0);
+  EXPECT_LE(moved - moved_across, moved_across / 10);
   EXPECT_GE(reports[0].target_lip_sides_kept, changed);
-  EXPECT_LE(reports[0].target_lip_sides_kept, changed + kNumLandmarks);
+  EXPECT_LE(reports[0].target_lip_sides_kept, changed + moved + kNumLandmarks);
   EXPECT_EQ(reports[1].target_lip_sides_kept, 0);
+  // The classified points scan their region's list, which holds no triangle wholly on the other
+  // lip, and then the region fallback: with the rule it cannot send them across the mouth either.
+  auto across = [&](const Mapping& m, const MappingReport& r) {
+    int64_t n = 0;
+    for (int32_t v = 0; v < ict.mesh.num_vertices(); ++v)
+      n += !landmark[v] && r.detail.target_classified[v] >= 0 && wholly_other(m, v);
+    return n;
+  };
+  std::printf("classified lip points on a triangle wholly on the other lip: %lld without the rule, %lld with it\n",
+              (long long)across(maps[1], reports[1]), (long long)across(maps[0], reports[0]));
+  EXPECT_GT(across(maps[1], reports[1]), 0);
+  EXPECT_EQ(across(maps[0], reports[0]), 0);
 }
 
 }  // namespace
