@@ -326,22 +326,24 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   // once for those of a lower-lip region, without the triangles wholly on the other lip: the
   // region fallback must not send a lip point across the mouth (index wide_list + 2 + 2 * class
   // + 0 upper, + 1 lower).
+  // Lip side of a source vertex by its region (an unlabelled one: neither).
+  auto source_lip_side = [&](int32_t v) { return src_label[v] >= 0 ? lip_side(src_label[v]) : 0; };
   auto wholly_on = [&](int32_t t, int side) {
     for (int k = 0; k < 3; ++k)
-      if (lip_side(src_label[source.F(t, k)]) != side) return false;
+      if (source_lip_side(source.F(t, k)) != side) return false;
     return true;
   };
   for (int c = 0; c < 2; ++c)
     for (int side : {1, -1}) {
       const std::vector<int32_t>& use = !class_all[c].empty() ? class_all[c] : all;
-      if (options.lip_sides)
+      if (options.lip_sides && options.region_fallback)
         for (int32_t t : use) {
           if (!wholly_on(t, -side)) pr.candidates.items.push_back(t);
         }
       pr.candidates.offsets.push_back(static_cast<int32_t>(pr.candidates.items.size()));
     }
   auto wide_list_of = [&](int32_t v, int32_t c) {
-    const int side = options.lip_sides ? lip_side(tgt_label[v]) : 0;
+    const int side = options.lip_sides && tgt_label[v] >= 0 ? lip_side(tgt_label[v]) : 0;
     if (side == 0) return wide_list + c;
     const int32_t l = wide_list + 2 + 2 * c + (side > 0 ? 0 : 1);
     return pr.candidates.offsets[size_t(l) + 1] > pr.candidates.offsets[size_t(l)] ? l : wide_list + c;
@@ -549,14 +551,14 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   if (options.lip_sides) {
     // MappingOptions::lip_sides: a corner on the other lip gives up its weight to the others.
     for (int32_t v = 0; v < target.num_vertices(); ++v) {
-      const int side = lip_side(tgt_label[v]);
+      const int side = tgt_label[v] >= 0 ? lip_side(tgt_label[v]) : 0;
       const int32_t t = mapping.source_triangle[v];
       if (side == 0 || t < 0) continue;
       float kept = 0;
       int own = 0;
       bool other = false;
       for (int k = 0; k < 3; ++k) {
-        if (lip_side(src_label[source.F(t, k)]) == -side) {
+        if (source_lip_side(source.F(t, k)) == -side) {
           other = other || mapping.bary(v, k) != 0;
         } else {
           kept += mapping.bary(v, k);
@@ -566,9 +568,9 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
       if (!other || own == 0) continue;  // all on the other lip: nothing of its own to take
       // The foot point on the other lip's edge (its own corners' weights 0): their corners.
       for (int k = 0; k < 3; ++k)
-        mapping.bary(v, k) = lip_side(src_label[source.F(t, k)]) == -side ? 0.0f
-                             : kept > 0                                   ? mapping.bary(v, k) / kept
-                                                                          : 1.0f / float(own);
+        mapping.bary(v, k) = source_lip_side(source.F(t, k)) == -side ? 0.0f
+                             : kept > 0                             ? mapping.bary(v, k) / kept
+                                                                    : 1.0f / float(own);
       ++report.target_lip_sides_kept;
     }
   }
