@@ -453,7 +453,7 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   const double diag = (sb.max - sb.min).cast<double>().norm();
   pr.tie_tolerance = static_cast<float>(std::pow(options.tie_relative * diag, 2));
   if (thin_plate) {
-    // The points go into the source by the landmarks' thin-plate spline instead of the
+    // The points go into the source by the landmarks' thin-plate splines instead of the
     // super-triangles' affine maps (MappingOptions::carry).
     FX_ASSIGN_OR_RETURN(const LandmarkWarp warp, options.carry == Carry::kThinPlate
                                                      ? LandmarkWarp::inverse_consistent(src_lm, tgt_lm)

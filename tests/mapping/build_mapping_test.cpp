@@ -578,9 +578,7 @@ TEST(BuildMapping, AnyMeshBinds) {
 // triangles wholly on the other lip.
 TEST(BuildMapping, LipPointsTakeTheirOwnLipsCornersOnly) {
   const LandmarkedMesh& ict = ict_neutral();
-  const LandmarkedMesh* boy = nullptr;
-  for (const LandmarkedMesh& m : landmarked_shared_meshes())
-    if (m.name == "jeeliz-boy") boy = &m;
+  const LandmarkedMesh* boy = landmarked_shared_mesh("jeeliz-boy");
   ASSERT_NE(boy, nullptr);
   Mapping maps[2];
   MappingReport reports[2];

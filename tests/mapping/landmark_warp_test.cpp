@@ -108,9 +108,7 @@ TEST(LandmarkWarp, InverseConsistentCarryUndoesItselfOneWayDoesNot) {
 
 TEST(LandmarkWarp, ApplyAllMatchesApplyAndCountsNoFallbackOnAFace) {
   const LandmarkedMesh& ict = ict_neutral();
-  const LandmarkedMesh* found = nullptr;
-  for (const LandmarkedMesh& t : landmarked_shared_meshes())
-    if (t.name == "jeeliz-boy") found = &t;
+  const LandmarkedMesh* found = testing::landmarked_shared_mesh("jeeliz-boy");
   ASSERT_NE(found, nullptr);
   const LandmarkedMesh& boy = *found;
   auto w = mapping::LandmarkWarp::inverse_consistent(landmark_positions(ict.mesh, ict.landmarks),

@@ -48,4 +48,10 @@ const std::vector<LandmarkedMesh>& landmarked_shared_meshes() {
   return all;
 }
 
+const LandmarkedMesh* landmarked_shared_mesh(const std::string& name) {
+  for (const LandmarkedMesh& m : landmarked_shared_meshes())
+    if (m.name == name) return &m;
+  return nullptr;
+}
+
 }  // namespace facexfer::testing

@@ -20,5 +20,7 @@ const LandmarkedMesh& ict_neutral();
 // Every shared neutral mesh (test_data.h shared_neutral_meshes) that has landmarks: ICT's own, or a
 // sidecar tests/data/landmarks/<folder>.landmarks.json (made with automatic landmarks).
 const std::vector<LandmarkedMesh>& landmarked_shared_meshes();
+// The one of them named `name` ("jeeliz-boy"), or nullptr.
+const LandmarkedMesh* landmarked_shared_mesh(const std::string& name);
 
 }  // namespace facexfer::testing
