@@ -326,8 +326,9 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   // once for those of a lower-lip region, without the triangles wholly on the other lip: the
   // region fallback must not send a lip point across the mouth (index wide_list + 2 + 2 * class
   // + 0 upper, + 1 lower).
-  // Lip side of a source vertex by its region (an unlabelled one: neither).
-  auto source_lip_side = [&](int32_t v) { return src_label[v] >= 0 ? lip_side(src_label[v]) : 0; };
+  // Lip side of a region label (unlabelled: neither), and of a source vertex by its label.
+  auto label_lip_side = [](int32_t region) { return region >= 0 ? lip_side(region) : 0; };
+  auto source_lip_side = [&](int32_t v) { return label_lip_side(src_label[v]); };
   auto wholly_on = [&](int32_t t, int side) {
     for (int k = 0; k < 3; ++k)
       if (source_lip_side(source.F(t, k)) != side) return false;
@@ -343,7 +344,7 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
       pr.candidates.offsets.push_back(static_cast<int32_t>(pr.candidates.items.size()));
     }
   auto wide_list_of = [&](int32_t v, int32_t c) {
-    const int side = options.lip_sides && tgt_label[v] >= 0 ? lip_side(tgt_label[v]) : 0;
+    const int side = options.lip_sides ? label_lip_side(tgt_label[v]) : 0;
     if (side == 0) return wide_list + c;
     const int32_t l = wide_list + 2 + 2 * c + (side > 0 ? 0 : 1);
     return pr.candidates.offsets[size_t(l) + 1] > pr.candidates.offsets[size_t(l)] ? l : wide_list + c;
@@ -551,7 +552,7 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   if (options.lip_sides) {
     // MappingOptions::lip_sides: a corner on the other lip gives up its weight to the others.
     for (int32_t v = 0; v < target.num_vertices(); ++v) {
-      const int side = tgt_label[v] >= 0 ? lip_side(tgt_label[v]) : 0;
+      const int side = label_lip_side(tgt_label[v]);
       const int32_t t = mapping.source_triangle[v];
       if (side == 0 || t < 0) continue;
       float kept = 0;
