@@ -55,6 +55,12 @@ int run_evaluate(const Args& args) {
   o.ict_folder = args.get_or("source", (data / "ict-facekit").string());
   o.landmarks_dir = args.get_or("landmarks-dir", "tests/data/landmarks");
   o.quick = args.flag("quick");
+  if (auto t = args.get("targets")) {
+    std::stringstream ss(*t);
+    for (std::string name; std::getline(ss, name, ',');)
+      if (!name.empty()) o.targets.push_back(name);
+    if (o.targets.empty()) return usage_error(self, "--targets: give one or more comma-separated target names");
+  }
   o.transfer.smooth = args.flag("smooth");
   if (args.flag("fit-lids") && args.flag("no-fit-lids")) return usage_error(self, "--fit-lids and --no-fit-lids together");
   o.transfer.fit_lids = !args.flag("no-fit-lids");
@@ -144,6 +150,9 @@ const Register reg(
          "  --data DIR            the shared meshes (default $FACEXFER_DATA, else ../shared/data)\n"
          "  --landmarks-dir DIR   landmark sidecars <folder>.landmarks.json (default tests/data/landmarks)\n"
          "  --person-weights W    identity weights of the far person (default 3,-3,3,-3,-3: 12-15 mm)\n"
+         "  --targets a,b         run the double transfer and openings on these targets only\n"
+         "                        (ict-facekit, jeeliz-boy, mediapipe, lee-perry-smith, jeeliz-fox,\n"
+         "                        person-5k-face, person-5k-uniform, person-40k-face, person-40k-uniform)\n"
          "  --peer DIR            Surface Deform outputs: DIR/<target>/surface-deform/index.json\n"
          "                        (bench/peer raw format), added to the ground-truth table\n"
          "  --export DIR          write each remeshed target, its truth and facexfer's output in the\n"
@@ -158,7 +167,7 @@ const Register reg(
          "mapping (as for `facexfer map`; each protocol runs with them):\n") +
          kMappingChoiceHelp + kDeviceHelp,
      {"cpu", "quick", "smooth", "fit-lids", "no-fit-lids", "no-fill-tears"},
-     {"protocol", "source", "data", "landmarks-dir", "person-weights", "peer", "export", "json", "markdown",
+     {"protocol", "source", "data", "landmarks-dir", "person-weights", "targets", "peer", "export", "json", "markdown",
       "device", "carry", "displacement-map", "displacement-scale"},
      run_evaluate});
 

@@ -319,6 +319,57 @@ Result<std::vector<MatrixX3f>> carry_forward(EvalInputs& in, const EvalTarget& t
   return std::move(r.fields);
 }
 
+// The double transfer of `fields` (the paper's expressions, then, when lids are fitted, the two
+// blinks: on the way back they are the target's closing shapes, from which the lid fit back onto
+// ICT FaceKit is made) through `forward` (ICT FaceKit -> target) and `backward` (target -> ICT
+// FaceKit): the expressions' fields back on ICT FaceKit.
+Result<std::vector<MatrixX3f>> there_and_back(const EvalOptions& o, const Rig& src, const EvalTarget& target,
+                                              const std::vector<MatrixX3f>& fields, size_t expressions,
+                                              const Mapping& forward, const Mapping& backward) {
+  FX_ASSIGN_OR_RETURN(transfer::TransferOptions topt,
+                      forward_options(o, src, target.rig.neutral, target.rig.landmarks, forward));
+  FX_ASSIGN_OR_RETURN(transfer::FieldsResult fwd, transfer::transfer_fields(src.neutral, src.landmarks,
+                                                                            target.rig.neutral, forward, fields,
+                                                                            topt, o.device));
+  const std::vector<MatrixX3f> target_blinks(fwd.fields.begin() + std::ptrdiff_t(expressions), fwd.fields.end());
+  fwd.fields.resize(expressions);
+  transfer::TransferOptions back_opt = transfer_options(o);
+  if (back_opt.fit_lids) {
+    FX_ASSIGN_OR_RETURN(back_opt.lid_fit, transfer::fit_lids(target.rig.neutral, target.rig.landmarks, target_blinks,
+                                                             src.neutral, src.landmarks, backward));
+  }
+  FX_ASSIGN_OR_RETURN(transfer::FieldsResult back, transfer::transfer_fields(target.rig.neutral, target.rig.landmarks,
+                                                                             src.neutral, backward, fwd.fields,
+                                                                             back_opt, o.device));
+  return std::move(back.fields);
+}
+
+// The true correspondence both ways, for a remeshed person: forward, each target vertex's true
+// place on ICT FaceKit (as the ground truth's oracle); backward, each ICT vertex the person's
+// surface covers at its place there (mapping::invert_truth, reach 0.1 of an image's longest
+// edge), the pipeline's own mapping elsewhere (the inside of the mouth, the eyeballs: the truth
+// has no place for them). Offsets 0; regions, maps and landmarks the pipeline's.
+constexpr float kTruthInverseReach = 0.1f;
+std::pair<Mapping, Mapping> true_mappings(const Mesh& source, const EvalTarget& t, const Mapping& forward,
+                                          const Mapping& backward, int64_t* covered) {
+  Mapping f = forward, b = backward;
+  for (Eigen::Index v = 0; v < t.rig.neutral.num_vertices(); ++v) {
+    f.source_triangle[size_t(v)] = t.true_triangle[size_t(v)];
+    f.bary.row(v) = t.true_bary.row(v);
+    f.offset[size_t(v)] = 0;
+  }
+  const mapping::TruthInverse inv =
+      mapping::invert_truth(source, t.rig.neutral, t.true_triangle, t.true_bary, kTruthInverseReach);
+  for (Eigen::Index v = 0; v < source.num_vertices(); ++v)
+    if (inv.triangle[size_t(v)] >= 0) {
+      b.source_triangle[size_t(v)] = inv.triangle[size_t(v)];
+      b.bary.row(v) = inv.bary.row(v);
+      b.offset[size_t(v)] = 0;
+    }
+  *covered = inv.covered;
+  return {std::move(f), std::move(b)};
+}
+
 // Fields of ICT FaceKit carried onto `target` through a mapping built here.
 Result<std::vector<MatrixX3f>> carry(const Rig& src, const Mesh& target, const Landmarks& target_lm,
                                      const std::vector<MatrixX3f>& fields, const EvalOptions& o,
@@ -341,14 +392,28 @@ namespace {
 // The targets of the double-transfer and openings protocols: every shared mesh, and (unless
 // --quick) the remeshed persons.
 Result<std::vector<const EvalTarget*>> targets_of(EvalInputs& in) {
+  const std::vector<std::string>& wanted = in.options().targets;
+  const bool named_person = std::any_of(wanted.begin(), wanted.end(),
+                                        [](const std::string& n) { return n.rfind("person-", 0) == 0; });
   std::vector<const EvalTarget*> targets;
   FX_ASSIGN_OR_RETURN(const std::vector<EvalTarget>* shared, in.shared_targets());
   for (const EvalTarget& t : *shared) targets.push_back(&t);
-  if (!in.options().quick) {
+  if (!in.options().quick || named_person) {
     FX_ASSIGN_OR_RETURN(const std::vector<EvalTarget>* persons, in.persons());
     for (const EvalTarget& t : *persons) targets.push_back(&t);
   }
-  return targets;
+  if (wanted.empty()) return targets;
+  std::vector<const EvalTarget*> picked;
+  for (const std::string& n : wanted) {
+    const auto it = std::find_if(targets.begin(), targets.end(), [&](const EvalTarget* t) { return t->name == n; });
+    if (it == targets.end()) {
+      std::string names;
+      for (const EvalTarget* t : targets) names += (names.empty() ? "" : ", ") + t->name;
+      return error("no evaluation target '" + n + "' (the targets: " + names + ")");
+    }
+    if (std::find(picked.begin(), picked.end(), *it) == picked.end()) picked.push_back(*it);
+  }
+  return picked;
 }
 }  // namespace
 
@@ -374,27 +439,24 @@ Result<DoubleTransferResult> run_double_transfer(EvalInputs& in) {
     const EvalTarget& t = *targets[ti];
     say(o, "[evaluate] double transfer: ICT FaceKit -> " + t.name + " -> back (" +
                std::to_string(t.rig.neutral.num_vertices()) + " vertices)");
-    // The blinks ride along (and are dropped after): on the way back they are the target's closing
-    // shapes, from which the lid fit back onto ICT FaceKit is made.
     std::vector<MatrixX3f> with_blinks = fields;
     if (o.transfer.fit_lids)
       for (const char* blink : {"eyeBlink_L", "eyeBlink_R"}) {
         FX_ASSIGN_OR_RETURN(MatrixX3f f, compose(*src, Expression{blink, {{blink, 1}}}));
         with_blinks.push_back(std::move(f));
       }
-    FX_ASSIGN_OR_RETURN(std::vector<MatrixX3f> fwd, carry_forward(in, t, with_blinks));
-    const std::vector<MatrixX3f> target_blinks(fwd.begin() + std::ptrdiff_t(fields.size()), fwd.end());
-    fwd.resize(fields.size());
+    FX_ASSIGN_OR_RETURN(const Mapping* fm, in.forward_mapping(t));
     FX_ASSIGN_OR_RETURN(const Mapping* bm, in.backward_mapping(t));
-    transfer::TransferOptions back_opt = transfer_options(o);
-    if (back_opt.fit_lids) {
-      FX_ASSIGN_OR_RETURN(back_opt.lid_fit, transfer::fit_lids(t.rig.neutral, t.rig.landmarks, target_blinks,
-                                                               src->neutral, src->landmarks, *bm));
+    FX_ASSIGN_OR_RETURN(const std::vector<MatrixX3f> back,
+                        there_and_back(o, *src, t, with_blinks, fields.size(), *fm, *bm));
+    std::vector<MatrixX3f> back_truth;
+    if (t.has_truth) {
+      int64_t covered = 0;
+      const auto [tf, tb] = true_mappings(src->neutral, t, *fm, *bm, &covered);
+      say(o, "[evaluate]   and through the true correspondence (" + std::to_string(covered) + " of " +
+                 std::to_string(src->neutral.num_vertices()) + " ICT vertices on the person's surface)");
+      FX_ASSIGN_OR_RETURN(back_truth, there_and_back(o, *src, t, with_blinks, fields.size(), tf, tb));
     }
-    FX_ASSIGN_OR_RETURN(transfer::FieldsResult back_r,
-                        transfer::transfer_fields(t.rig.neutral, t.rig.landmarks, src->neutral, *bm, fwd, back_opt,
-                                                  o.device));
-    const std::vector<MatrixX3f>& back = back_r.fields;
     for (size_t ei = 0; ei < exprs.size(); ++ei) {
       const MatrixX3f Sa = S0 + fields[ei];
       const MatrixX3f F0 = head(S0, kIctFaceEnd), Fa = head(Sa, kIctFaceEnd);
@@ -408,6 +470,8 @@ Result<DoubleTransferResult> run_double_transfer(EvalInputs& in) {
       c.e3d_baseline = e3d_percent(none, Fa);
       c.e_disp_baseline = e_disp_percent(none, Fa, F0);
       c.e_disp_all = e_disp_percent(procrustes_align(S0 + back[ei], Sa), Sa, S0);
+      if (!back_truth.empty())
+        c.e_disp_truth = e_disp_percent(procrustes_align(head(S0 + back_truth[ei], kIctFaceEnd), Fa), Fa, F0);
     }
   }
   r.seconds = seconds_since(t0);
@@ -881,7 +945,7 @@ std::string to_markdown(const DoubleTransferResult& r) {
   for (size_t t = 0; t < r.targets.size(); ++t) s += "---|";
   s += "\n";
   std::vector<double> mean_e3d(r.targets.size()), mean_ed(r.targets.size()), mean_b3(r.targets.size()),
-      mean_bd(r.targets.size()), mean_face(r.targets.size());
+      mean_bd(r.targets.size()), mean_face(r.targets.size()), mean_truth(r.targets.size());
   for (size_t e = 0; e < r.expressions.size(); ++e) {
     s += "| " + r.expressions[e] + " |";
     for (size_t t = 0; t < r.targets.size(); ++t) {
@@ -893,6 +957,7 @@ std::string to_markdown(const DoubleTransferResult& r) {
       mean_b3[t] += c.e3d_baseline / n;
       mean_bd[t] += c.e_disp_baseline / n;
       mean_face[t] += c.e_disp_all / n;
+      mean_truth[t] += c.e_disp_truth / n;  // NaN (shown as n/a) where the target has no truth
     }
     s += "\n";
   }
@@ -901,8 +966,14 @@ std::string to_markdown(const DoubleTransferResult& r) {
     s += " **" + num(mean_e3d[t]) + " / " + num(mean_ed[t]) + "** (" + num(mean_b3[t]) + " / " + num(mean_bd[t]) + ") |";
   s += "\n| mean e_disp, all 26,719 vertices (aligned on all) |";
   for (size_t t = 0; t < r.targets.size(); ++t) s += " " + num(mean_face[t]) + " |";
+  s += "\n| mean e_disp through the true correspondence both ways |";
+  for (size_t t = 0; t < r.targets.size(); ++t) s += " " + num(mean_truth[t]) + " |";
   s += "\n\nThe paper reports e3D 3.81 % (mean); the issue's target is mean e_disp <= 3 % (Surface Deform, quoted "
-       "from the issue, not measured here: 14 % on a 5k target, 9 % on a 40k one). Time: " +
+       "from the issue, not measured here: 14 % on a 5k target, 9 % on a 40k one). The true correspondence (remeshed "
+       "persons only): each person vertex's true place on ICT FaceKit on the way there, and on the way back each ICT "
+       "vertex that the person's surface covers at its true place on it (the pipeline's mapping for the rest: inner "
+       "mouth, eyeballs), the same transfer options otherwise: how the metric scores a correct mapping (its plain "
+       "barycentrics mix both lips on the way back where the person has one row of vertices for the two). Time: " +
        num(r.seconds, "%.1f") + " s.\n";
   return s;
 }
@@ -1011,7 +1082,8 @@ std::string to_json(const DoubleTransferResult& r) {
   for (const DoubleCell& c : r.cells)
     cells.push_back({{"expression", c.expression}, {"target", c.target}, {"e3d", jnum(c.e3d)},
                      {"e_disp", jnum(c.e_disp)}, {"e3d_no_transfer", jnum(c.e3d_baseline)},
-                     {"e_disp_no_transfer", jnum(c.e_disp_baseline)}, {"e_disp_all_vertices", jnum(c.e_disp_all)}});
+                     {"e_disp_no_transfer", jnum(c.e_disp_baseline)}, {"e_disp_all_vertices", jnum(c.e_disp_all)},
+                     {"e_disp_true_correspondence", jnum(c.e_disp_truth)}});
   j["cells"] = cells;
   return j.dump(1);
 }

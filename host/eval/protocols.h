@@ -6,6 +6,7 @@
 #include <deque>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -25,6 +26,10 @@ struct EvalOptions {
   std::filesystem::path landmarks_dir; // landmark sidecars <folder>.landmarks.json (tests/data/landmarks)
   const vk::Device* device = nullptr;  // null: every kernel's CPU reference
   bool quick = false;                  // a small run for tests: few expressions, one target
+  // The double transfer's and the openings' targets by name ("lee-perry-smith", "person-40k-face",
+  // ...); empty: all of them. With quick, a person named here joins ICT FaceKit (quick's one
+  // person, person-5k-face). A name that is no target is an error that lists them.
+  std::vector<std::string> targets;
   // The far person of the ground truth: identity modes 000-004 with these weights. The issue asks
   // for "about 2 standard deviations, 12-15 mm mean offset"; at +-2 the offset is at most 9.5 mm
   // over every sign pattern (bench/peer/README.md), so the default is the +-3 pattern that lands
@@ -105,6 +110,11 @@ struct DoubleCell {
   double e3d = 0, e_disp = 0;                    // ours (%)
   double e3d_baseline = 0, e_disp_baseline = 0;  // no transfer: the target stays neutral
   double e_disp_all = 0;                         // ours over all 26,719 vertices, aligned on all
+  // The same protocol through the true correspondence both ways (remeshed persons only, NaN
+  // elsewhere): how the double transfer scores a correct mapping. No floor for a method: on the
+  // way back the truth's plain barycentrics mix what the person's surface joins (one row of
+  // vertices for both lips at the slit), which facexfer's lip sides keep apart.
+  double e_disp_truth = std::numeric_limits<double>::quiet_NaN();
 };
 struct DoubleTransferResult {
   std::vector<std::string> expressions, targets;

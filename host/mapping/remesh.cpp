@@ -1,8 +1,10 @@
 #include "host/mapping/remesh.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
+#include <unordered_map>
 
 #include "cpu_reference/project.h"
 #include "host/io/landmarks_json.h"
@@ -170,6 +172,69 @@ MatrixX3f surface_points(const Mesh& mesh, const std::vector<int32_t>& triangle,
     const int32_t t = triangle[i];
     out.row(i) = bary(i, 0) * mesh.V.row(mesh.F(t, 0)) + bary(i, 1) * mesh.V.row(mesh.F(t, 1)) +
                  bary(i, 2) * mesh.V.row(mesh.F(t, 2));
+  }
+  return out;
+}
+
+TruthInverse invert_truth(const Mesh& original, const Mesh& resampled, const std::vector<int32_t>& true_triangle,
+                          const MatrixX3f& true_bary, float relative) {
+  TruthInverse out;
+  const Eigen::Index nv = original.num_vertices();
+  out.triangle.assign(static_cast<size_t>(nv), -1);
+  out.bary.setZero(nv, 3);
+  const MatrixX3f image = surface_points(original, true_triangle, true_bary);  // resampled vertices on original
+  const Eigen::Index nf = resampled.num_faces();
+  if (nf == 0 || nv == 0) return out;
+  // Each image's reach: `relative` times its longest edge.
+  std::vector<float> reach(static_cast<size_t>(nf));
+  double edge = 0;
+  for (Eigen::Index f = 0; f < nf; ++f) {
+    float longest = 0;
+    for (int k = 0; k < 3; ++k) {
+      const float e = (image.row(resampled.F(f, k)) - image.row(resampled.F(f, (k + 1) % 3))).norm();
+      longest = std::max(longest, e);
+      edge += e;
+    }
+    reach[size_t(f)] = relative * longest;
+  }
+  // A uniform grid of cells about the images' mean edge length, each listing the images whose
+  // box (grown by its reach) meets it: an original vertex tests the images of its own cell.
+  const float cell = std::max(float(edge / (3.0 * double(nf))), 1e-6f);
+  const Eigen::Vector3f lo = original.V.colwise().minCoeff();
+  auto coord = [&](float x, int a) { return static_cast<int64_t>(std::floor((x - lo(a)) / cell)) + 4; };
+  auto key = [](int64_t x, int64_t y, int64_t z) { return (x * 1048576 + y) * 1048576 + z; };
+  std::unordered_map<int64_t, std::vector<int32_t>> cells;
+  for (Eigen::Index f = 0; f < nf; ++f) {
+    Eigen::Vector3f bmin = image.row(resampled.F(f, 0)), bmax = bmin;
+    for (int k = 1; k < 3; ++k) {
+      bmin = bmin.cwiseMin(image.row(resampled.F(f, k)).transpose());
+      bmax = bmax.cwiseMax(image.row(resampled.F(f, k)).transpose());
+    }
+    bmin.array() -= reach[size_t(f)];
+    bmax.array() += reach[size_t(f)];
+    for (int64_t x = coord(bmin.x(), 0); x <= coord(bmax.x(), 0); ++x)
+      for (int64_t y = coord(bmin.y(), 1); y <= coord(bmax.y(), 1); ++y)
+        for (int64_t z = coord(bmin.z(), 2); z <= coord(bmax.z(), 2); ++z)
+          cells[key(x, y, z)].push_back(static_cast<int32_t>(f));  // increasing ids in each cell
+  }
+  for (Eigen::Index v = 0; v < nv; ++v) {
+    const Eigen::Vector3f p = original.V.row(v);
+    const auto it = cells.find(key(coord(p.x(), 0), coord(p.y(), 1), coord(p.z(), 2)));
+    if (it == cells.end()) continue;
+    float best = std::numeric_limits<float>::infinity();
+    for (int32_t f : it->second) {
+      const Eigen::Vector3f a = image.row(resampled.F(f, 0)), b = image.row(resampled.F(f, 1)),
+                            c = image.row(resampled.F(f, 2));
+      if ((b - a).cross(c - a).squaredNorm() == 0) continue;  // a degenerate image
+      Eigen::Vector3f bary;
+      const float d = (ref::closest_point_on_triangle(p, a, b, c, &bary) - p).norm();
+      if (d <= reach[size_t(f)] && d < best) {  // ids increase: the first of equals is the lowest
+        best = d;
+        out.triangle[static_cast<size_t>(v)] = f;
+        out.bary.row(v) = bary.transpose();
+      }
+    }
+    if (out.triangle[static_cast<size_t>(v)] >= 0) ++out.covered;
   }
   return out;
 }

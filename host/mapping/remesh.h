@@ -48,6 +48,24 @@ Landmarks landmarks_at(const Mesh& mesh, const MatrixX3f& positions);
 // number of identity files (5). Units cm.
 Result<Rig> make_ict_person(const std::filesystem::path& ict_folder, const std::vector<float>& weights);
 
+// The inverse of a resampling's truth (Remeshed::true_triangle / true_bary): for each vertex of
+// `original`, the triangle of `resampled` whose true image (the flat triangle through its three
+// corners' true places on `original`) passes nearest to it, and the barycentrics of the closest
+// point on that image (ties: the lowest id). An image reaches `relative` times its longest edge
+// (a flat triangle's chord stands off a curved surface by a fraction of its size); triangle -1
+// where no image reaches the vertex: the parts the resampling did not keep or see (eyeballs, the
+// inside of the mouth, the inner lids, what no ray hit). So a covered vertex's place on
+// `resampled` has its true place (sum_k bary_k image_k) within that reach of it. Preconditions:
+// true_triangle and true_bary have a row per resampled vertex, each a triangle of `original`;
+// relative > 0.
+struct TruthInverse {
+  std::vector<int32_t> triangle;  // #V of original: a triangle of resampled, or -1
+  MatrixX3f bary;                 // #V x 3 (zero where triangle is -1)
+  int64_t covered = 0;            // vertices with a triangle
+};
+TruthInverse invert_truth(const Mesh& original, const Mesh& resampled, const std::vector<int32_t>& true_triangle,
+                          const MatrixX3f& true_bary, float relative);
+
 // sum_k bary(i, k) * V[F(triangle[i], k)] for each i.
 MatrixX3f surface_points(const Mesh& mesh, const std::vector<int32_t>& triangle, const MatrixX3f& bary);
 

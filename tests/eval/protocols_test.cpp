@@ -48,6 +48,7 @@ TEST_F(ProtocolsTest, DoubleTransferOntoItselfIsNearlyExact) {
     EXPECT_LT(c.e_disp, c.e_disp_baseline / 20) << c.expression;
     EXPECT_LT(c.e3d, c.e3d_baseline) << c.expression;
     EXPECT_GT(c.e3d_baseline, 0.1) << c.expression;  // the metric's floor is not zero
+    EXPECT_TRUE(std::isnan(c.e_disp_truth)) << c.expression;  // no truth for ICT FaceKit itself
   }
   const auto j = nlohmann::json::parse(eval::to_json(*r));
   EXPECT_EQ(j["cells"].size(), 2u);
@@ -121,6 +122,38 @@ TEST_F(ProtocolsTest, GroundTruthQuick) {
   EXPECT_LT(fitted.mean_e_disp, nearest->mean_e_disp);
   EXPECT_LT(fitted.mean_e_disp, ours.mean_e_disp + 10);
   for (const eval::ShapeError& s : fitted.shapes) EXPECT_LT(s.max_mm, 2 * s.truth_max_mm + 1) << s.shape;
+}
+
+// The double transfer onto a remeshed person (picked by name), beside the same protocol through
+// the true correspondence both ways (DoubleCell::e_disp_truth). Both beat doing nothing by far.
+// The truth is no 3 % either: on the way back its plain barycentrics mix the two lips where the
+// person's surface has one row of vertices for both (person-5k-face: 24.7 % against facexfer's
+// 13.0 %, `facexfer evaluate --protocol double`). A name that is no target is an error naming it.
+TEST_F(ProtocolsTest, DoubleTransferThroughTheTruthOnAPerson) {
+  eval::EvalOptions o = options();
+  o.targets = {"person-5k-face"};
+  eval::EvalInputs in(o);
+  auto r = eval::run_double_transfer(in);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  std::printf("%s", eval::to_markdown(*r).c_str());
+  ASSERT_EQ(r->targets, std::vector<std::string>{"person-5k-face"});
+  ASSERT_EQ(r->cells.size(), 2u);
+  for (const eval::DoubleCell& c : r->cells) {
+    ASSERT_TRUE(std::isfinite(c.e_disp) && std::isfinite(c.e_disp_truth)) << c.expression;
+    EXPECT_GT(c.e_disp_truth, 0.0) << c.expression;
+    EXPECT_LT(c.e_disp_truth, c.e_disp_baseline / 3) << c.expression;
+    EXPECT_LT(c.e_disp, c.e_disp_baseline / 3) << c.expression;
+  }
+  const auto j = nlohmann::json::parse(eval::to_json(*r));
+  EXPECT_TRUE(j["cells"][0]["e_disp_true_correspondence"].is_number());
+
+  eval::EvalOptions bad = options();
+  bad.targets = {"nobody"};
+  eval::EvalInputs none(bad);
+  auto e = eval::run_double_transfer(none);
+  ASSERT_FALSE(e.ok());
+  EXPECT_NE(e.status().message().find("'nobody'"), std::string::npos) << e.status().message();
+  EXPECT_NE(e.status().message().find("ict-facekit"), std::string::npos) << e.status().message();
 }
 
 // The nearest-vertex baseline on the same mesh copies each field exactly.

@@ -319,6 +319,89 @@ TEST(BuildMapping, GroundTruthRemeshedPerson) {
   EXPECT_LT(all.max, 70.0);
 }
 
+// The remesh's truth inverted (what the double transfer's oracle runs on the way back). Sound:
+// every covered vertex of the person's head has a place on the remesh whose true place comes back
+// within the reach of its image. Complete: a "resampling" that keeps ICT's own face triangles
+// (each vertex's truth: itself) gives every face vertex back exactly. What the rays could not
+// see (the inside of the mouth, the eyeballs) the coverage printed leaves out.
+TEST(BuildMapping, RemeshTruthInverts) {
+  const Person& person = remeshed_person();
+  const mapping::Remeshed& re = person.remeshed;
+  ASSERT_GT(re.mesh.num_vertices(), 0);
+  const Mesh& head = person.rig.neutral;
+  const float relative = 0.1f;  // as the double transfer's oracle runs it
+  const mapping::TruthInverse inv = mapping::invert_truth(head, re.mesh, re.true_triangle, re.true_bary, relative);
+  ASSERT_EQ(inv.triangle.size(), size_t(head.num_vertices()));
+  const MatrixX3f image = mapping::surface_points(head, re.true_triangle, re.true_bary);
+  int64_t covered = 0, skin = 0, skin_covered = 0;
+  double worst = 0;  // of the return's distance over the image's reach
+  for (Eigen::Index v = 0; v < head.num_vertices(); ++v) {
+    const int32_t t = inv.triangle[size_t(v)];
+    skin += v < 11248;
+    if (t < 0) continue;
+    ++covered;
+    skin_covered += v < 11248;
+    ASSERT_LT(t, re.mesh.num_faces());
+    const Eigen::Vector3f b = inv.bary.row(v);
+    EXPECT_NEAR(b.sum(), 1.0f, 1e-5f);
+    EXPECT_GE(b.minCoeff(), 0.0f);
+    Eigen::Vector3f back = Eigen::Vector3f::Zero();
+    float longest = 0;
+    for (int k = 0; k < 3; ++k) {
+      back += b(k) * image.row(re.mesh.F(t, k)).transpose();
+      longest = std::max(longest, (image.row(re.mesh.F(t, k)) - image.row(re.mesh.F(t, (k + 1) % 3))).norm());
+    }
+    worst = std::max(worst, double((back - head.V.row(v).transpose()).norm() / (relative * longest)));
+  }
+  std::printf("truth inverse: %lld of %lld head vertices covered (skin 0-11247: %lld of %lld); worst return %.3f of "
+              "the reach\n",
+              (long long)covered, (long long)head.num_vertices(), (long long)skin_covered, (long long)skin, worst);
+  EXPECT_EQ(covered, inv.covered);
+  EXPECT_LE(worst, 1.0001);
+
+  // ICT's face part as its own resampling.
+  Mesh face;
+  face.V = head.V;
+  std::vector<int32_t> kept;
+  for (Eigen::Index t = 0; t < head.num_faces(); ++t)
+    if (head.F.row(t).maxCoeff() < 9409) kept.push_back(int32_t(t));
+  face.F.resize(Eigen::Index(kept.size()), 3);
+  std::vector<int32_t> own_triangle(size_t(head.num_vertices()), 0);
+  MatrixX3f own_bary = MatrixX3f::Zero(head.num_vertices(), 3);
+  own_bary.col(0).setOnes();  // vertices in no kept triangle: a placeholder no face reads
+  std::vector<char> in_face(size_t(head.num_vertices()), 0);
+  for (size_t f = 0; f < kept.size(); ++f) {
+    face.F.row(Eigen::Index(f)) = head.F.row(kept[f]);
+    for (int k = 0; k < 3; ++k) {
+      const int32_t v = head.F(kept[f], k);
+      in_face[size_t(v)] = 1;
+      own_triangle[size_t(v)] = kept[f];
+      own_bary.row(v).setZero();
+      own_bary(v, k) = 1;
+    }
+  }
+  const mapping::TruthInverse self = mapping::invert_truth(head, face, own_triangle, own_bary, relative);
+  int64_t face_vertices = 0, missed = 0;
+  double off = 0;
+  for (Eigen::Index v = 0; v < head.num_vertices(); ++v) {
+    if (!in_face[size_t(v)]) continue;
+    ++face_vertices;
+    const int32_t t = self.triangle[size_t(v)];
+    if (t < 0) {
+      ++missed;
+      continue;
+    }
+    Eigen::Vector3f q = Eigen::Vector3f::Zero();
+    for (int k = 0; k < 3; ++k) q += self.bary(v, k) * face.V.row(face.F(t, k)).transpose();
+    off = std::max(off, double((q - head.V.row(v).transpose()).norm()));
+  }
+  std::printf("ICT's face part as its own resampling: %lld of %lld vertices missed, worst offset %.2e cm\n",
+              (long long)missed, (long long)face_vertices, off);
+  EXPECT_EQ(face_vertices, 9409);
+  EXPECT_EQ(missed, 0);
+  EXPECT_LT(off, 1e-5);
+}
+
 // GPU (kernels) against the CPU reference, whole pipeline, ICT onto each target: classify and KNN
 // labels and source triangle ids identical; barycentrics and offsets within 1e-4 (the divisions of
 // the closest point and of the barycentrics are not correctly rounded on every GPU).
