@@ -20,6 +20,16 @@ smile 7.4, sing 21.0) against the double transfer's 13.6 % (13.8 / 13.4 / 8.0 / 
 Perry-Smith: 1.87 / 1.08 / 4.43 mm; 5.5 % (4.4-6.8) against 6.6 %. The double transfer is mostly the two mappings' disagreement: each
 direction's closest-point projection slides along its own surface (the thin plates alone come
 back within 0.9 mm on average).
+
+With --truth DIR/truth/correspondence.f32 (an `evaluate --export` target, whose truth that is),
+also the same round trip through the true correspondence both ways, as `evaluate --protocol
+double` runs it in its last row: each target vertex at its true place on ICT, and back each ICT
+vertex that the target's surface covers (the nearest true image of a target triangle within 0.1
+of its longest edge, mapping::invert_truth) at its place there, the backward mapping elsewhere;
+and for both, the share of the error within 8 mm of a lip landmark. Needs scipy then. Session 12,
+person-40k-face: the truth's pure round trip 13.5 % over the seven (sing 24.4 %), 71-86 % of it
+within 8 mm of the lips on surprise, kiss and sing, where the person has one row of vertices for
+both lips: on the way back its barycentrics mix the lips; the mapping's 9.7 %, 43-65 % there.
 """
 import argparse
 import os
@@ -73,6 +83,7 @@ def main():
     ap.add_argument('landmarks')
     ap.add_argument('--facexfer', default=os.path.join(here, '../../build/facexfer'))
     ap.add_argument('--source', default=os.path.join(here, '../../../shared/data/ict-facekit'))
+    ap.add_argument('--truth', help='the target\'s truth/correspondence.f32 (an evaluate --export target)')
     o = ap.parse_args()
     S, SF = read_obj(os.path.join(o.source, 'generic_neutral_mesh.obj'))
     T, TF = read_obj(o.target)
@@ -101,12 +112,58 @@ def main():
     if edge.any():
         print('  %d land on a triangle at the target\'s boundary (mean %.2f mm); the others mean %.2f, median %.2f mm'
               % (edge.sum(), drift[edge].mean(), drift[~edge].mean(), np.median(drift[~edge])))
-    print('\n| expression | pure round trip e_disp % | of it, boundary vertices |\n|---|---|---|')
+    truth_trip = None
+    if o.truth:
+        truth = np.fromfile(o.truth, np.float32).reshape(-1, 3).astype(np.float64)
+        if len(truth) != len(T):
+            sys.exit('%s: %d places for %d target vertices' % (o.truth, len(truth), len(T)))
+        truth_trip = truth_round_trip(S, SF, T, TF, truth, corners, bbary[:n])
+    import json
+    lm = S[json.load(open(os.path.join(o.source, 'vertex_indices.json')))['idx_to_landmark_verts']]
+    lips = np.min([np.linalg.norm(S[:n] - lm[i], axis=1) for i in range(48, 68)], axis=0) < 0.8
+    print('\n| expression | pure round trip e_disp % | of it, boundary vertices | of it, within 8 mm of the lips |' +
+          (' through the truth % | of it, lips |\n|---|---|---|---|---|---|' if truth_trip else '\n|---|---|---|---|'))
     for name, parts in EXPRESSIONS.items():
         D = sum(w * (read_obj(os.path.join(o.source, s + '.obj'))[0] - S) for s, w in parts)
         err = np.linalg.norm(round_trip(D) - D[:n], axis=1)
         den = np.linalg.norm(D[:n], axis=1).sum()
-        print('| %s | %.2f | %.2f |' % (name, 100 * err.sum() / den, 100 * err[edge].sum() / den))
+        line = '| %s | %.2f | %.2f | %.2f |' % (name, 100 * err.sum() / den, 100 * err[edge].sum() / den,
+                                              100 * err[lips].sum() / den)
+        if truth_trip:
+            et = np.linalg.norm(truth_trip(D) - D[:n], axis=1)
+            line += ' %.2f | %.2f |' % (100 * et.sum() / den, 100 * et[lips].sum() / den)
+        print(line)
+
+
+def truth_round_trip(S, SF, T, TF, truth, corners, bbary, reach=0.1, k=16):
+    """The round trip through the truth (forward: truth, each target vertex's place on ICT) and its
+    inverse (backward: the nearest true image of a target triangle within reach * its longest edge,
+    else the pipeline's backward place: corners, bbary)."""
+    from scipy.spatial import cKDTree
+    from carry_experiments import closest_on_triangles
+    n = len(bbary)
+    face = SF[np.all(SF < FACE_END, axis=1)]
+
+    def nearest_on(V, F, P):  # triangle, barycentrics and distance of the closest of k candidates
+        _, nn = cKDTree(V[F].mean(1)).query(P, k)
+        b, d2 = closest_on_triangles(P[:, None, :].repeat(k, 1), V[F[nn, 0]], V[F[nn, 1]], V[F[nn, 2]])
+        j = np.argmin(d2, 1)
+        r = np.arange(len(P))
+        return nn[r, j], b[r, j], np.sqrt(d2[r, j])
+
+    ft, fb, _ = nearest_on(S, face, truth)  # the truth's places as barycentrics on ICT's face part
+    image = truth[TF]  # each target triangle's true image on ICT
+    longest = np.max([np.linalg.norm(image[:, a] - image[:, (a + 1) % 3], axis=1) for a in range(3)], axis=0)
+    bt, bb, bd = nearest_on(truth, TF, S[:n])
+    covered = bd <= reach * longest[bt]
+    back_tri = np.where(covered[:, None], TF[bt], corners)
+    back_bary = np.where(covered[:, None], bb, bbary)
+    print('through the truth: %d of %d ICT face vertices covered by the target' % (covered.sum(), n))
+
+    def trip(field):
+        on_target = np.einsum('nk,nkd->nd', fb, field[face[ft]])
+        return np.einsum('nk,nkd->nd', back_bary, on_target[back_tri])
+    return trip
 
 
 if __name__ == '__main__':
