@@ -40,6 +40,24 @@ struct Group {
 };
 constexpr Group kGroups[] = {{"jaw", 0, 16}, {"brows", 17, 26}, {"nose", 27, 35}, {"eyes", 36, 47}, {"lips", 48, 67}};
 
+// The views tried in turn when neither --front nor --up is given, until dlib finds a face. dlib's
+// detector finds upright faces seen from the front, so each is a direction the face looks and an
+// up: first the default (a face looking along +Z, Y up: ICT FaceKit, most scans and OBJ exports),
+// then the same turned round, then Z up (Blender's convention: a face looking along -Y), then the
+// sides. Upside-down and lying faces are left to --front/--up.
+struct View {
+  Eigen::Vector3f front, up;
+};
+const View kViews[] = {{{0, 0, 1}, {0, 1, 0}},  {{0, 0, -1}, {0, 1, 0}}, {{0, -1, 0}, {0, 0, 1}},
+                       {{0, 1, 0}, {0, 0, 1}},  {{1, 0, 0}, {0, 1, 0}},  {{-1, 0, 0}, {0, 1, 0}},
+                       {{1, 0, 0}, {0, 0, 1}},  {{-1, 0, 0}, {0, 0, 1}}};
+
+std::string vec3_text(const Eigen::Vector3f& v) {
+  std::ostringstream s;
+  s << v.x() << "," << v.y() << "," << v.z();
+  return s.str();
+}
+
 // A hand annotation (--points): {"size": N, "points": [[x, y] x 68]}, pixel coordinates of the
 // front render at --size N (x = column, y = row, as `facexfer render --views front --size N` and
 // --debug-png show it). Taken in place of dlib's detection, with the points' bounding box as the
@@ -165,7 +183,8 @@ int run_landmarks(const Args& args) {
   }
   const auto t_load = Clock::now();
 
-  // Render the front view.
+  // Render the front view and find the face: dlib, or the points given by hand. Without --front
+  // and --up, the other axis-aligned views follow the default until dlib finds a face (kViews).
   auto ctx = vk::Context::create(args.get_or("device", ""));
   if (!ctx.ok()) return fail(kName, ctx.status());
   auto renderer = render::Renderer::create(*ctx->device);
@@ -174,33 +193,51 @@ int run_landmarks(const Args& args) {
   render::FramingOptions fo;
   fo.width = fo.height = static_cast<int>(*size);
   fo.projection = args.flag("perspective") ? render::Projection::kPerspective : render::Projection::kOrthographic;
-  auto cam = render::frame_mesh(mesh.V, *front, *up, fo);
-  if (!cam.ok()) return usage_error(self, cam.status().message());
-  auto images = renderer->render(mesh, *cam, {}, texture ? &*texture : nullptr);
-  if (!images.ok()) return fail(kName, images.status());
-  const auto t_render = Clock::now();
-
-  // Find the face: dlib, or the points given by hand.
   std::optional<sfm::DetectedFace> given;
   if (auto pf = args.get("points")) {
     auto g = read_points(*pf, *size);
     if (!g.ok()) return fail(kName, g.status());
     given = std::move(*g);
   }
+  const bool search = !given && !args.get("front") && !args.get("up");
+  std::vector<View> views = {{*front, *up}};
+  if (search) views.assign(std::begin(kViews), std::end(kViews));
+  std::optional<render::Camera> cam;
+  std::optional<render::RenderImages> images;
   std::vector<sfm::DetectedFace> faces;
-  auto t_model = Clock::now();
-  if (given) {
-    faces.push_back(*given);
-  } else {
+  double render_s = 0, detect_s = 0, module_s = 0;
+  size_t view = 0;
+  for (; view < views.size(); ++view) {
+    const auto t_view = Clock::now();
+    auto c = render::frame_mesh(mesh.V, views[view].front, views[view].up, fo);
+    if (!c.ok()) return usage_error(self, c.status().message());
+    cam = std::move(*c);
+    auto im = renderer->render(mesh, *cam, {}, texture ? &*texture : nullptr);
+    if (!im.ok()) return fail(kName, im.status());
+    images = std::move(*im);
+    auto t_found = Clock::now();
+    render_s += seconds(t_view, t_found);
+    if (given) {
+      faces.push_back(*given);
+      break;
+    }
     auto sfm_api = cli::sfm_module();
     if (!sfm_api.ok()) return fail(kName, sfm_api.status());
-    t_model = Clock::now();
+    const auto t_model = Clock::now();
+    module_s += seconds(t_found, t_model);
     sfm::ImageRGB8 rgb{images->width, images->height, render::rgb_bytes(*images)};
     auto found = (*sfm_api)->detect_faces(args.get_or("model", sfm::kDefaultShapePredictorPath),
                                           sfm::FaceDetectorOptions{}, rgb);
     if (!found.ok()) return fail(kName, found.status());
+    detect_s += seconds(t_model, Clock::now());
     faces = std::move(*found);
+    if (!faces.empty()) break;
   }
+  if (view > 0 && view < views.size())
+    std::cerr << "landmarks: no face in the default view (front 0,0,1, up 0,1,0); found one with --front "
+              << vec3_text(views[view].front) << " --up " << vec3_text(views[view].up)
+              << " (give them to skip the search)\n";
+  view = std::min(view, views.size() - 1);
   const auto t_detect = Clock::now();
 
   const auto write_debug = [&](const std::vector<Eigen::Vector2f>& detected,
@@ -221,6 +258,9 @@ int run_landmarks(const Args& args) {
     msg << "no face found in the frontal render of " << mesh_path.string() << " (" << *size << "x" << *size
         << " px, looking along -front with front " << args.get_or("front", "0,0,1") << ", up "
         << args.get_or("up", "0,1,0")
+        << (search ? ", nor in the " + std::to_string(views.size() - 1) +
+                         " other views with the face looking along an axis, up +Y or +Z"
+                   : std::string())
         << "). dlib's detector finds human faces seen from the front; if the mesh faces another way, give "
            "--front/--up (check with `facexfer render`); an animal or strongly stylised face (e.g. the "
            "Jeeliz fox) has no dlib face: place its 68 points by hand on `facexfer render --views front "
@@ -355,11 +395,10 @@ int run_landmarks(const Args& args) {
 
   std::cerr << std::fixed << std::setprecision(3) << "landmarks: wrote " << *output << " (face box "
             << face.box.x1 - face.box.x0 << " px wide in a " << *size << " px render); load " << seconds(t0, t_load)
-            << " s, device " << seconds(t_load, t_device) << " s, render " << seconds(t_device, t_render)
-            << " s, ";
-  if (!given) std::cerr << "video stage module " << seconds(t_render, t_model) << " s, dlib model + ";
-  std::cerr << (given ? "points given " : "detect ") << seconds(t_model, t_detect) << " s, lift+write "
-            << seconds(t_detect, t_end) << " s\n";
+            << " s, device " << seconds(t_load, t_device) << " s, render " << render_s << " s, ";
+  if (!given) std::cerr << "video stage module " << module_s << " s, dlib model + detect " << detect_s << " s";
+  if (view > 0) std::cerr << " (" << view + 1 << " views)";
+  std::cerr << ", lift+write " << seconds(t_detect, t_end) << " s\n";
   if (truth) print_comparison(mesh, *cam, result, *truth, *mm_per_unit);
   return kExitOk;
 }
@@ -372,12 +411,16 @@ const Register reg({kName, "find the 68 face landmarks of a mesh automatically (
                     "triangle-id / barycentric render target; a point on background moves to the nearest\n"
                     "covered pixel. Writes the landmarks sidecar (triangle + barycentrics per point), which\n"
                     "load_rig picks up next to the mesh as <stem>.landmarks.json.\n\n"
-                    "Fails (exit 1, nothing written) when no face is found: dlib knows human faces only; an\n"
-                    "animal face such as the Jeeliz fox needs its 68 points placed by hand (--points).\n\n"
+                    "Fails (exit 1, nothing written) when no face is found in any view tried: dlib knows\n"
+                    "human faces only; an animal face such as the Jeeliz fox needs its 68 points placed\n"
+                    "by hand (--points).\n\n"
                     "options:\n"
                     "  -o, --output FILE    the landmarks JSON to write (atomically)\n"
                     "  --front X,Y,Z        the direction the face looks (default 0,0,1)\n"
-                    "  --up X,Y,Z           the face's up direction (default 0,1,0)\n"
+                    "  --up X,Y,Z           the face's up direction (default 0,1,0). Without either, a face\n"
+                    "                       not found in the default view is looked for in 7 more: turned\n"
+                    "                       round (0,0,-1), Z up looking along -Y or +Y (Blender's front),\n"
+                    "                       and the sides, up +Y or +Z; the view that found it is printed\n"
                     "  --texture IMG        a PNG/JPEG texture for the mesh's UVs (helps scans)\n"
                     "  --size PIXELS        render size, square (default 1024)\n"
                     "  --perspective        perspective camera (default orthographic)\n"

@@ -2,15 +2,32 @@
 // facexfer_sfm library that the tests link.
 #include "host/sfm/module.h"
 
+#include <optional>
+#include <string>
+
 namespace {
 
 using namespace facexfer;
 
+// The detector of the last call is kept for the next one with the same model and options:
+// `facexfer landmarks` looks at up to eight views of a mesh, and reading the 68-point model
+// takes longer than a detection. The command line calls from one thread.
 Result<std::vector<sfm::DetectedFace>> detect_faces(const std::string& model_path,
                                                     const sfm::FaceDetectorOptions& options,
                                                     const sfm::ImageRGB8& image) {
-  FX_ASSIGN_OR_RETURN(sfm::FaceDetector detector, sfm::FaceDetector::create(model_path, options));
-  return detector.detect_all(image);
+  static std::optional<sfm::FaceDetector> kept;
+  static std::string kept_path;
+  const auto same = [&](const sfm::FaceDetectorOptions& o) {
+    return o.max_detection_side == options.max_detection_side && o.upsample == options.upsample &&
+           o.adjust_threshold == options.adjust_threshold;
+  };
+  if (!kept || kept_path != model_path || !same(kept->options())) {
+    kept.reset();
+    FX_ASSIGN_OR_RETURN(sfm::FaceDetector detector, sfm::FaceDetector::create(model_path, options));
+    kept.emplace(std::move(detector));
+    kept_path = model_path;
+  }
+  return kept->detect_all(image);
 }
 
 Result<sfm::Reconstruction> reconstruct(const std::filesystem::path& video, const sfm::ReconstructOptions& options) {

@@ -1,5 +1,6 @@
 // `facexfer landmarks` end to end (render + dlib + lift), run as the user runs it:
 //  - on ICT FaceKit it lands near the known landmark vertices (vertex_indices.json);
+//  - a face turned to another axis is found in another view, with the same landmarks;
 //  - on a mesh with no human face (the Jeeliz fox, a sphere) it fails clearly, writes nothing;
 //  - the committed sidecars in tests/data/landmarks still match a fresh run (cannot go stale).
 #include <gtest/gtest.h>
@@ -88,6 +89,47 @@ TEST(LandmarksCommand, IctFaceKitNearItsKnownLandmarks) {
   EXPECT_LT(mean_of(d, 17, 67), 0.40) << "non-jaw mean, cm";
   EXPECT_LT(max_of(d, 17, 67), 1.2) << "non-jaw max, cm";
   EXPECT_LT(mean_of(d, 0, 16), 1.5) << "jaw mean, cm (silhouette points)";
+}
+
+// A face that does not look along +Z with Y up (here Lee Perry-Smith turned to Z up, looking
+// along -Y: Blender's convention) is found in another view when neither --front nor --up is
+// given, with the same landmarks as on the upright mesh: the view of the mesh is the same. Given
+// --front/--up, only that view is tried.
+TEST(LandmarksCommand, AFaceLookingAnotherWayIsFoundInAnotherView) {
+  const auto dir = testing::temp_dir("landmarks-turned");
+  const auto upright_path = testing::data_path("lee-perry-smith/LeePerrySmith.obj");
+  auto upright = io::read_obj(upright_path);
+  ASSERT_TRUE(upright.ok()) << upright.status().message();
+  Mesh turned = *upright;
+  Eigen::Matrix3f R;  // +Z -> -Y, +Y -> +Z
+  R << 1, 0, 0, 0, 0, -1, 0, 1, 0;
+  turned.V = upright->V * R.transpose();
+  const auto turned_path = dir / "turned.obj";
+  ASSERT_TRUE(io::write_obj(turned, turned_path).ok());
+
+  const RunResult a = run_facexfer("landmarks " + quoted(upright_path) + " -o " + quoted(dir / "upright.json"));
+  ASSERT_EQ(a.exit_code, 0) << a.output;
+  EXPECT_EQ(a.output.find("default view"), std::string::npos) << a.output;  // found in the first
+  const RunResult b = run_facexfer("landmarks " + quoted(turned_path) + " -o " + quoted(dir / "turned.json"));
+  ASSERT_EQ(b.exit_code, 0) << b.output;
+  EXPECT_NE(b.output.find("--front 0,-1,0 --up 0,0,1"), std::string::npos) << b.output;
+  auto la = io::read_landmarks_json(dir / "upright.json", *upright);
+  auto lb = io::read_landmarks_json(dir / "turned.json", turned);
+  ASSERT_TRUE(la.ok() && lb.ok());
+  const MatrixX3f pa = landmark_positions(*upright, *la), pb = landmark_positions(turned, *lb) * R;  // turned back
+  const Bounds box = bounds(upright->V);
+  double worst = 0;
+  for (int i = 0; i < kNumLandmarks; ++i) worst = std::max(worst, double((pa.row(i) - pb.row(i)).norm()));
+  std::printf("turned vs upright: worst landmark %.3g (mesh units; the head is %.3g across)\n", worst,
+              (box.max - box.min).norm());
+  EXPECT_LE(worst, 0.005 * (box.max - box.min).norm());  // a fraction of a pixel
+
+  const RunResult c = run_facexfer("landmarks " + quoted(turned_path) + " -o " + quoted(dir / "fixed.json") +
+                                   " --front 0,0,1 --up 0,1,0 --size 512");
+  EXPECT_EQ(c.exit_code, 1) << c.output;
+  EXPECT_NE(c.output.find("no face found"), std::string::npos) << c.output;
+  EXPECT_EQ(c.output.find("other views"), std::string::npos) << c.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "fixed.json"));
 }
 
 TEST(LandmarksCommand, NoFaceIsAClearErrorAndWritesNothing) {

@@ -142,6 +142,43 @@ TEST(TransferCli, LandmarksAreFoundForAFaceWithoutThem) {
   EXPECT_FALSE(fs::exists(fox_out));
 }
 
+// A target that looks another way (Lee Perry-Smith turned to Z up, looking along -Y) gets its
+// landmarks found in another view (facexfer landmarks), and then the same morphs as the upright
+// face, turned with it: the mapping and the transfer see the faces through their landmarks only.
+TEST(TransferCli, ATurnedTargetGetsTheTurnedMorphs) {
+  const fs::path dir = testing::temp_dir("turned-target");
+  auto upright = io::read_obj(data_path("lee-perry-smith/LeePerrySmith.obj"));
+  ASSERT_TRUE(upright.ok()) << upright.status().message();
+  Eigen::Matrix3f R;  // +Z -> -Y, +Y -> +Z
+  R << 1, 0, 0, 0, 0, -1, 0, 1, 0;
+  Mesh turned = *upright;
+  turned.V = upright->V * R.transpose();
+  ASSERT_TRUE(io::write_obj(*upright, dir / "upright.obj").ok());  // both without a sidecar, and
+  ASSERT_TRUE(io::write_obj(turned, dir / "turned.obj").ok());     // written the same way
+  const std::string shapes = " --shapes jawOpen,eyeBlink_L,mouthSmile_R -o ";
+  const CliRun a = run("--source " + ict() + " --target " + (dir / "upright.obj").string() + shapes +
+                       (dir / "upright.glb").string());
+  ASSERT_EQ(a.code, 0) << a.output;
+  const CliRun b = run("--source " + ict() + " --target " + (dir / "turned.obj").string() + shapes +
+                       (dir / "turned.glb").string());
+  ASSERT_EQ(b.code, 0) << b.output;
+  EXPECT_NE(b.output.find("found one with --front 0,-1,0 --up 0,0,1"), std::string::npos) << b.output;
+  auto ra = io::read_gltf(dir / "upright.glb");
+  auto rb = io::read_gltf(dir / "turned.glb");
+  ASSERT_TRUE(ra.ok() && rb.ok());
+  ASSERT_EQ(ra->deltas.size(), 3u);
+  ASSERT_EQ(rb->deltas.size(), 3u);
+  for (size_t k = 0; k < 3; ++k) {
+    const MatrixX3f back = rb->deltas[k] * R;  // turned back
+    const float largest = ra->deltas[k].rowwise().norm().maxCoeff();
+    const float worst = (back - ra->deltas[k]).rowwise().norm().maxCoeff();
+    std::printf("%s: turned vs upright, worst %.3g of the largest displacement %.3g\n", ra->names[k].c_str(), worst,
+                largest);
+    EXPECT_GT(largest, 0.0f);
+    EXPECT_LE(worst, 1e-3f * largest) << ra->names[k];
+  }
+}
+
 TEST(TransferCli, UnknownShapeIsNamed) {
   const fs::path out = testing::temp_dir("unknown-shape") / "out.glb";
   const CliRun r = run("--source " + ict() + " --target " + ict_neutral() + " --shapes jawOpen,smirkOfDoom -o " +
