@@ -67,13 +67,20 @@ Result<Performance> load_performance(const fs::path& path, const Rig& source, co
     return p;
   }
   const std::string ext = io::lower_extension(path);
-  if (ext != ".csv" && ext != ".txt" && ext != ".tsv")
-    return error(path.string() + ": --frames takes a CSV of weights or a folder of OBJ meshes");
-  FX_ASSIGN_OR_RETURN(transfer::WeightFrames w, transfer::read_weights_csv(path, fps));
+  const bool gltf = ext == ".glb" || ext == ".gltf";
+  if (!gltf && ext != ".csv" && ext != ".txt" && ext != ".tsv")
+    return error(path.string() +
+                 ": --frames takes a CSV of weights, a glTF/GLB animation of morph weights or a folder of OBJ meshes");
+  transfer::WeightFrames w;
+  if (gltf) {
+    FX_ASSIGN_OR_RETURN(w, transfer::read_gltf_weights(path));
+  } else {
+    FX_ASSIGN_OR_RETURN(w, transfer::read_weights_csv(path, fps));
+  }
   FX_ASSIGN_OR_RETURN(p.weights, transfer::weights_for(w, names, path.string()));
   p.times = w.times;
-  p.summary = std::to_string(w.times.size()) + " frames of " + std::to_string(w.names.size()) + " weights from " +
-              path.filename().string();
+  p.summary = std::to_string(w.times.size()) + (gltf ? " keys" : " frames") + " of " +
+              std::to_string(w.names.size()) + " weights from " + path.filename().string();
   return p;
 }
 
@@ -275,9 +282,11 @@ const Register reg(
                  "  --smooth-iterations N      iterations (default 20)\n"
                  "  --frames FILE|DIR          a source performance: a CSV of weights (header of shape names,\n"
                  "                             ARKit-style names match ICT's: eyeBlinkLeft = eyeBlink_L; optional\n"
-                 "                             first column time [s] or frame), or a folder of OBJ meshes of RIG's\n"
-                 "                             topology (weights fitted by least squares); OUT.glb then carries\n"
-                 "                             it as an animation of the morph weights\n"
+                 "                             first column time [s] or frame), a .glb/.gltf with an animation of\n"
+                 "                             morph weights (its mesh's extras.targetNames name them, as Blender\n"
+                 "                             and facexfer write them; one frame per key), or a folder of OBJ\n"
+                 "                             meshes of RIG's topology (weights fitted by least squares); OUT.glb\n"
+                 "                             then carries it as an animation of the morph weights\n"
                  "  --fps F                    frame rate of --frames without times (default 30)\n"
                  "  --sequence-obj DIR         also write the target's performance as OBJ frames (mesh frames are\n"
                  "                             transferred frame by frame, CSV frames mixed from the morphs)\n") +

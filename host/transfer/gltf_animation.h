@@ -1,5 +1,5 @@
 // A rig's GLB (host/io/gltf.h) plus one glTF animation of its morph weights: the target's
-// performance of a sequence transfer (issue 4 item 4).
+// performance of a sequence transfer (issue 4 item 4), and the same read as a source's.
 #pragma once
 
 #include <Eigen/Core>
@@ -9,6 +9,7 @@
 
 #include "host/core/status.h"
 #include "host/mesh/mesh.h"
+#include "host/transfer/sequence.h"
 
 namespace facexfer::transfer {
 
@@ -19,5 +20,14 @@ namespace facexfer::transfer {
 // not finite, non-finite weights, no frames.
 Status write_gltf_animation(const Rig& rig, const std::vector<float>& times, const Eigen::MatrixXf& weights,
                             const std::filesystem::path& path, const std::string& name = "performance");
+
+// A source performance given as a glTF animation of morph weights (`transfer --frames
+// FILE.glb`): the first animation with a "weights" channel, that channel's mesh, whose target
+// names come from its extras.targetNames (or its first primitive's: the convention Blender,
+// three.js and write_gltf_animation follow). One frame per key: LINEAR and STEP keys as they are,
+// CUBICSPLINE keys' values (their tangents dropped). Weights as float or as normalised integers
+// (glTF allows both). Errors name the file: not glTF, no such animation, no target names, a
+// count that does not fit the mesh's targets, times not increasing.
+Result<WeightFrames> read_gltf_weights(const std::filesystem::path& path);
 
 }  // namespace facexfer::transfer

@@ -5,6 +5,7 @@
 
 #include <fstream>
 
+#include "host/io/gltf.h"
 #include "host/transfer/gltf_animation.h"
 #include "host/transfer/sequence.h"
 #include "tests/transfer/assets.h"
@@ -111,6 +112,124 @@ TEST(Sequence, AnimationIsWrittenAsMorphWeightsOfTheMeshNode) {
   EXPECT_FALSE(transfer::write_gltf_animation(rig, {0, 1}, w, bad).ok()) << "3 rows of weights, 2 times";
   EXPECT_FALSE(transfer::write_gltf_animation(rig, {0, 0, 1}, w, bad).ok()) << "times not increasing";
   EXPECT_FALSE(fs::exists(bad));
+}
+
+// A three-vertex rig with two morph targets, for the animation files.
+Rig tiny_rig(const std::vector<std::string>& names) {
+  Rig rig;
+  rig.neutral.V.resize(3, 3);
+  rig.neutral.V << 0, 0, 0, 1, 0, 0, 0, 1, 0;
+  rig.neutral.F.resize(1, 3);
+  rig.neutral.F << 0, 1, 2;
+  rig.neutral.face_polygon = {0};
+  rig.neutral.polygon_sizes = {3};
+  rig.names = names;
+  for (size_t k = 0; k < names.size(); ++k) {
+    rig.deltas.push_back(MatrixX3f::Zero(3, 3));
+    rig.deltas.back()(k % 3, 2) = 1;
+  }
+  return rig;
+}
+
+// Replaces the animation sampler's output of the model at `path` by `bytes` (a new buffer view
+// and accessor of `count` elements of `component`), sets its interpolation, writes it to `out`.
+void rewrite_output(const fs::path& path, const fs::path& out, const std::string& interpolation, int component,
+                    bool normalized, const void* bytes, size_t size, size_t count) {
+  tinygltf::Model model;
+  tinygltf::TinyGLTF loader;
+  std::string err, warn;
+  ASSERT_TRUE(loader.LoadBinaryFromFile(&model, &err, &warn, path.string())) << err;
+  auto& data = model.buffers[0].data;
+  while (data.size() % 4) data.push_back(0);
+  tinygltf::BufferView v;
+  v.buffer = 0;
+  v.byteOffset = data.size();
+  v.byteLength = size;
+  data.insert(data.end(), static_cast<const unsigned char*>(bytes), static_cast<const unsigned char*>(bytes) + size);
+  while (data.size() % 4) data.push_back(0);
+  model.bufferViews.push_back(v);
+  tinygltf::Accessor a;
+  a.bufferView = int(model.bufferViews.size()) - 1;
+  a.componentType = component;
+  a.normalized = normalized;
+  a.type = TINYGLTF_TYPE_SCALAR;
+  a.count = count;
+  model.accessors.push_back(a);
+  model.animations[0].samplers[0].output = int(model.accessors.size()) - 1;
+  model.animations[0].samplers[0].interpolation = interpolation;
+  ASSERT_TRUE(loader.WriteGltfSceneToFile(&model, out.string(), true, true, true, out.extension() == ".glb"));
+}
+
+// An animation of morph weights reads back as its weights (the --frames input): as written, as
+// a cubic spline (values between their tangents), as normalised bytes; and the files it cannot
+// take are errors naming them.
+TEST(Sequence, AnimationOfMorphWeightsReadsBackAsItsWeights) {
+  const Rig rig = tiny_rig({"jawOpen", "eyeBlinkLeft"});
+  Eigen::MatrixXf w(3, 2);
+  w << 0, 0, 1, 0.5f, 0.25f, 1;
+  const fs::path dir = testing::temp_dir("anim-read");
+  for (const char* name : {"perf.glb", "perf.gltf"}) {
+    ASSERT_TRUE(transfer::write_gltf_animation(rig, {0, 0.5f, 1.25f}, w, dir / name).ok());
+    auto back = transfer::read_gltf_weights(dir / name);
+    ASSERT_TRUE(back.ok()) << back.status().message();
+    EXPECT_EQ(back->names, rig.names);
+    EXPECT_EQ(back->times, (std::vector<float>{0, 0.5f, 1.25f}));
+    EXPECT_EQ(back->weights, w) << name;
+  }
+  {  // Cubic spline: per key in-tangents, values, out-tangents.
+    std::vector<float> cubic;
+    for (int k = 0; k < 3; ++k)
+      for (int part = 0; part < 3; ++part)
+        for (int t = 0; t < 2; ++t) cubic.push_back(part == 1 ? w(k, t) : 9.0f + part);
+    rewrite_output(dir / "perf.glb", dir / "cubic.glb", "CUBICSPLINE", TINYGLTF_COMPONENT_TYPE_FLOAT, false,
+                   cubic.data(), cubic.size() * 4, cubic.size());
+    auto back = transfer::read_gltf_weights(dir / "cubic.glb");
+    ASSERT_TRUE(back.ok()) << back.status().message();
+    EXPECT_EQ(back->weights, w);
+  }
+  {  // Normalised unsigned bytes.
+    const uint8_t bytes[6] = {0, 0, 255, 51, 0, 255};
+    rewrite_output(dir / "perf.glb", dir / "bytes.glb", "STEP", TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE, true, bytes, 6, 6);
+    auto back = transfer::read_gltf_weights(dir / "bytes.glb");
+    ASSERT_TRUE(back.ok()) << back.status().message();
+    EXPECT_FLOAT_EQ(back->weights(1, 1), 0.2f);
+    EXPECT_FLOAT_EQ(back->weights(2, 1), 1.0f);
+  }
+  {  // Too few weights for the keys.
+    const float few[4] = {0, 0, 1, 1};
+    rewrite_output(dir / "perf.glb", dir / "few.glb", "LINEAR", TINYGLTF_COMPONENT_TYPE_FLOAT, false, few, 16, 4);
+    auto back = transfer::read_gltf_weights(dir / "few.glb");
+    ASSERT_FALSE(back.ok());
+    EXPECT_NE(back.status().message().find("few.glb"), std::string::npos) << back.status().message();
+    EXPECT_NE(back.status().message().find("4 weights for 3 keys of 2 targets"), std::string::npos)
+        << back.status().message();
+  }
+  {  // No target names: the weights match nothing.
+    tinygltf::Model model;
+    tinygltf::TinyGLTF loader;
+    std::string err, warn;
+    ASSERT_TRUE(loader.LoadBinaryFromFile(&model, &err, &warn, (dir / "perf.glb").string())) << err;
+    model.meshes[0].extras = tinygltf::Value();
+    for (auto& prim : model.meshes[0].primitives) prim.extras = tinygltf::Value();
+    ASSERT_TRUE(loader.WriteGltfSceneToFile(&model, (dir / "nameless.glb").string(), true, true, true, true));
+    auto back = transfer::read_gltf_weights(dir / "nameless.glb");
+    ASSERT_FALSE(back.ok());
+    EXPECT_NE(back.status().message().find("names no morph targets"), std::string::npos) << back.status().message();
+  }
+  {  // No animation: a rig written without one.
+    ASSERT_TRUE(io::write_gltf(rig, dir / "still.glb").ok());
+    auto back = transfer::read_gltf_weights(dir / "still.glb");
+    ASSERT_FALSE(back.ok());
+    EXPECT_NE(back.status().message().find("still.glb: no animation of morph weights"), std::string::npos)
+        << back.status().message();
+  }
+  {  // Not glTF at all.
+    std::ofstream(dir / "junk.glb") << "not a glb";
+    auto back = transfer::read_gltf_weights(dir / "junk.glb");
+    ASSERT_FALSE(back.ok());
+    EXPECT_NE(back.status().message().find("junk.glb: not a readable glTF file"), std::string::npos)
+        << back.status().message();
+  }
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include "host/io/rig.h"
 #include "tests/common/test_data.h"
 #include "host/mapping/mapping_io.h"
+#include "host/transfer/gltf_animation.h"
 #include "tests/transfer/assets.h"
 #include "tests/transfer/test_mappings.h"
 
@@ -249,6 +250,49 @@ TEST(TransferCli, MeshFramesBecomeAnObjSequenceAndAnAnimatedGlb) {
     EXPECT_LT(e_disp, 3.5);
   }
   EXPECT_FALSE(fs::exists(dir / "seq" / "frame_00002.obj"));
+}
+
+// A glTF animation of morph weights as the source performance (named the ARKit way, as an
+// ARKit capture exported from Blender would be): the target's GLB carries the same weights on
+// the rig's shape names at the same times, and a shape the rig lacks is an error naming it.
+TEST(TransferCli, GltfAnimationFramesBecomeTheTargetsAnimation) {
+  const Rig& ict_rig = testing::shared_rig("ict-facekit");
+  const fs::path dir = testing::temp_dir("gltf-frames");
+  const fs::path map = write_copy_mapping(ict_rig.neutral, ict_rig.landmarks, "ict-gltf");
+  Rig perf;  // any mesh with the morph targets named: only the animation and the names are read
+  perf.neutral.V.resize(3, 3);
+  perf.neutral.V << 0, 0, 0, 1, 0, 0, 0, 1, 0;
+  perf.neutral.F.resize(1, 3);
+  perf.neutral.F << 0, 1, 2;
+  perf.neutral.face_polygon = {0};
+  perf.neutral.polygon_sizes = {3};
+  perf.names = {"eyeBlinkLeft", "jawOpen"};
+  perf.deltas = {MatrixX3f::Zero(3, 3), MatrixX3f::Zero(3, 3)};
+  Eigen::MatrixXf w(3, 2);
+  w << 0, 0, 1, 0.5f, 0.25f, 1;
+  ASSERT_TRUE(transfer::write_gltf_animation(perf, {0, 0.4f, 0.8f}, w, dir / "perf.glb").ok());
+  const CliRun r = run("--cpu --source " + ict() + " --target " + ict_neutral() + " --mapping " + map.string() +
+                       " --shapes jawOpen,eyeBlink_L --frames " + (dir / "perf.glb").string() + " -o " +
+                       (dir / "out.glb").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("3 keys of 2 weights from perf.glb"), std::string::npos) << r.output;
+  auto back = transfer::read_gltf_weights(dir / "out.glb");
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back->names, (std::vector<std::string>{"jawOpen", "eyeBlink_L"}));
+  EXPECT_EQ(back->times, (std::vector<float>{0, 0.4f, 0.8f}));
+  ASSERT_EQ(back->weights.rows(), 3);
+  EXPECT_EQ(back->weights.col(0), w.col(1));  // jawOpen
+  EXPECT_EQ(back->weights.col(1), w.col(0));  // eyeBlink_L
+
+  perf.names = {"eyeBlinkLeft", "tongueOut"};
+  ASSERT_TRUE(transfer::write_gltf_animation(perf, {0, 0.4f, 0.8f}, w, dir / "tongue.glb").ok());
+  const CliRun t = run("--cpu --source " + ict() + " --target " + ict_neutral() + " --mapping " + map.string() +
+                       " --shapes jawOpen,eyeBlink_L --frames " + (dir / "tongue.glb").string() + " -o " +
+                       (dir / "tongue_out.glb").string());
+  EXPECT_EQ(t.code, 1) << t.output;
+  EXPECT_NE(t.output.find("tongueOut"), std::string::npos) << t.output;
+  EXPECT_NE(t.output.find("tongue.glb"), std::string::npos) << t.output;
+  EXPECT_FALSE(fs::exists(dir / "tongue_out.glb"));
 }
 
 // The default device: a GPU when there is one; on a machine whose only Vulkan device is a CPU
