@@ -449,6 +449,19 @@ Result<DoubleTransferResult> run_double_transfer(EvalInputs& in) {
     FX_ASSIGN_OR_RETURN(const Mapping* bm, in.backward_mapping(t));
     FX_ASSIGN_OR_RETURN(const std::vector<MatrixX3f> back,
                         there_and_back(o, *src, t, with_blinks, fields.size(), *fm, *bm));
+    // The way back through the inverse of the way there: what the target's surface costs this
+    // forward mapping, whatever the backward mapping does.
+    Mapping inverse = *bm;
+    const mapping::TruthInverse inv =
+        mapping::invert_truth(src->neutral, t.rig.neutral, fm->source_triangle, fm->bary, kTruthInverseReach);
+    for (Eigen::Index v = 0; v < src->neutral.num_vertices(); ++v)
+      if (inv.triangle[size_t(v)] >= 0) {
+        inverse.source_triangle[size_t(v)] = inv.triangle[size_t(v)];
+        inverse.bary.row(v) = inv.bary.row(v);
+        inverse.offset[size_t(v)] = 0;
+      }
+    FX_ASSIGN_OR_RETURN(const std::vector<MatrixX3f> back_inverse,
+                        there_and_back(o, *src, t, with_blinks, fields.size(), *fm, inverse));
     std::vector<MatrixX3f> back_truth;
     if (t.has_truth) {
       int64_t covered = 0;
@@ -470,6 +483,7 @@ Result<DoubleTransferResult> run_double_transfer(EvalInputs& in) {
       c.e3d_baseline = e3d_percent(none, Fa);
       c.e_disp_baseline = e_disp_percent(none, Fa, F0);
       c.e_disp_all = e_disp_percent(procrustes_align(S0 + back[ei], Sa), Sa, S0);
+      c.e_disp_inverse = e_disp_percent(procrustes_align(head(S0 + back_inverse[ei], kIctFaceEnd), Fa), Fa, F0);
       if (!back_truth.empty())
         c.e_disp_truth = e_disp_percent(procrustes_align(head(S0 + back_truth[ei], kIctFaceEnd), Fa), Fa, F0);
     }
@@ -945,7 +959,7 @@ std::string to_markdown(const DoubleTransferResult& r) {
   for (size_t t = 0; t < r.targets.size(); ++t) s += "---|";
   s += "\n";
   std::vector<double> mean_e3d(r.targets.size()), mean_ed(r.targets.size()), mean_b3(r.targets.size()),
-      mean_bd(r.targets.size()), mean_face(r.targets.size()), mean_truth(r.targets.size());
+      mean_bd(r.targets.size()), mean_face(r.targets.size()), mean_truth(r.targets.size()), mean_inverse(r.targets.size());
   for (size_t e = 0; e < r.expressions.size(); ++e) {
     s += "| " + r.expressions[e] + " |";
     for (size_t t = 0; t < r.targets.size(); ++t) {
@@ -958,6 +972,7 @@ std::string to_markdown(const DoubleTransferResult& r) {
       mean_bd[t] += c.e_disp_baseline / n;
       mean_face[t] += c.e_disp_all / n;
       mean_truth[t] += c.e_disp_truth / n;  // NaN (shown as n/a) where the target has no truth
+      mean_inverse[t] += c.e_disp_inverse / n;
     }
     s += "\n";
   }
@@ -966,10 +981,15 @@ std::string to_markdown(const DoubleTransferResult& r) {
     s += " **" + num(mean_e3d[t]) + " / " + num(mean_ed[t]) + "** (" + num(mean_b3[t]) + " / " + num(mean_bd[t]) + ") |";
   s += "\n| mean e_disp, all 26,719 vertices (aligned on all) |";
   for (size_t t = 0; t < r.targets.size(); ++t) s += " " + num(mean_face[t]) + " |";
+  s += "\n| mean e_disp, the way back the inverse of the way there |";
+  for (size_t t = 0; t < r.targets.size(); ++t) s += " " + num(mean_inverse[t]) + " |";
   s += "\n| mean e_disp through the true correspondence both ways |";
   for (size_t t = 0; t < r.targets.size(); ++t) s += " " + num(mean_truth[t]) + " |";
   s += "\n\nThe paper reports e3D 3.81 % (mean); the issue's target is mean e_disp <= 3 % (Surface Deform, quoted "
-       "from the issue, not measured here: 14 % on a 5k target, 9 % on a 40k one). The true correspondence (remeshed "
+       "from the issue, not measured here: 14 % on a 5k target, 9 % on a 40k one). The way back the inverse of the way "
+       "there: each ICT vertex that the target covers through the forward mapping at its place there (the backward "
+       "mapping for the rest), so that only the target's own surface (its resolution, openings and joins) stands "
+       "between the two transfers. The true correspondence (remeshed "
        "persons only): each person vertex's true place on ICT FaceKit on the way there, and on the way back each ICT "
        "vertex that the person's surface covers at its true place on it (the pipeline's mapping for the rest: inner "
        "mouth, eyeballs), the same transfer options otherwise: how the metric scores a correct mapping (its plain "
@@ -1083,6 +1103,7 @@ std::string to_json(const DoubleTransferResult& r) {
     cells.push_back({{"expression", c.expression}, {"target", c.target}, {"e3d", jnum(c.e3d)},
                      {"e_disp", jnum(c.e_disp)}, {"e3d_no_transfer", jnum(c.e3d_baseline)},
                      {"e_disp_no_transfer", jnum(c.e_disp_baseline)}, {"e_disp_all_vertices", jnum(c.e_disp_all)},
+                     {"e_disp_inverse_way_back", jnum(c.e_disp_inverse)},
                      {"e_disp_true_correspondence", jnum(c.e_disp_truth)}});
   j["cells"] = cells;
   return j.dump(1);

@@ -115,6 +115,10 @@ struct DoubleCell {
   // way back the truth's plain barycentrics mix what the person's surface joins (one row of
   // vertices for both lips at the slit), which facexfer's lip sides keep apart.
   double e_disp_truth = std::numeric_limits<double>::quiet_NaN();
+  // The way back through the inverse of the way there (mapping::invert_truth of the forward
+  // mapping, the backward mapping where the target does not cover ICT): what the target's own
+  // surface costs the forward mapping, whatever the backward one does.
+  double e_disp_inverse = 0;
 };
 struct DoubleTransferResult {
   std::vector<std::string> expressions, targets;

@@ -49,6 +49,7 @@ TEST_F(ProtocolsTest, DoubleTransferOntoItselfIsNearlyExact) {
     EXPECT_LT(c.e3d, c.e3d_baseline) << c.expression;
     EXPECT_GT(c.e3d_baseline, 0.1) << c.expression;  // the metric's floor is not zero
     EXPECT_TRUE(std::isnan(c.e_disp_truth)) << c.expression;  // no truth for ICT FaceKit itself
+    EXPECT_LT(c.e_disp_inverse, 1.0) << c.expression;         // the identity's inverse
   }
   const auto j = nlohmann::json::parse(eval::to_json(*r));
   EXPECT_EQ(j["cells"].size(), 2u);
@@ -125,7 +126,8 @@ TEST_F(ProtocolsTest, GroundTruthQuick) {
 }
 
 // The double transfer onto a remeshed person (picked by name), beside the same protocol through
-// the true correspondence both ways (DoubleCell::e_disp_truth). Both beat doing nothing by far.
+// the true correspondence both ways (DoubleCell::e_disp_truth) and with the way back the inverse
+// of the way there (e_disp_inverse). All beat doing nothing by far.
 // The truth is no 3 % either: on the way back its plain barycentrics mix the two lips where the
 // person's surface has one row of vertices for both (person-5k-face: 24.7 % against facexfer's
 // 13.0 %, `facexfer evaluate --protocol double`). A name that is no target is an error naming it.
@@ -143,9 +145,11 @@ TEST_F(ProtocolsTest, DoubleTransferThroughTheTruthOnAPerson) {
     EXPECT_GT(c.e_disp_truth, 0.0) << c.expression;
     EXPECT_LT(c.e_disp_truth, c.e_disp_baseline / 3) << c.expression;
     EXPECT_LT(c.e_disp, c.e_disp_baseline / 3) << c.expression;
+    EXPECT_LT(c.e_disp_inverse, c.e_disp_baseline / 3) << c.expression;
   }
   const auto j = nlohmann::json::parse(eval::to_json(*r));
   EXPECT_TRUE(j["cells"][0]["e_disp_true_correspondence"].is_number());
+  EXPECT_TRUE(j["cells"][0]["e_disp_inverse_way_back"].is_number());
 
   eval::EvalOptions bad = options();
   bad.targets = {"nobody"};
