@@ -301,5 +301,23 @@ TEST(cliMap, CarryOptionPicksTheWarpOrNamesTheBadValue) {
   EXPECT_TRUE(contains(eval.err, "--carry: 'bogus'")) << eval.err;
 }
 
+// evaluate --targets: an empty list is a usage error, a name that is no target a failure that
+// lists the targets, and in both cases nothing is written.
+TEST(cliEvaluate, TargetsOptionNamesAnUnknownTarget) {
+  const fs::path dir = testing::temp_dir("cli_eval_targets");
+  Outcome empty = run_facexfer({"evaluate", "--targets", ",", "--json", (dir / "a.json").string()});
+  EXPECT_EQ(empty.exit_code, 2) << empty.err;
+  EXPECT_TRUE(contains(empty.err, "--targets")) << empty.err;
+  Outcome unknown = run_facexfer({"evaluate", "--protocol", "double", "--quick", "--cpu", "--data",
+                                  testing::data_dir().string(), "--landmarks-dir",
+                                  (testing::source_dir() / "tests/data/landmarks").string(), "--targets",
+                                  "ict-facekit,nobody", "--json", (dir / "b.json").string()});
+  EXPECT_EQ(unknown.exit_code, 1) << unknown.err;
+  EXPECT_TRUE(contains(unknown.err, "no evaluation target 'nobody'")) << unknown.err;
+  EXPECT_TRUE(contains(unknown.err, "ict-facekit")) << unknown.err;
+  EXPECT_FALSE(fs::exists(dir / "a.json"));
+  EXPECT_FALSE(fs::exists(dir / "b.json"));
+}
+
 }  // namespace
 }  // namespace facexfer
