@@ -344,30 +344,29 @@ Result<std::vector<MatrixX3f>> there_and_back(const EvalOptions& o, const Rig& s
   return std::move(back.fields);
 }
 
-// The true correspondence both ways, for a remeshed person: forward, each target vertex's true
-// place on ICT FaceKit (as the ground truth's oracle); backward, each ICT vertex the person's
-// surface covers at its place there (mapping::invert_truth, reach 0.1 of an image's longest
-// edge), the pipeline's own mapping elsewhere (the inside of the mouth, the eyeballs: the truth
-// has no place for them). Offsets 0; regions, maps and landmarks the pipeline's.
-constexpr float kTruthInverseReach = 0.1f;
-std::pair<Mapping, Mapping> true_mappings(const Mesh& source, const EvalTarget& t, const Mapping& forward,
-                                          const Mapping& backward, int64_t* covered) {
-  Mapping f = forward, b = backward;
-  for (Eigen::Index v = 0; v < t.rig.neutral.num_vertices(); ++v) {
-    f.source_triangle[size_t(v)] = t.true_triangle[size_t(v)];
-    f.bary.row(v) = t.true_bary.row(v);
-    f.offset[size_t(v)] = 0;
-  }
-  const mapping::TruthInverse inv =
-      mapping::invert_truth(source, t.rig.neutral, t.true_triangle, t.true_bary, kTruthInverseReach);
-  for (Eigen::Index v = 0; v < source.num_vertices(); ++v)
-    if (inv.triangle[size_t(v)] >= 0) {
-      b.source_triangle[size_t(v)] = inv.triangle[size_t(v)];
-      b.bary.row(v) = inv.bary.row(v);
-      b.offset[size_t(v)] = 0;
+// `base` with each vertex that `triangle` places (>= 0) at that place on the surface (triangle,
+// barycentrics, offset 0); the rest as `base` has them (regions, maps and landmarks too).
+Mapping placed(const Mapping& base, const std::vector<int32_t>& triangle, const MatrixX3f& bary) {
+  Mapping m = base;
+  for (size_t v = 0; v < triangle.size() && v < m.source_triangle.size(); ++v)
+    if (triangle[v] >= 0) {
+      m.source_triangle[v] = triangle[v];
+      m.bary.row(Eigen::Index(v)) = bary.row(Eigen::Index(v));
+      m.offset[v] = 0;
     }
-  *covered = inv.covered;
-  return {std::move(f), std::move(b)};
+  return m;
+}
+
+// The way back of a double transfer as the inverse of the way there (`places`: each target
+// vertex's triangle and barycentrics on ICT FaceKit): each ICT vertex the target's surface covers
+// through them at its place on the target (mapping::invert_truth, reach 0.1 of an image's longest
+// edge), `backward` for the rest (the inside of the mouth, the eyeballs: no place on the target).
+constexpr float kInverseReach = 0.1f;
+Mapping inverse_way_back(const Mesh& source, const Mesh& target, const std::vector<int32_t>& triangle,
+                         const MatrixX3f& bary, const Mapping& backward, int64_t* covered = nullptr) {
+  const mapping::TruthInverse inv = mapping::invert_truth(source, target, triangle, bary, kInverseReach);
+  if (covered) *covered = inv.covered;
+  return placed(backward, inv.triangle, inv.bary);
 }
 
 // Fields of ICT FaceKit carried onto `target` through a mapping built here.
@@ -451,21 +450,16 @@ Result<DoubleTransferResult> run_double_transfer(EvalInputs& in) {
                         there_and_back(o, *src, t, with_blinks, fields.size(), *fm, *bm));
     // The way back through the inverse of the way there: what the target's surface costs this
     // forward mapping, whatever the backward mapping does.
-    Mapping inverse = *bm;
-    const mapping::TruthInverse inv =
-        mapping::invert_truth(src->neutral, t.rig.neutral, fm->source_triangle, fm->bary, kTruthInverseReach);
-    for (Eigen::Index v = 0; v < src->neutral.num_vertices(); ++v)
-      if (inv.triangle[size_t(v)] >= 0) {
-        inverse.source_triangle[size_t(v)] = inv.triangle[size_t(v)];
-        inverse.bary.row(v) = inv.bary.row(v);
-        inverse.offset[size_t(v)] = 0;
-      }
+    const Mapping inverse = inverse_way_back(src->neutral, t.rig.neutral, fm->source_triangle, fm->bary, *bm);
     FX_ASSIGN_OR_RETURN(const std::vector<MatrixX3f> back_inverse,
                         there_and_back(o, *src, t, with_blinks, fields.size(), *fm, inverse));
+    // The true correspondence both ways (remeshed persons): each person vertex at its true place
+    // on ICT FaceKit (as the ground truth's oracle), and its inverse on the way back.
     std::vector<MatrixX3f> back_truth;
     if (t.has_truth) {
       int64_t covered = 0;
-      const auto [tf, tb] = true_mappings(src->neutral, t, *fm, *bm, &covered);
+      const Mapping tf = placed(*fm, t.true_triangle, t.true_bary);
+      const Mapping tb = inverse_way_back(src->neutral, t.rig.neutral, t.true_triangle, t.true_bary, *bm, &covered);
       say(o, "[evaluate]   and through the true correspondence (" + std::to_string(covered) + " of " +
                  std::to_string(src->neutral.num_vertices()) + " ICT vertices on the person's surface)");
       FX_ASSIGN_OR_RETURN(back_truth, there_and_back(o, *src, t, with_blinks, fields.size(), tf, tb));
@@ -691,12 +685,7 @@ Result<GroundTruthResult> run_groundtruth(EvalInputs& in) {
       // The same transfer through the true correspondence (the fixture's triangle and
       // barycentrics): what is left is the displacement map, the lid fit and the smoothing, not
       // the mapping.
-      Mapping oracle = *fm;
-      for (Eigen::Index v = 0; v < T.num_vertices(); ++v) {
-        oracle.source_triangle[size_t(v)] = t.true_triangle[size_t(v)];
-        oracle.bary.row(v) = t.true_bary.row(v);
-        oracle.offset[size_t(v)] = 0;
-      }
+      const Mapping oracle = placed(*fm, t.true_triangle, t.true_bary);
       FX_ASSIGN_OR_RETURN(transfer::TransferResult orc, transfer::transfer_rig(*src, target_rig, topt, o.device, &oracle));
       MethodErrors om = measure("facexfer, true correspondence", T, names, orc.rig.deltas, truth, lips, jaw, nullptr);
       om.note = "the fixture's true triangle and barycentrics in place of the mapping's (an oracle: the error left is the displacement map's, the lid fit's (the truth's blink leaves these lids open) and the smoothing's)";

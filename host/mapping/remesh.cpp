@@ -176,19 +176,41 @@ MatrixX3f surface_points(const Mesh& mesh, const std::vector<int32_t>& triangle,
   return out;
 }
 
+// invert_truth: an image whose longest edge is this many times the images' mean edge or more.
+constexpr float kTornImage = 16;
+
 TruthInverse invert_truth(const Mesh& original, const Mesh& resampled, const std::vector<int32_t>& true_triangle,
                           const MatrixX3f& true_bary, float relative) {
   TruthInverse out;
   const Eigen::Index nv = original.num_vertices();
   out.triangle.assign(static_cast<size_t>(nv), -1);
   out.bary.setZero(nv, 3);
-  const MatrixX3f image = surface_points(original, true_triangle, true_bary);  // resampled vertices on original
   const Eigen::Index nf = resampled.num_faces();
   if (nf == 0 || nv == 0) return out;
+  // The resampled vertices' true places; a vertex without one (triangle -1, as a mapping has for
+  // a point with no candidate) gives the triangles at it no image.
+  const Eigen::Index nr = static_cast<Eigen::Index>(true_triangle.size());
+  std::vector<char> placed(static_cast<size_t>(nr), 0);
+  std::vector<int32_t> safe_triangle(true_triangle);
+  for (Eigen::Index u = 0; u < nr; ++u) {
+    placed[size_t(u)] = true_triangle[size_t(u)] >= 0 && true_triangle[size_t(u)] < original.num_faces();
+    if (!placed[size_t(u)]) safe_triangle[size_t(u)] = 0;
+  }
+  const MatrixX3f image = surface_points(original, safe_triangle, true_bary);  // resampled vertices on original
+  auto has_image = [&](Eigen::Index f) {
+    for (int k = 0; k < 3; ++k) {
+      const int32_t u = resampled.F(f, k);
+      if (u < 0 || u >= nr || !placed[size_t(u)]) return false;
+    }
+    return true;
+  };
   // Each image's reach: `relative` times its longest edge.
-  std::vector<float> reach(static_cast<size_t>(nf));
+  std::vector<float> reach(static_cast<size_t>(nf), -1.0f);
   double edge = 0;
+  int64_t imaged = 0;
   for (Eigen::Index f = 0; f < nf; ++f) {
+    if (!has_image(f)) continue;
+    ++imaged;
     float longest = 0;
     for (int k = 0; k < 3; ++k) {
       const float e = (image.row(resampled.F(f, k)) - image.row(resampled.F(f, (k + 1) % 3))).norm();
@@ -197,14 +219,20 @@ TruthInverse invert_truth(const Mesh& original, const Mesh& resampled, const std
     }
     reach[size_t(f)] = relative * longest;
   }
+  if (imaged == 0) return out;
+  const float mean_edge = float(edge / (3.0 * double(imaged)));
+  // An image far longer than the others is a tear (corners that land far apart), no place.
+  for (Eigen::Index f = 0; f < nf; ++f)
+    if (reach[size_t(f)] > relative * kTornImage * mean_edge) reach[size_t(f)] = -1;
   // A uniform grid of cells about the images' mean edge length, each listing the images whose
   // box (grown by its reach) meets it: an original vertex tests the images of its own cell.
-  const float cell = std::max(float(edge / (3.0 * double(nf))), 1e-6f);
+  const float cell = std::max(mean_edge, 1e-6f);
   const Eigen::Vector3f lo = original.V.colwise().minCoeff();
   auto coord = [&](float x, int a) { return static_cast<int64_t>(std::floor((x - lo(a)) / cell)) + 4; };
   auto key = [](int64_t x, int64_t y, int64_t z) { return (x * 1048576 + y) * 1048576 + z; };
   std::unordered_map<int64_t, std::vector<int32_t>> cells;
   for (Eigen::Index f = 0; f < nf; ++f) {
+    if (reach[size_t(f)] < 0) continue;  // no image
     Eigen::Vector3f bmin = image.row(resampled.F(f, 0)), bmax = bmin;
     for (int k = 1; k < 3; ++k) {
       bmin = bmin.cwiseMin(image.row(resampled.F(f, k)).transpose());

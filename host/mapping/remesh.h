@@ -55,9 +55,10 @@ Result<Rig> make_ict_person(const std::filesystem::path& ict_folder, const std::
 // (a flat triangle's chord stands off a curved surface by a fraction of its size); triangle -1
 // where no image reaches the vertex: the parts the resampling did not keep or see (eyeballs, the
 // inside of the mouth, the inner lids, what no ray hit). So a covered vertex's place on
-// `resampled` has its true place (sum_k bary_k image_k) within that reach of it. Preconditions:
-// true_triangle and true_bary have a row per resampled vertex, each a triangle of `original`;
-// relative > 0.
+// `resampled` has its true place (sum_k bary_k image_k) within that reach of it. A resampled
+// vertex whose triangle is -1 (a mapping's point without a place) gives the triangles at it no
+// image, and an image 16 times longer than the images' mean edge (a tear: corners that land far
+// apart, as a mapping's may) reaches nothing. Preconditions: true_triangle and true_bary have a row per resampled vertex; relative > 0.
 struct TruthInverse {
   std::vector<int32_t> triangle;  // #V of original: a triangle of resampled, or -1
   MatrixX3f bary;                 // #V x 3 (zero where triangle is -1)

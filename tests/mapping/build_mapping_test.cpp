@@ -359,6 +359,29 @@ TEST(BuildMapping, RemeshTruthInverts) {
   EXPECT_EQ(covered, inv.covered);
   EXPECT_LE(worst, 1.0001);
 
+  // A remesh vertex without a place (triangle -1, as a mapping may have) and one torn off to the
+  // far side of the head: no head vertex takes a triangle at either.
+  std::vector<int32_t> tt = re.true_triangle;
+  const int32_t lost = re.mesh.F(re.mesh.num_faces() / 2, 0), torn = re.mesh.F(re.mesh.num_faces() / 3, 0);
+  tt[size_t(lost)] = -1;
+  int32_t far = 0;  // the head triangle farthest from the torn vertex's true place
+  for (int32_t t = 0; t < head.num_faces(); ++t)
+    if ((head.V.row(head.F(t, 0)) - image.row(torn)).norm() > (head.V.row(head.F(far, 0)) - image.row(torn)).norm())
+      far = t;
+  tt[size_t(torn)] = far;
+  double mean_edge = 0;
+  for (Eigen::Index f = 0; f < re.mesh.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k)
+      mean_edge += (image.row(re.mesh.F(f, k)) - image.row(re.mesh.F(f, (k + 1) % 3))).norm() / (3.0 * re.mesh.num_faces());
+  ASSERT_GT((head.V.row(head.F(far, 0)) - image.row(torn)).norm(), 17 * mean_edge);  // a tear by the rule
+  const mapping::TruthInverse holed = mapping::invert_truth(head, re.mesh, tt, re.true_bary, relative);
+  int64_t at_either = 0;
+  for (int32_t t : holed.triangle)
+    if (t >= 0)
+      for (int k = 0; k < 3; ++k) at_either += re.mesh.F(t, k) == lost || re.mesh.F(t, k) == torn;
+  EXPECT_EQ(at_either, 0);
+  EXPECT_GT(holed.covered, inv.covered - 100);
+
   // ICT's face part as its own resampling.
   Mesh face;
   face.V = head.V;
