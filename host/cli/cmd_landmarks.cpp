@@ -253,6 +253,13 @@ int run_landmarks(const Args& args) {
   };
 
   if (faces.empty()) {
+    if (views.size() > 1 && args.get("debug-png")) {  // the debug image shows the default view
+      auto c = render::frame_mesh(mesh.V, views[0].front, views[0].up, fo);
+      if (!c.ok()) return fail(kName, c.status());
+      auto im = renderer->render(mesh, *c, {}, texture ? &*texture : nullptr);
+      if (!im.ok()) return fail(kName, im.status());
+      images = std::move(*im);
+    }
     if (Status s = write_debug({}, {}); !s.ok()) return fail(kName, s);
     std::ostringstream msg;
     msg << "no face found in the frontal render of " << mesh_path.string() << " (" << *size << "x" << *size
