@@ -26,6 +26,24 @@ inline const Rig& shared_rig(const std::string& relative) {
   return *slot;
 }
 
+// A one-triangle rig with a morph target per name (target k lifts vertex k % 3 by 1 along z): for
+// the files where only the shapes' names and an animation of their weights matter.
+inline Rig tiny_rig(const std::vector<std::string>& names) {
+  Rig rig;
+  rig.neutral.V.resize(3, 3);
+  rig.neutral.V << 0, 0, 0, 1, 0, 0, 0, 1, 0;
+  rig.neutral.F.resize(1, 3);
+  rig.neutral.F << 0, 1, 2;
+  rig.neutral.face_polygon = {0};
+  rig.neutral.polygon_sizes = {3};
+  rig.names = names;
+  for (size_t k = 0; k < names.size(); ++k) {
+    rig.deltas.push_back(MatrixX3f::Zero(3, 3));
+    rig.deltas.back()(Eigen::Index(k % 3), 2) = 1;
+  }
+  return rig;
+}
+
 // A smooth synthetic displacement field on a mesh without blendshapes: a few sine waves over
 // the positions, scaled to about 2 % of the bounding box, different per `seed`.
 inline MatrixX3f synthetic_field(const Mesh& m, int seed) {

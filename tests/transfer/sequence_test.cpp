@@ -79,17 +79,7 @@ TEST(Sequence, LeastSquaresRecoversTheWeightsOfMeshFrames) {
 }
 
 TEST(Sequence, AnimationIsWrittenAsMorphWeightsOfTheMeshNode) {
-  Rig rig;
-  rig.neutral.V.resize(3, 3);
-  rig.neutral.V << 0, 0, 0, 1, 0, 0, 0, 1, 0;
-  rig.neutral.F.resize(1, 3);
-  rig.neutral.F << 0, 1, 2;
-  rig.neutral.face_polygon = {0};
-  rig.neutral.polygon_sizes = {3};
-  rig.names = {"a", "b"};
-  rig.deltas = {MatrixX3f::Zero(3, 3), MatrixX3f::Zero(3, 3)};
-  rig.deltas[0](0, 2) = 1;
-  rig.deltas[1](1, 2) = 1;
+  const Rig rig = testing::tiny_rig({"a", "b"});
   Eigen::MatrixXf w(3, 2);
   w << 0, 0, 1, 0.5f, 0, 1;
   const fs::path p = testing::temp_dir("anim") / "anim.glb";
@@ -112,23 +102,6 @@ TEST(Sequence, AnimationIsWrittenAsMorphWeightsOfTheMeshNode) {
   EXPECT_FALSE(transfer::write_gltf_animation(rig, {0, 1}, w, bad).ok()) << "3 rows of weights, 2 times";
   EXPECT_FALSE(transfer::write_gltf_animation(rig, {0, 0, 1}, w, bad).ok()) << "times not increasing";
   EXPECT_FALSE(fs::exists(bad));
-}
-
-// A three-vertex rig with two morph targets, for the animation files.
-Rig tiny_rig(const std::vector<std::string>& names) {
-  Rig rig;
-  rig.neutral.V.resize(3, 3);
-  rig.neutral.V << 0, 0, 0, 1, 0, 0, 0, 1, 0;
-  rig.neutral.F.resize(1, 3);
-  rig.neutral.F << 0, 1, 2;
-  rig.neutral.face_polygon = {0};
-  rig.neutral.polygon_sizes = {3};
-  rig.names = names;
-  for (size_t k = 0; k < names.size(); ++k) {
-    rig.deltas.push_back(MatrixX3f::Zero(3, 3));
-    rig.deltas.back()(k % 3, 2) = 1;
-  }
-  return rig;
 }
 
 // Replaces the animation sampler's output of the model at `path` by `bytes` (a new buffer view
@@ -164,7 +137,7 @@ void rewrite_output(const fs::path& path, const fs::path& out, const std::string
 // a cubic spline (values between their tangents), as normalised bytes; and the files it cannot
 // take are errors naming them.
 TEST(Sequence, AnimationOfMorphWeightsReadsBackAsItsWeights) {
-  const Rig rig = tiny_rig({"jawOpen", "eyeBlinkLeft"});
+  const Rig rig = testing::tiny_rig({"jawOpen", "eyeBlinkLeft"});
   Eigen::MatrixXf w(3, 2);
   w << 0, 0, 1, 0.5f, 0.25f, 1;
   const fs::path dir = testing::temp_dir("anim-read");

@@ -259,15 +259,8 @@ TEST(TransferCli, GltfAnimationFramesBecomeTheTargetsAnimation) {
   const Rig& ict_rig = testing::shared_rig("ict-facekit");
   const fs::path dir = testing::temp_dir("gltf-frames");
   const fs::path map = write_copy_mapping(ict_rig.neutral, ict_rig.landmarks, "ict-gltf");
-  Rig perf;  // any mesh with the morph targets named: only the animation and the names are read
-  perf.neutral.V.resize(3, 3);
-  perf.neutral.V << 0, 0, 0, 1, 0, 0, 0, 1, 0;
-  perf.neutral.F.resize(1, 3);
-  perf.neutral.F << 0, 1, 2;
-  perf.neutral.face_polygon = {0};
-  perf.neutral.polygon_sizes = {3};
-  perf.names = {"eyeBlinkLeft", "jawOpen"};
-  perf.deltas = {MatrixX3f::Zero(3, 3), MatrixX3f::Zero(3, 3)};
+  // Any mesh with the morph targets named: only the animation and the names are read.
+  Rig perf = testing::tiny_rig({"eyeBlinkLeft", "jawOpen"});
   Eigen::MatrixXf w(3, 2);
   w << 0, 0, 1, 0.5f, 0.25f, 1;
   ASSERT_TRUE(transfer::write_gltf_animation(perf, {0, 0.4f, 0.8f}, w, dir / "perf.glb").ok());
@@ -284,7 +277,7 @@ TEST(TransferCli, GltfAnimationFramesBecomeTheTargetsAnimation) {
   EXPECT_EQ(back->weights.col(0), w.col(1));  // jawOpen
   EXPECT_EQ(back->weights.col(1), w.col(0));  // eyeBlink_L
 
-  perf.names = {"eyeBlinkLeft", "tongueOut"};
+  perf.names = {"eyeBlinkLeft", "tongueOut"};  // a shape ICT FaceKit lacks
   ASSERT_TRUE(transfer::write_gltf_animation(perf, {0, 0.4f, 0.8f}, w, dir / "tongue.glb").ok());
   const CliRun t = run("--cpu --source " + ict() + " --target " + ict_neutral() + " --mapping " + map.string() +
                        " --shapes jawOpen,eyeBlink_L --frames " + (dir / "tongue.glb").string() + " -o " +
