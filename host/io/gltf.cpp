@@ -558,7 +558,11 @@ std::string trim(std::string s) {
 
 }  // namespace
 
-Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const std::filesystem::path& base_dir) {
+namespace {
+// The model in `bytes` (GLB told apart by its magic, a cut-off GLB named as such, images not
+// decoded); `name` prefixes messages.
+Status parse_model(std::string_view bytes, const std::string& name, const std::filesystem::path& base_dir,
+                   tinygltf::Model& model) {
   const bool binary = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
   if (bytes.size() > std::numeric_limits<unsigned int>::max()) return error(name + ": file too large for glTF (4 GiB)");
   if (binary) {
@@ -573,7 +577,6 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
   }
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(&skip_image, nullptr);
-  tinygltf::Model model;
   std::string err, warn;
   const bool ok = binary ? loader.LoadBinaryFromMemory(&model, &err, &warn,
                                                        reinterpret_cast<const unsigned char*>(bytes.data()),
@@ -583,6 +586,13 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
   if (!ok)
     return error(name + ": not a valid " + (binary ? "GLB" : "glTF") + " file: " +
                  (err.empty() ? std::string("unknown reason") : trim(err)));
+  return ok_status();
+}
+}  // namespace
+
+Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const std::filesystem::path& base_dir) {
+  tinygltf::Model model;
+  FX_RETURN_IF_ERROR(parse_model(bytes, name, base_dir, model));
   if (model.meshes.empty()) return error(name + ": the file contains no mesh");
   const tinygltf::Mesh& gm = model.meshes[0];
   if (gm.primitives.empty()) return error(name + ": mesh 0 has no primitives");
@@ -722,11 +732,8 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
   }
 
   // Morph targets.
-  const nlohmann::json* names = nullptr;
-  if (extras.is_object() && extras.contains("targetNames")) names = &extras["targetNames"];
-  else if (prim_extras.is_object() && prim_extras.contains("targetNames")) names = &prim_extras["targetNames"];
-  const bool names_ok = names && names->is_array() && names->size() == prim.targets.size() &&
-                        std::all_of(names->begin(), names->end(), [](const nlohmann::json& s) { return s.is_string(); });
+  const std::vector<std::string> names = gltf_target_names(gm);
+  const bool names_ok = !names.empty() && names.size() == prim.targets.size();
   std::set<std::string> used;
   for (size_t k = 0; k < prim.targets.size(); ++k) {
     MatrixX3f D = MatrixX3f::Zero(nv, 3);
@@ -739,10 +746,10 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
                      " vertices, the mesh has " + std::to_string(ng));
       D = merge3(X);
     }
-    std::string nm = names_ok ? (*names)[k].get<std::string>() : std::string();
+    std::string nm = names_ok ? names[k] : std::string();
     if (nm.empty()) nm = "target_" + std::to_string(k);
     // Rig names must be unique; a third-party file may repeat one.
-    for (int dup = 2; used.count(nm); ++dup) nm = (names_ok ? (*names)[k].get<std::string>() : "target") + "_" + std::to_string(dup);
+    for (int dup = 2; used.count(nm); ++dup) nm = (names_ok ? names[k] : "target") + "_" + std::to_string(dup);
     used.insert(nm);
     rig.names.push_back(nm);
     rig.deltas.push_back(std::move(D));
@@ -760,6 +767,31 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
 Result<Rig> read_gltf(const std::filesystem::path& path) {
   FX_ASSIGN_OR_RETURN(std::string bytes, read_file(path));
   return decode_gltf(bytes, path.string(), path.parent_path());
+}
+
+Status load_gltf_model(const std::filesystem::path& path, tinygltf::Model& model) {
+  FX_ASSIGN_OR_RETURN(std::string bytes, read_file(path));
+  return parse_model(bytes, path.string(), path.parent_path(), model);
+}
+
+Status read_gltf_accessor(const tinygltf::Model& model, int index, int want, std::vector<double>& out,
+                          const std::string& what) {
+  return read_accessor(model, index, want, /*allow_more=*/false, out, what);
+}
+
+std::vector<std::string> gltf_target_names(const tinygltf::Mesh& mesh) {
+  const nlohmann::json extras = from_value(mesh.extras);
+  const nlohmann::json prim_extras = mesh.primitives.empty() ? nlohmann::json() : from_value(mesh.primitives[0].extras);
+  const nlohmann::json* names = nullptr;
+  if (extras.is_object() && extras.contains("targetNames")) names = &extras["targetNames"];
+  else if (prim_extras.is_object() && prim_extras.contains("targetNames")) names = &prim_extras["targetNames"];
+  std::vector<std::string> out;
+  if (!names || !names->is_array()) return out;
+  for (const nlohmann::json& n : *names) {
+    if (!n.is_string()) return {};
+    out.push_back(n.get<std::string>());
+  }
+  return out;
 }
 
 }  // namespace facexfer::io

@@ -23,9 +23,15 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "host/core/status.h"
 #include "host/mesh/mesh.h"
+
+namespace tinygltf {
+class Model;
+struct Mesh;
+}  // namespace tinygltf
 
 namespace facexfer::io {
 
@@ -60,5 +66,19 @@ Result<std::string> encode_gltf(const Rig& rig, bool binary, const std::string& 
 Result<Rig> read_gltf(const std::filesystem::path& path);
 // The same from bytes in memory; `base_dir` is where external buffers are looked up.
 Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const std::filesystem::path& base_dir);
+
+// For readers of the file's other parts (transfer::read_gltf_weights reads its animations), the
+// pieces read_gltf is made of:
+// the model as read_gltf loads it (GLB told apart by its magic, a truncated file named as such,
+// images not decoded); errors name the file.
+Status load_gltf_model(const std::filesystem::path& path, tinygltf::Model& model);
+// Accessor `index` as `want` components per element, as read_gltf reads attributes: float or
+// (normalised) integers, interleaved or not, sparse substitution included. `what` names the
+// file and the data in messages.
+Status read_gltf_accessor(const tinygltf::Model& model, int index, int want, std::vector<double>& out,
+                          const std::string& what);
+// A mesh's morph target names: its extras.targetNames, else its first primitive's; empty when
+// there are none or an entry is not a string.
+std::vector<std::string> gltf_target_names(const tinygltf::Mesh& mesh);
 
 }  // namespace facexfer::io

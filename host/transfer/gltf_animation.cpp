@@ -2,9 +2,7 @@
 
 #include <tiny_gltf.h>
 
-#include <algorithm>
 #include <cmath>
-#include <cstdint>
 #include <cstring>
 #include <sstream>
 
@@ -103,75 +101,10 @@ Status write_gltf_animation(const Rig& rig, const std::vector<float>& times, con
   return io::write_file_atomically(path, os.str());
 }
 
-namespace {
-// Element i of a scalar accessor as a float: float, or normalised integers (glTF 2.0 §3.11:
-// unsigned byte / short divided by 255 / 65535, signed by 127 / 32767 and clamped at -1).
-Result<std::vector<float>> read_scalars(const tinygltf::Model& model, int index, const std::string& what) {
-  if (index < 0 || index >= static_cast<int>(model.accessors.size())) return error(what + ": no such accessor");
-  const tinygltf::Accessor& a = model.accessors[size_t(index)];
-  if (a.type != TINYGLTF_TYPE_SCALAR) return error(what + ": accessor " + std::to_string(index) + " is not scalar");
-  if (a.sparse.isSparse) return error(what + ": accessor " + std::to_string(index) + " is sparse (not supported)");
-  if (a.bufferView < 0 || a.bufferView >= static_cast<int>(model.bufferViews.size()))
-    return error(what + ": accessor " + std::to_string(index) + " has no buffer view");
-  const tinygltf::BufferView& v = model.bufferViews[size_t(a.bufferView)];
-  if (v.buffer < 0 || v.buffer >= static_cast<int>(model.buffers.size()))
-    return error(what + ": buffer view " + std::to_string(a.bufferView) + " has no buffer");
-  const std::vector<unsigned char>& data = model.buffers[size_t(v.buffer)].data;
-  const int size = tinygltf::GetComponentSizeInBytes(static_cast<uint32_t>(a.componentType));
-  if (size <= 0) return error(what + ": accessor " + std::to_string(index) + " has an unknown component type");
-  const size_t stride = v.byteStride ? v.byteStride : size_t(size);
-  const size_t start = v.byteOffset + a.byteOffset;
-  if (a.count > 0 && (start + (a.count - 1) * stride + size_t(size) > data.size() ||
-                      (a.count - 1) * stride + size_t(size) > v.byteLength))
-    return error(what + ": accessor " + std::to_string(index) + " runs past its buffer");
-  std::vector<float> out(a.count);
-  for (size_t i = 0; i < a.count; ++i) {
-    const unsigned char* p = data.data() + start + i * stride;
-    switch (a.componentType) {
-      case TINYGLTF_COMPONENT_TYPE_FLOAT: std::memcpy(&out[i], p, 4); break;
-      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: out[i] = float(*p) / 255.0f; break;
-      case TINYGLTF_COMPONENT_TYPE_BYTE: out[i] = std::max(float(int8_t(*p)) / 127.0f, -1.0f); break;
-      case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
-        uint16_t x;
-        std::memcpy(&x, p, 2);
-        out[i] = float(x) / 65535.0f;
-        break;
-      }
-      case TINYGLTF_COMPONENT_TYPE_SHORT: {
-        int16_t x;
-        std::memcpy(&x, p, 2);
-        out[i] = std::max(float(x) / 32767.0f, -1.0f);
-        break;
-      }
-      default: return error(what + ": accessor " + std::to_string(index) + " holds neither floats nor normalised integers");
-    }
-  }
-  return out;
-}
-
-// A JSON array of strings from tinygltf's extras, or empty.
-std::vector<std::string> string_list(const tinygltf::Value& extras, const char* key) {
-  std::vector<std::string> out;
-  if (!extras.IsObject() || !extras.Has(key)) return out;
-  const tinygltf::Value& list = extras.Get(key);
-  if (!list.IsArray()) return out;
-  for (size_t i = 0; i < list.ArrayLen(); ++i) {
-    if (!list.Get(int(i)).IsString()) return {};
-    out.push_back(list.Get(int(i)).Get<std::string>());
-  }
-  return out;
-}
-}  // namespace
-
 Result<WeightFrames> read_gltf_weights(const std::filesystem::path& path) {
   const std::string what = path.string();
   tinygltf::Model model;
-  tinygltf::TinyGLTF loader;
-  std::string err, warn;
-  const bool binary = io::lower_extension(path) == ".glb";
-  const bool loaded = binary ? loader.LoadBinaryFromFile(&model, &err, &warn, what)
-                             : loader.LoadASCIIFromFile(&model, &err, &warn, what);
-  if (!loaded) return error(what + ": not a readable glTF file" + (err.empty() ? std::string() : ": " + err));
+  FX_RETURN_IF_ERROR(io::load_gltf_model(path, model));
   for (size_t a = 0; a < model.animations.size(); ++a) {
     const tinygltf::Animation& anim = model.animations[a];
     for (const tinygltf::AnimationChannel& ch : anim.channels) {
@@ -184,8 +117,7 @@ Result<WeightFrames> read_gltf_weights(const std::filesystem::path& path) {
         return error(where + " drives the weights of a node without a mesh");
       const tinygltf::Mesh& mesh = model.meshes[size_t(model.nodes[size_t(ch.target_node)].mesh)];
       WeightFrames w;
-      w.names = string_list(mesh.extras, "targetNames");
-      if (w.names.empty() && !mesh.primitives.empty()) w.names = string_list(mesh.primitives[0].extras, "targetNames");
+      w.names = io::gltf_target_names(mesh);
       if (w.names.empty())
         return error(where + ": its mesh" + (mesh.name.empty() ? std::string() : " '" + mesh.name + "'") +
                      " names no morph targets (extras.targetNames), so its weights cannot be matched to the "
@@ -197,8 +129,10 @@ Result<WeightFrames> read_gltf_weights(const std::filesystem::path& path) {
       if (ch.sampler < 0 || ch.sampler >= static_cast<int>(anim.samplers.size()))
         return error(where + ": a channel without its sampler");
       const tinygltf::AnimationSampler& sampler = anim.samplers[size_t(ch.sampler)];
-      FX_ASSIGN_OR_RETURN(w.times, read_scalars(model, sampler.input, where + " (key times)"));
-      FX_ASSIGN_OR_RETURN(const std::vector<float> values, read_scalars(model, sampler.output, where + " (weights)"));
+      std::vector<double> times, values;
+      FX_RETURN_IF_ERROR(io::read_gltf_accessor(model, sampler.input, 1, times, where + " (key times)"));
+      FX_RETURN_IF_ERROR(io::read_gltf_accessor(model, sampler.output, 1, values, where + " (weights)"));
+      w.times.assign(times.begin(), times.end());
       const bool cubic = sampler.interpolation == "CUBICSPLINE";
       const size_t keys = w.times.size(), per_key = (cubic ? 3 : 1) * targets;
       if (keys == 0) return error(where + ": no keys");
@@ -211,7 +145,8 @@ Result<WeightFrames> read_gltf_weights(const std::filesystem::path& path) {
       w.weights.resize(Eigen::Index(keys), Eigen::Index(targets));
       const size_t offset = cubic ? targets : 0;  // a cubic key: in-tangents, values, out-tangents
       for (size_t k = 0; k < keys; ++k)
-        for (size_t t = 0; t < targets; ++t) w.weights(Eigen::Index(k), Eigen::Index(t)) = values[k * per_key + offset + t];
+        for (size_t t = 0; t < targets; ++t)
+          w.weights(Eigen::Index(k), Eigen::Index(t)) = static_cast<float>(values[k * per_key + offset + t]);
       if (!w.weights.allFinite()) return error(where + ": weights that are not finite");
       return w;
     }

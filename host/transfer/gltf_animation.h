@@ -25,9 +25,10 @@ Status write_gltf_animation(const Rig& rig, const std::vector<float>& times, con
 // FILE.glb`): the first animation with a "weights" channel, that channel's mesh, whose target
 // names come from its extras.targetNames (or its first primitive's: the convention Blender,
 // three.js and write_gltf_animation follow). One frame per key: LINEAR and STEP keys as they are,
-// CUBICSPLINE keys' values (their tangents dropped). Weights as float or as normalised integers
-// (glTF allows both). Errors name the file: not glTF, no such animation, no target names, a
-// count that does not fit the mesh's targets, times not increasing.
+// CUBICSPLINE keys' values (their tangents dropped). Accessors as read_gltf reads them
+// (io::read_gltf_accessor: floats or normalised integers, sparse included). Errors name the
+// file: not glTF, no such animation, no target names, a count that does not fit the mesh's
+// targets, times not increasing.
 Result<WeightFrames> read_gltf_weights(const std::filesystem::path& path);
 
 }  // namespace facexfer::transfer

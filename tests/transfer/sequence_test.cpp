@@ -200,7 +200,7 @@ TEST(Sequence, AnimationOfMorphWeightsReadsBackAsItsWeights) {
     std::ofstream(dir / "junk.glb") << "not a glb";
     auto back = transfer::read_gltf_weights(dir / "junk.glb");
     ASSERT_FALSE(back.ok());
-    EXPECT_NE(back.status().message().find("junk.glb: not a readable glTF file"), std::string::npos)
+    EXPECT_NE(back.status().message().find("junk.glb: not a valid glTF file"), std::string::npos)
         << back.status().message();
   }
 }
