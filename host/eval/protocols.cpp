@@ -306,41 +306,43 @@ Result<transfer::TransferOptions> forward_options(const EvalOptions& o, const Ri
   return t;
 }
 
+// Fields of the source carried onto `target` through `forward` (ICT FaceKit -> target), with the
+// lid fit of the protocols (forward_options).
+Result<std::vector<MatrixX3f>> carry_there(const EvalOptions& o, const Rig& src, const EvalTarget& target,
+                                           const std::vector<MatrixX3f>& fields, const Mapping& forward) {
+  FX_ASSIGN_OR_RETURN(transfer::TransferOptions topt,
+                      forward_options(o, src, target.rig.neutral, target.rig.landmarks, forward));
+  FX_ASSIGN_OR_RETURN(transfer::FieldsResult r, transfer::transfer_fields(src.neutral, src.landmarks,
+                                                                          target.rig.neutral, forward, fields, topt,
+                                                                          o.device));
+  return std::move(r.fields);
+}
+
 // Fields of the source carried onto `target` through the shared forward mapping.
 Result<std::vector<MatrixX3f>> carry_forward(EvalInputs& in, const EvalTarget& target,
                                              const std::vector<MatrixX3f>& fields) {
   FX_ASSIGN_OR_RETURN(const Rig* src, in.source());
   FX_ASSIGN_OR_RETURN(const Mapping* m, in.forward_mapping(target));
-  FX_ASSIGN_OR_RETURN(transfer::TransferOptions topt,
-                      forward_options(in.options(), *src, target.rig.neutral, target.rig.landmarks, *m));
-  FX_ASSIGN_OR_RETURN(transfer::FieldsResult r,
-                      transfer::transfer_fields(src->neutral, src->landmarks, target.rig.neutral, *m, fields, topt,
-                                                in.options().device));
-  return std::move(r.fields);
+  return carry_there(in.options(), *src, target, fields, *m);
 }
 
-// The double transfer of `fields` (the paper's expressions, then, when lids are fitted, the two
-// blinks: on the way back they are the target's closing shapes, from which the lid fit back onto
-// ICT FaceKit is made) through `forward` (ICT FaceKit -> target) and `backward` (target -> ICT
-// FaceKit): the expressions' fields back on ICT FaceKit.
-Result<std::vector<MatrixX3f>> there_and_back(const EvalOptions& o, const Rig& src, const EvalTarget& target,
-                                              const std::vector<MatrixX3f>& fields, size_t expressions,
-                                              const Mapping& forward, const Mapping& backward) {
-  FX_ASSIGN_OR_RETURN(transfer::TransferOptions topt,
-                      forward_options(o, src, target.rig.neutral, target.rig.landmarks, forward));
-  FX_ASSIGN_OR_RETURN(transfer::FieldsResult fwd, transfer::transfer_fields(src.neutral, src.landmarks,
-                                                                            target.rig.neutral, forward, fields,
-                                                                            topt, o.device));
-  const std::vector<MatrixX3f> target_blinks(fwd.fields.begin() + std::ptrdiff_t(expressions), fwd.fields.end());
-  fwd.fields.resize(expressions);
+// The way back of a double transfer: `there` (carry_there of the paper's expressions, then, when
+// lids are fitted, the two blinks: on the way back they are the target's closing shapes, from
+// which the lid fit back onto ICT FaceKit is made) through `backward` (target -> ICT FaceKit):
+// the first `expressions` fields back on ICT FaceKit.
+Result<std::vector<MatrixX3f>> carry_back(const EvalOptions& o, const Rig& src, const EvalTarget& target,
+                                          const std::vector<MatrixX3f>& there, size_t expressions,
+                                          const Mapping& backward) {
+  const std::vector<MatrixX3f> fields(there.begin(), there.begin() + std::ptrdiff_t(expressions));
+  const std::vector<MatrixX3f> target_blinks(there.begin() + std::ptrdiff_t(expressions), there.end());
   transfer::TransferOptions back_opt = transfer_options(o);
   if (back_opt.fit_lids) {
     FX_ASSIGN_OR_RETURN(back_opt.lid_fit, transfer::fit_lids(target.rig.neutral, target.rig.landmarks, target_blinks,
                                                              src.neutral, src.landmarks, backward));
   }
   FX_ASSIGN_OR_RETURN(transfer::FieldsResult back, transfer::transfer_fields(target.rig.neutral, target.rig.landmarks,
-                                                                             src.neutral, backward, fwd.fields,
-                                                                             back_opt, o.device));
+                                                                             src.neutral, backward, fields, back_opt,
+                                                                             o.device));
   return std::move(back.fields);
 }
 
@@ -446,13 +448,14 @@ Result<DoubleTransferResult> run_double_transfer(EvalInputs& in) {
       }
     FX_ASSIGN_OR_RETURN(const Mapping* fm, in.forward_mapping(t));
     FX_ASSIGN_OR_RETURN(const Mapping* bm, in.backward_mapping(t));
-    FX_ASSIGN_OR_RETURN(const std::vector<MatrixX3f> back,
-                        there_and_back(o, *src, t, with_blinks, fields.size(), *fm, *bm));
+    // The way there, once for the pipeline's way back and for the inverse one.
+    FX_ASSIGN_OR_RETURN(const std::vector<MatrixX3f> there, carry_there(o, *src, t, with_blinks, *fm));
+    FX_ASSIGN_OR_RETURN(const std::vector<MatrixX3f> back, carry_back(o, *src, t, there, fields.size(), *bm));
     // The way back through the inverse of the way there: what the target's surface costs this
     // forward mapping, whatever the backward mapping does.
     const Mapping inverse = inverse_way_back(src->neutral, t.rig.neutral, fm->source_triangle, fm->bary, *bm);
     FX_ASSIGN_OR_RETURN(const std::vector<MatrixX3f> back_inverse,
-                        there_and_back(o, *src, t, with_blinks, fields.size(), *fm, inverse));
+                        carry_back(o, *src, t, there, fields.size(), inverse));
     // The true correspondence both ways (remeshed persons): each person vertex at its true place
     // on ICT FaceKit (as the ground truth's oracle), and its inverse on the way back.
     std::vector<MatrixX3f> back_truth;
@@ -462,7 +465,8 @@ Result<DoubleTransferResult> run_double_transfer(EvalInputs& in) {
       const Mapping tb = inverse_way_back(src->neutral, t.rig.neutral, t.true_triangle, t.true_bary, *bm, &covered);
       say(o, "[evaluate]   and through the true correspondence (" + std::to_string(covered) + " of " +
                  std::to_string(src->neutral.num_vertices()) + " ICT vertices on the person's surface)");
-      FX_ASSIGN_OR_RETURN(back_truth, there_and_back(o, *src, t, with_blinks, fields.size(), tf, tb));
+      FX_ASSIGN_OR_RETURN(const std::vector<MatrixX3f> there_truth, carry_there(o, *src, t, with_blinks, tf));
+      FX_ASSIGN_OR_RETURN(back_truth, carry_back(o, *src, t, there_truth, fields.size(), tb));
     }
     for (size_t ei = 0; ei < exprs.size(); ++ei) {
       const MatrixX3f Sa = S0 + fields[ei];
