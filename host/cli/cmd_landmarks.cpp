@@ -204,17 +204,23 @@ int run_landmarks(const Args& args) {
   if (search) views.assign(std::begin(kViews), std::end(kViews));
   std::optional<render::Camera> cam;
   std::optional<render::RenderImages> images;
+  // Frames and renders the mesh as seen in `v` into cam and images.
+  const auto render_view = [&](const View& v) -> Status {
+    FX_ASSIGN_OR_RETURN(render::Camera c, render::frame_mesh(mesh.V, v.front, v.up, fo));
+    cam = std::move(c);
+    FX_ASSIGN_OR_RETURN(render::RenderImages im, renderer->render(mesh, *cam, {}, texture ? &*texture : nullptr));
+    images = std::move(im);
+    return ok_status();
+  };
+  // A view that cannot frame the mesh (--front parallel to --up) is the user's to fix.
+  if (auto c = render::frame_mesh(mesh.V, views[0].front, views[0].up, fo); !c.ok())
+    return usage_error(self, c.status().message());
   std::vector<sfm::DetectedFace> faces;
   double render_s = 0, detect_s = 0, module_s = 0;
   size_t view = 0;
   for (; view < views.size(); ++view) {
     const auto t_view = Clock::now();
-    auto c = render::frame_mesh(mesh.V, views[view].front, views[view].up, fo);
-    if (!c.ok()) return usage_error(self, c.status().message());
-    cam = std::move(*c);
-    auto im = renderer->render(mesh, *cam, {}, texture ? &*texture : nullptr);
-    if (!im.ok()) return fail(kName, im.status());
-    images = std::move(*im);
+    if (Status st = render_view(views[view]); !st.ok()) return fail(kName, st);
     auto t_found = Clock::now();
     render_s += seconds(t_view, t_found);
     if (given) {
@@ -254,11 +260,7 @@ int run_landmarks(const Args& args) {
 
   if (faces.empty()) {
     if (views.size() > 1 && args.get("debug-png")) {  // the debug image shows the default view
-      auto c = render::frame_mesh(mesh.V, views[0].front, views[0].up, fo);
-      if (!c.ok()) return fail(kName, c.status());
-      auto im = renderer->render(mesh, *c, {}, texture ? &*texture : nullptr);
-      if (!im.ok()) return fail(kName, im.status());
-      images = std::move(*im);
+      if (Status st = render_view(views[0]); !st.ok()) return fail(kName, st);
     }
     if (Status s = write_debug({}, {}); !s.ok()) return fail(kName, s);
     std::ostringstream msg;
