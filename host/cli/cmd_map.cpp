@@ -1,5 +1,7 @@
 // facexfer map: the mapping of every target vertex onto the source surface (DESIGN §3), written to
 // a mapping file that many transfers can share (host/mapping/mapping_io.h).
+#include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <iostream>
 
@@ -23,12 +25,26 @@ struct Input {
   fs::path mesh_path, landmarks_path;
 };
 
-// A mesh and its landmarks: an OBJ, or a rig folder's neutral (only the neutral is read: the
-// mapping needs no expressions). Landmarks: `explicit_landmarks`, else a sidecar
-// "<stem>.landmarks.json" / "<name>.landmarks.json" next to the mesh, else the folder's built-in
-// file (ICT vertex_indices.json); none found: empty landmarks.
+// A mesh and its landmarks: an OBJ, a glTF/GLB file (its neutral: what `reconstruct`, `convert`
+// and `transfer` write), or a rig folder's neutral (only the neutral is read: the mapping needs no
+// expressions). Landmarks: `explicit_landmarks`, else a sidecar "<stem>.landmarks.json" /
+// "<name>.landmarks.json" next to the mesh, else the folder's built-in file (ICT
+// vertex_indices.json) or the glTF file's own; none found: empty landmarks.
 Result<Input> load_input(const fs::path& path, const std::string& explicit_landmarks) {
   Input in;
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (!fs::is_directory(path) && (ext == ".glb" || ext == ".gltf")) {
+    io::LoadRigOptions o;
+    o.landmarks = explicit_landmarks;
+    FX_ASSIGN_OR_RETURN(Rig rig, io::load_rig(path, o));
+    in.mesh = std::move(rig.neutral);
+    in.landmarks = std::move(rig.landmarks);
+    in.mesh_path = path;
+    // A sidecar, when load_rig took one, or the file's own landmarks.
+    if (!in.landmarks.empty()) in.landmarks_path = explicit_landmarks.empty() ? path : fs::path(explicit_landmarks);
+    return in;
+  }
   fs::path builtin;
   if (fs::is_directory(path)) {
     FX_ASSIGN_OR_RETURN(io::RigFolder folder, io::scan_rig_folder(path));

@@ -104,6 +104,61 @@ double distance_to_triangle_2d(const Eigen::Vector2d& p, const Eigen::Vector2d& 
   return std::min({seg(a, b), seg(b, c), seg(c, a)});
 }
 
+// MappingOptions::lip_sides_by_surface on one mesh: relabels the lip-region vertices whose side
+// the surface contradicts. Returns how many it moved to the other lip; `parted` (#V, when given)
+// marks the lip vertices whose side the surface decides (one lip's inner landmarks more than
+// `ratio` times nearer along the edges than the other's: the mesh parts the lips there).
+int64_t lip_sides_by_surface(const Mesh& mesh, const Csr& neighbors, const Landmarks& landmarks,
+                             const MatrixX3f& landmark_xyz, const MatrixX3f& canon, const MatrixX3f& landmark_canon,
+                             double ratio, std::vector<int32_t>& label, std::vector<char>* parted) {
+  if (parted) parted->assign(static_cast<size_t>(mesh.num_vertices()), 0);
+  // A landmark's vertex: its own, or the corner of its triangle that weighs most.
+  auto vertex_of = [&](int i) {
+    const SurfacePoint& p = landmarks.points[size_t(i)];
+    if (p.vertex >= 0) return p.vertex;
+    int k = 0;
+    for (int j = 1; j < 3; ++j)
+      if (p.bary[j] > p.bary[k]) k = j;
+    return mesh.F(p.triangle, k);
+  };
+  // The inner lips meet at the slit: their landmarks are the two sides' seeds.
+  std::vector<int32_t> upper, lower;
+  for (int i : {61, 62, 63}) upper.push_back(vertex_of(i));
+  for (int i : {65, 66, 67}) lower.push_back(vertex_of(i));
+  const float radius = (landmark_xyz.row(60) - landmark_xyz.row(64)).norm();  // the mouth's width
+  if (!(radius > 0)) return 0;
+  const std::vector<float> du = edge_path_distances(neighbors, mesh.V, upper, radius);
+  const std::vector<float> dl = edge_path_distances(neighbors, mesh.V, lower, radius);
+  const MatrixX3i& st = super_triangles();
+  int64_t moved = 0;
+  for (Eigen::Index v = 0; v < mesh.num_vertices(); ++v) {
+    const int side = label[size_t(v)] >= 0 ? lip_side(label[size_t(v)]) : 0;
+    if (side == 0) continue;
+    const float own = side > 0 ? du[size_t(v)] : dl[size_t(v)], other = side > 0 ? dl[size_t(v)] : du[size_t(v)];
+    const float near = std::min(own, other), far = std::max(own, other);
+    if (parted && near < std::numeric_limits<float>::infinity() && far > ratio * near) (*parted)[size_t(v)] = 1;
+    if (!(other < std::numeric_limits<float>::infinity()) || !(own > ratio * other)) continue;
+    // The other lip's super-triangle nearest in the canonical plane.
+    const Eigen::Vector2d p = canon.row(v).head<2>().cast<double>().transpose();
+    double best = std::numeric_limits<double>::infinity();
+    int32_t region = -1;
+    for (int r = 0; r < kNumSuperTriangles; ++r) {
+      if (lip_side(r) != -side) continue;
+      const double d = distance_to_triangle_2d(p, landmark_canon.row(st(r, 0)).head<2>().cast<double>().transpose(),
+                                               landmark_canon.row(st(r, 1)).head<2>().cast<double>().transpose(),
+                                               landmark_canon.row(st(r, 2)).head<2>().cast<double>().transpose());
+      if (d < best) {
+        best = d;
+        region = r;
+      }
+    }
+    if (region < 0) continue;
+    label[size_t(v)] = region;
+    ++moved;
+  }
+  return moved;
+}
+
 // 3D Morton code of each triangle's centroid (10 bits an axis over the mesh's bounding box).
 std::vector<uint32_t> centroid_morton(const Mesh& mesh) {
   const Bounds b = bounds(mesh.V);
@@ -272,6 +327,15 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   report.source_by_nearest = sk.by_nearest;
   report.source_knn_passes = sk.passes;
   timer.lap("knn relabel");
+  std::vector<char> tgt_lips_parted(static_cast<size_t>(target.num_vertices()), 0);
+  if (options.lip_sides_by_surface > 0) {
+    report.target_lip_sides_by_surface =
+        lip_sides_by_surface(target, tgt_nbr, target_landmarks, tgt_lm, tgt_c, tgt_lm_c, options.lip_sides_by_surface,
+                             tgt_label, &tgt_lips_parted);
+    report.source_lip_sides_by_surface = lip_sides_by_surface(source, src_nbr, source_landmarks, src_lm, src_c, src_lm_c,
+                                                              options.lip_sides_by_surface, src_label, nullptr);
+    timer.lap("lip sides by the surface");
+  }
 
   // 4. Candidate lists. Inside list (r, class), index 2r + class: source triangle t joins it for
   // every region r of its corners (DESIGN §3: a source triangle belongs to every region of its
@@ -349,8 +413,11 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
     const int32_t l = wide_list + 2 + 2 * c + (side > 0 ? 0 : 1);
     return pr.candidates.offsets[size_t(l) + 1] > pr.candidates.offsets[size_t(l)] ? l : wide_list + c;
   };
-  // The list a point of list l scans.
-  auto scanned_list = [&](int32_t l) { return lists[size_t(l)].empty() ? wide_list + l % 2 : l; };
+  // The list point v of list l scans: l, or where l is empty the wide list of its class, without
+  // the other lip's triangles for a lip point (a region of a closed mouth's inner lips can hold
+  // no source triangle: on ICT FaceKit the inner-lip super-triangles are slivers, and the plain
+  // wide list sent points of the demo face's lower inner lip onto the upper lip).
+  auto scanned_list = [&](int32_t v, int32_t l) { return lists[size_t(l)].empty() ? wide_list_of(v, l % 2) : l; };
   timer.lap("candidate lists");
 
   // 5. Maps: per region r, target mesh -> canonical target -> (super-triangle r's affine map) ->
@@ -415,18 +482,25 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   for (int32_t v = 0; v < target.num_vertices(); ++v) {
     pr.near_map[v] = tgt_label[v];
     if (thin_plate) {
-      pr.list[v] = scanned_list(tgt_classified[v] >= 0 ? 2 * tgt_label[v] + tgt_class[v]
-                                                      : 2 * kNumSuperTriangles + tgt_class[v]);
+      // A point outside every super-triangle scans the source's outside triangles (both lips'
+      // inner sides among them, for a point between the inner-lip landmarks), unless it lies on
+      // a lip whose side the surface decides (lip_sides_by_surface: the mesh parts the lips
+      // there, as along the cut of a reconstructed closed mouth): then it takes its lip's region.
+      // Where the lips are welded the nearest of both lips stays the better guess (on the
+      // ground-truth fixture the upper lip hangs over the lower, and the slit's points seen from
+      // the front between the inner-lip landmarks are the lower lip's).
+      const bool own_region = tgt_classified[v] >= 0 || (tgt_lips_parted[size_t(v)] && label_lip_side(tgt_label[v]) != 0);
+      pr.list[v] = scanned_list(v, own_region ? 2 * tgt_label[v] + tgt_class[v] : 2 * kNumSuperTriangles + tgt_class[v]);
       pr.near_map[v] = pr.far_map[v] = carried_map;
       pr.blend[v] = 1;
     } else if (tgt_classified[v] >= 0) {
-      pr.list[v] = scanned_list(2 * tgt_label[v] + tgt_class[v]);
+      pr.list[v] = scanned_list(v, 2 * tgt_label[v] + tgt_class[v]);
       pr.blend[v] = 1;
     } else {
       // Outside every super-triangle: carried by the nearest super-triangle's map (nearest in
       // the canonical frame, depth below the gate counted), faded into the similarity with the
       // distance. Purely geometric, so it does not depend on how the KNN labels spread.
-      pr.list[v] = scanned_list(2 * kNumSuperTriangles + tgt_class[v]);
+      pr.list[v] = scanned_list(v, 2 * kNumSuperTriangles + tgt_class[v]);
       const Eigen::Vector2d p = tgt_c.row(v).head<2>().cast<double>().transpose();
       double best = std::numeric_limits<double>::infinity();
       for (int r = 0; r < kNumSuperTriangles; ++r) {
@@ -566,7 +640,11 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
           ++own;
         }
       }
-      if (!other || own == 0) continue;  // all on the other lip: nothing of its own to take
+      if (own == 0) {  // all on the other lip: nothing of its own to take
+        ++report.target_lip_points_on_other_lip;
+        continue;
+      }
+      if (!other) continue;
       // The foot point on the other lip's edge (its own corners' weights 0): their corners.
       for (int k = 0; k < 3; ++k)
         mapping.bary(v, k) = source_lip_side(source.F(t, k)) == -side ? 0.0f
@@ -651,6 +729,10 @@ std::string MappingReport::format(bool per_region) const {
       pct(source_classified, source_vertices), (long long)source_by_knn, source_knn_passes,
       (long long)source_by_nearest);
   add("target lip points kept off the other lip's corners: %lld\n", (long long)target_lip_sides_kept);
+  add("target lip points left on a source triangle wholly on the other lip: %lld\n",
+      (long long)target_lip_points_on_other_lip);
+  add("lip vertices the surface moved to the other lip: target %lld, source %lld\n",
+      (long long)target_lip_sides_by_surface, (long long)source_lip_sides_by_surface);
   if (carry_fallbacks > 0)
     add("target points the inverse-consistent carry could not invert (carried one way): %lld\n",
         (long long)carry_fallbacks);

@@ -145,6 +145,24 @@ struct MappingOptions {
   // comparison (ICT FaceKit, lips apart, as the source) are unchanged. The same rule for the lids
   // raised the double transfer on five of the eight targets (up to 0.4 points): lips only.
   bool lip_sides = true;
+  // Lip sides by the surface: where the mesh parts the lips (the mouth open in its topology, as
+  // on ICT FaceKit, whose lips join only at the corners), the path along the surface from a lip
+  // vertex to the other lip's inner landmarks (61-63 / 65-67) runs round a mouth corner, while
+  // the XY classification can put an inner-lip vertex on the wrong lip (the lower lip's inner
+  // side rises above the slit seen from the front). A vertex whose label's own inner lip is more
+  // than this many times farther along the edges than the other's (within the mouth's width)
+  // takes the other lip's nearest super-triangle. Where the lips are welded (one row of vertices
+  // at the slit) both paths cross the weld and the ratio stays near 1: the labels stay. Where the
+  // surface decides, it also decides the candidates of a lip point outside every super-triangle
+  // (between the inner-lip landmarks): its lip's region, not the outside list, which holds both
+  // lips' inner sides. On the demo's reconstructed face, whose mouth is a cut along the inner
+  // lips, jawOpen then stretches no triangle across the lips (37.8 -> 22.0 mm largest difference
+  // along an edge, at a mouth corner: tests/sfm/reconstruct_test.cpp). `facexfer evaluate
+  // --protocol double`, mean e_disp: Jeeliz boy 13.72 -> 13.41 %, MediaPipe 36.35 -> 34.19 %,
+  // Lee Perry-Smith 6.34 -> 6.35 %, fox 20.45 -> 20.38 %, the persons 12.99 / 16.29 / 10.94 /
+  // 10.73 -> 12.69 / 15.67 / 9.69 / 9.99 %; the ground truth, the openings and the Jeeliz
+  // comparison unchanged; a ratio of 3 gave 0.1-0.4 points less. 0: off.
+  double lip_sides_by_surface = 2.0;
   // Keep intermediate results in the report (MappingReport::detail), for tests.
   bool keep_detail = false;
 };
@@ -175,6 +193,11 @@ struct MappingReport {
   int64_t target_classified = 0, target_by_knn = 0, target_by_nearest = 0;
   int64_t target_by_fallback = 0;  // region candidates a detour: the nearest of the class taken
   int64_t target_lip_sides_kept = 0;  // MappingOptions::lip_sides: points moved off the other lip
+  // Lip points whose source triangle lies wholly on the other lip (lip_sides cannot move them):
+  // on a welded target, points of the slit's row; on one whose mesh parts the lips, none should.
+  int64_t target_lip_points_on_other_lip = 0;
+  // MappingOptions::lip_sides_by_surface: vertices relabelled onto the other lip.
+  int64_t target_lip_sides_by_surface = 0, source_lip_sides_by_surface = 0;
   int64_t carry_fallbacks = 0;     // points Carry::kThinPlate could not invert (carried one way)
   int64_t source_classified = 0, source_by_knn = 0, source_by_nearest = 0;
   int32_t target_knn_passes = 0, source_knn_passes = 0;

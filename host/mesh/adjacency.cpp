@@ -1,6 +1,10 @@
 #include "host/mesh/adjacency.h"
 
 #include <algorithm>
+#include <functional>
+#include <limits>
+#include <queue>
+#include <utility>
 
 namespace facexfer {
 
@@ -63,6 +67,32 @@ Csr vertex_neighbors(const MatrixX3i& F, int64_t num_vertices) {
   items.resize(static_cast<size_t>(out));
   csr.items = std::move(items);
   return csr;
+}
+
+std::vector<float> edge_path_distances(const Csr& neighbors, const MatrixX3f& V, const std::vector<int32_t>& seeds,
+                                       float radius) {
+  std::vector<float> d(static_cast<size_t>(V.rows()), std::numeric_limits<float>::infinity());
+  using Item = std::pair<float, int32_t>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+  for (int32_t s : seeds)
+    if (d[s] > 0) {
+      d[s] = 0;
+      queue.push({0.0f, s});
+    }
+  while (!queue.empty()) {
+    const auto [du, u] = queue.top();
+    queue.pop();
+    if (du > d[u]) continue;  // a stale entry
+    for (int32_t k = neighbors.offsets[u]; k < neighbors.offsets[u + 1]; ++k) {
+      const int32_t v = neighbors.items[k];
+      const float dv = du + (V.row(u) - V.row(v)).norm();
+      if (dv < d[v] && dv <= radius) {
+        d[v] = dv;
+        queue.push({dv, v});
+      }
+    }
+  }
+  return d;
 }
 
 }  // namespace facexfer

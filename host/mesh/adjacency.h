@@ -22,4 +22,11 @@ Csr vertex_faces(const MatrixX3i& F, int64_t num_vertices);
 // Distinct vertices sharing an edge with each vertex, in increasing vertex id.
 Csr vertex_neighbors(const MatrixX3i& F, int64_t num_vertices);
 
+// Shortest distances along mesh edges (each edge its length in V's units) from the nearest of
+// `seeds`, for the vertices within `radius` of them; +infinity beyond it or out of reach. The
+// search stops at the radius, so it costs what that neighbourhood holds. Preconditions:
+// neighbors = vertex_neighbors of the mesh of V, seeds in [0, #V).
+std::vector<float> edge_path_distances(const Csr& neighbors, const MatrixX3f& V, const std::vector<int32_t>& seeds,
+                                       float radius);
+
 }  // namespace facexfer

@@ -123,7 +123,10 @@ Result<MatrixX3i> triangulate_face_points(const std::vector<Eigen::Vector2f>& po
       bool border = false;
       double longest = 0;
       for (int k = 0; k < 3; ++k) {
-        if (edge_count[edge_key(t[k], t[(k + 1) % 3])] == 1) border = true;
+        // The mouth's rim (an edge of mouth vertices) is a border by design, not a sliver to trim.
+        if (edge_count[edge_key(t[k], t[(k + 1) % 3])] == 1 &&
+            !(is_mouth[static_cast<size_t>(t[k])] && is_mouth[static_cast<size_t>(t[(k + 1) % 3])]))
+          border = true;
         longest = std::max(longest, static_cast<double>((P(t[k]) - P(t[(k + 1) % 3])).norm()));
       }
       bool bad = border && (longest > max_edge || min_angle_deg(P(t[0]), P(t[1]), P(t[2])) < options.min_border_angle_deg);

@@ -22,8 +22,10 @@ struct FaceTriangulationOptions {
 
 // Triangulates `points` (#P, image pixels of the reference frame, pairwise distinct).
 //   region_mask: CV_8UC1, triangles whose centroid falls outside (mask == 0) are dropped.
-//   mouth_vertices: indices of the inner-lip landmarks 60-67 in `points`, in that order; a triangle
-//     made only of them whose centroid lies inside their polygon is the mouth opening, dropped.
+//   mouth_vertices: indices in `points` of the mouth opening's outline, in order round it (the
+//     inner-lip landmarks 60-67 and any points along the lines between them); a triangle made
+//     only of them whose centroid lies inside their polygon is the mouth opening, dropped, and
+//     the border pass leaves the opening's rim alone.
 //   protected_vertices: points that must stay referenced (the landmarks): a border triangle is
 //     kept when removing it would leave one of them without any triangle.
 //   step: the grid step in pixels.

@@ -519,16 +519,72 @@ Result<Reconstruction> reconstruct(const std::filesystem::path& video, const Rec
   }
 
   // --- 6. Mesh. --------------------------------------------------------------------------------
-  const int n = static_cast<int>(keep.size());
+  int n = static_cast<int>(keep.size());
   std::vector<Eigen::Vector2f> ref_pts(static_cast<size_t>(n));
   for (int c = 0; c < n; ++c) ref_pts[static_cast<size_t>(c)] = points[static_cast<size_t>(keep[static_cast<size_t>(c)])];
   std::vector<int> mouth, landmark_ids(kNumLandmarks);
   std::iota(landmark_ids.begin(), landmark_ids.end(), 0);  // landmarks are the first 68 kept points
-  if (opt.mouth_opening)
-    for (int k = 60; k <= 67; ++k) mouth.push_back(k);
+  // The points the triangulation takes (columns of fac.points); all but the grid points beside
+  // the mouth line (below).
+  std::vector<int> cols;
+  if (opt.mouth_opening) {
+    // The mouth as a cut along both inner lips, not only between the inner-lip landmarks: on a
+    // closed mouth the lips are about a pixel apart, and grid points beside the slit joined the
+    // lips across it between the landmarks, so that an opening jaw stretched the triangles there
+    // (streaks on the demo's open mouths). Points every half grid step along the inner-lip lines
+    // 60-61-...-64 (upper) and 64-65-...-60 (lower), placed in 3D on the line between their two
+    // landmarks (an affine camera keeps the ratio, so they are what tracking them would give,
+    // without the flow's noise across the slit), make the lines edges of the triangulation; the
+    // grid points nearer than 0.75 steps to a line give way to them.
+    const Eigen::MatrixXd lm3 = fac.points.topRows(kNumLandmarks);
+    const double spacing = 0.5 * opt.grid_step;
+    const int ring[8] = {60, 61, 62, 63, 64, 65, 66, 67};
+    std::vector<std::pair<Eigen::Vector2f, Eigen::Vector2f>> lines;
+    std::vector<Eigen::Vector3d> extra3;
+    for (int k = 0; k < 8; ++k) {
+      const int a = ring[k], b = ring[(k + 1) % 8];
+      mouth.push_back(a);
+      const Eigen::Vector2f pa = ref_pts[size_t(a)], pb = ref_pts[size_t(b)];
+      lines.emplace_back(pa, pb);
+      const int m = static_cast<int>(std::floor(double((pb - pa).norm()) / spacing));
+      for (int i = 1; i < m; ++i) {
+        const double t = double(i) / double(m);
+        mouth.push_back(n + static_cast<int>(extra3.size()));
+        ref_pts.push_back(pa + float(t) * (pb - pa));
+        extra3.push_back((1 - t) * lm3.row(a).transpose() + t * lm3.row(b).transpose());
+      }
+    }
+    fac.points.conservativeResize(n + static_cast<Eigen::Index>(extra3.size()), 3);
+    for (size_t k = 0; k < extra3.size(); ++k) fac.points.row(n + static_cast<Eigen::Index>(k)) = extra3[k].transpose();
+    n += static_cast<int>(extra3.size());
+    const double clear = 0.75 * opt.grid_step;
+    auto near_line = [&](const Eigen::Vector2f& p) {
+      for (const auto& [a, b] : lines) {
+        const Eigen::Vector2f e = b - a;
+        const float t = std::clamp(e.squaredNorm() > 0 ? (p - a).dot(e) / e.squaredNorm() : 0.0f, 0.0f, 1.0f);
+        if ((a + t * e - p).norm() < clear) return true;
+      }
+      return false;
+    };
+    const int first_extra = n - static_cast<int>(extra3.size());
+    for (int c = 0; c < n; ++c)
+      if (c < kNumLandmarks || c >= first_extra || !near_line(ref_pts[size_t(c)])) cols.push_back(c);
+    rep.mouth_line_points = static_cast<int>(extra3.size());
+  } else {
+    cols.resize(static_cast<size_t>(n));
+    std::iota(cols.begin(), cols.end(), 0);
+  }
+  // Triangulation indices are positions in `cols`; mouth ids too.
+  std::vector<int> pos_of(static_cast<size_t>(n), -1);
+  for (size_t i = 0; i < cols.size(); ++i) pos_of[size_t(cols[i])] = static_cast<int>(i);
+  std::vector<Eigen::Vector2f> tri_pts;
+  for (int c : cols) tri_pts.push_back(ref_pts[size_t(c)]);
+  for (int& m : mouth) m = pos_of[size_t(m)];
   cv::Mat tri_mask;
   cv::dilate(region.mask, tri_mask, cv::Mat(), cv::Point(-1, -1), 1);
-  FX_ASSIGN_OR_RETURN(MatrixX3i F, triangulate_face_points(ref_pts, tri_mask, mouth, landmark_ids, opt.grid_step));
+  FX_ASSIGN_OR_RETURN(MatrixX3i F, triangulate_face_points(tri_pts, tri_mask, mouth, landmark_ids, opt.grid_step));
+  for (Eigen::Index t = 0; t < F.rows(); ++t)
+    for (int c = 0; c < 3; ++c) F(t, c) = cols[size_t(F(t, c))];
   // Drop grid vertices that no triangle uses; landmarks stay (vertex k = landmark k).
   std::vector<int> remap(static_cast<size_t>(n), -1);
   std::vector<char> used_v(static_cast<size_t>(n), 0);
@@ -632,7 +688,8 @@ std::string report_to_json(const ReconstructReport& r) {
                  {"dropped_outliers", r.tracks_dropped_outlier}, {"placed_after_factorization", r.tracks_placed_late},
                  {"missing_fraction", r.missing_fraction}};
   j["frames"]["tracked_then_dropped_as_outliers"] = r.frames_dropped_outlier;
-  j["mesh"] = {{"vertices", r.vertices}, {"triangles", r.triangles}, {"units", r.units}, {"units_per_px", r.px_to_output}};
+  j["mesh"] = {{"vertices", r.vertices}, {"triangles", r.triangles}, {"mouth_line_points", r.mouth_line_points},
+               {"units", r.units}, {"units_per_px", r.px_to_output}};
   j["reprojection_rms_px"] = r.reprojection_rms_px;
   j["landmark_reprojection_rms_px"] = r.landmark_rms_px;
   j["landmark_reprojection_rms_px_without_jaw"] = r.landmark_rms_inner_px;

@@ -115,6 +115,7 @@ struct ReconstructReport {
   int detections = 0;         // face-detector runs (the rest were box carry-overs)
   int grid_points = 0, tracks_dropped_visibility = 0, tracks_dropped_outlier = 0;
   int tracks_placed_late = 0;  // seen in too few frames for the factorization, placed afterwards
+  int mouth_line_points = 0;   // vertices added along the inner lips (mouth_opening)
   int frames_dropped_outlier = 0;  // tracked frames dropped for their landmark residual
   double missing_fraction = 0;  // share of the W entries that were imputed
   int vertices = 0, triangles = 0;

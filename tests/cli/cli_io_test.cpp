@@ -301,6 +301,25 @@ TEST(cliMap, CarryOptionPicksTheWarpOrNamesTheBadValue) {
   EXPECT_TRUE(contains(eval.err, "--carry: 'bogus'")) << eval.err;
 }
 
+// `map` reads a glTF/GLB target as `transfer` does (what `reconstruct` and `convert` write), with
+// the landmarks the file carries: the same mapping as from the OBJ and its landmark sidecar. It
+// used to read the GLB as an OBJ and fail on its bytes.
+TEST(cliMap, ReadsAGlbTargetWithItsOwnLandmarks) {
+  const fs::path dir = testing::temp_dir("cli_map_glb");
+  const std::string source = testing::data_path("ict-facekit").string();
+  const std::string obj = testing::data_path("lee-perry-smith/LeePerrySmith.obj").string();
+  const std::string lm = (testing::source_dir() / "tests/data/landmarks/lee-perry-smith.landmarks.json").string();
+  const fs::path glb = dir / "lee.glb";
+  Outcome c = run_facexfer({"convert", obj, "-o", glb.string(), "--landmarks", lm});
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  Outcome a = run_facexfer({"map", source, obj, "--target-landmarks", lm, "-o", (dir / "obj.fxmap").string()});
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  Outcome b = run_facexfer({"map", source, glb.string(), "-o", (dir / "glb.fxmap").string(), "--no-find-landmarks"});
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  EXPECT_TRUE(contains(b.out, "target: " + glb.string() + " (landmarks " + glb.string() + ")")) << b.out;
+  EXPECT_EQ(slurp(dir / "obj.fxmap"), slurp(dir / "glb.fxmap"));
+}
+
 // evaluate --targets: an empty list is a usage error, a name that is no target a failure that
 // lists the targets, and in both cases nothing is written.
 TEST(cliEvaluate, TargetsOptionNamesAnUnknownTarget) {

@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+
 #include "host/mesh/adjacency.h"
 
 namespace facexfer {
@@ -40,6 +43,29 @@ TEST(Adjacency, DegenerateTriangleCountsOnce) {
   F << 0, 0, 1;
   Csr c = vertex_faces(F, 2);
   EXPECT_EQ(c.offsets, (std::vector<int32_t>{0, 1, 2}));
+}
+
+// Distances along edges: the shorter of two ways, each edge its length; the radius stops the
+// search; an isolated vertex stays out of reach.
+TEST(Adjacency, EdgePathDistancesTakeTheShortestWayWithinTheRadius) {
+  MatrixX3f V(5, 3);
+  V << 0, 1, 0,  1, 1, 0,  0, 0, 0,  0, -3, 0,  9, 9, 9;
+  const Csr c = vertex_neighbors(two_triangles(), 5);
+  const float inf = std::numeric_limits<float>::infinity();
+  std::vector<float> d = edge_path_distances(c, V, {0}, 10.0f);
+  EXPECT_FLOAT_EQ(d[0], 0.0f);
+  EXPECT_FLOAT_EQ(d[1], 1.0f);
+  EXPECT_FLOAT_EQ(d[2], 1.0f);
+  EXPECT_FLOAT_EQ(d[3], 4.0f);  // through 2 (1 + 3), not through 1 (1 + sqrt 17)
+  EXPECT_EQ(d[4], inf);
+  d = edge_path_distances(c, V, {0}, 2.0f);
+  EXPECT_EQ(d[3], inf);
+  d = edge_path_distances(c, V, {0, 3}, 10.0f);  // several seeds: the nearest counts
+  EXPECT_FLOAT_EQ(d[2], 1.0f);
+  EXPECT_FLOAT_EQ(d[1], 1.0f);
+  d = edge_path_distances(c, V, {3}, 10.0f);
+  EXPECT_FLOAT_EQ(d[2], 3.0f);
+  EXPECT_FLOAT_EQ(d[1], std::sqrt(17.0f));
 }
 
 }  // namespace

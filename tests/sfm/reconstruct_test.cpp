@@ -18,6 +18,8 @@
 #include <sstream>
 
 #include "host/io/rig.h"
+#include "host/mesh/adjacency.h"
+#include "host/transfer/transfer_rig.h"
 #include "host/sfm/factorization.h"
 #include "host/sfm/landmark_model.h"
 #include "host/sfm/sample_video.h"
@@ -118,6 +120,51 @@ TEST(SfmRealClip, FaceMeshLandmarksNoseAndStability) {
   EXPECT_NEAR(err, rep.landmarks_vs_mean_face, 1e-9);
   EXPECT_LT(err, 0.2);
   EXPECT_LT(err, 0.6 * flat_err);
+
+  // The mouth is a cut along both inner lips (ReconstructOptions::mouth_opening): at the middle
+  // the closed lips are a millimetre or two apart, but the way from one to the other along the
+  // mesh's edges runs round a mouth corner. Before the cut, grid points beside the slit joined
+  // them there.
+  EXPECT_GT(rep.mouth_line_points, 0);
+  const Csr nbr = vertex_neighbors(rig.neutral.F, rig.neutral.num_vertices());
+  const float mouth_width = (V.row(60) - V.row(64)).norm();
+  const std::vector<float> from_upper = edge_path_distances(nbr, V, {62}, 2 * mouth_width);
+  const float across = (V.row(62) - V.row(66)).norm();
+  std::printf("inner lips 62 / 66: %.2f mm apart, %.1f mm along the edges (mouth %.1f mm wide)\n", 10 * across,
+              10 * from_upper[66], 10 * mouth_width);
+  EXPECT_LT(across, 0.1f * mouth_width);
+  EXPECT_GT(from_upper[66], 0.5f * mouth_width);
+
+  // ICT FaceKit's jawOpen on this face: each lip moves with its own lip, so no triangle spans the
+  // two lips' motions (the lower lip drops 40 mm, the upper 2.5 mm). Before the cut, and before
+  // the mapping let a point on the slit keep to its own lip, triangles across the slit stretched
+  // by 38 mm; now the largest difference, 19 mm, is at a mouth corner, where the lips move
+  // together.
+  {
+    auto ict = io::load_rig(testing::data_path("ict-facekit"));
+    ASSERT_TRUE(ict.ok()) << ict.status().message();
+    transfer::TransferOptions to;
+    to.shapes = {"jawOpen"};
+    auto t = transfer::transfer_rig(*ict, rig, to, nullptr);
+    ASSERT_TRUE(t.ok()) << t.status().message();
+    const MatrixX3f& d = t->rig.deltas[0];
+    double worst = 0;
+    int64_t stretched = 0;
+    for (Eigen::Index f = 0; f < rig.neutral.num_faces(); ++f) {
+      double m = 0;
+      for (int k = 0; k < 3; ++k)
+        m = std::max<double>(m, (d.row(rig.neutral.F(f, k)) - d.row(rig.neutral.F(f, (k + 1) % 3))).norm());
+      worst = std::max(worst, m);
+      stretched += m > 1.0;
+    }
+    std::printf("jawOpen: largest displacement difference along a triangle edge %.1f mm; %lld triangles over 10 mm\n",
+                10 * worst, static_cast<long long>(stretched));
+    EXPECT_LT(worst, 2.5);  // cm: less than the two lips' difference, 37 mm
+    // The mapping's own count of lip points left on the other lip (on the demo's face 0; 57
+    // triangles spanned the lips before the mapping kept the slit's points to their lip).
+    ASSERT_TRUE(t->mapping_built);
+    EXPECT_EQ(t->mapping_report.target_lip_points_on_other_lip, 0);
+  }
 
   // Stable: the same again through the command line (so the GLB and the report are checked too).
   fs::path dir = testing::temp_dir("real-clip-cli");
