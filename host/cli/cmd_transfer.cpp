@@ -14,6 +14,7 @@
 #include "host/io/rig.h"
 #include "host/mapping/mapping_io.h"
 #include "host/transfer/gltf_animation.h"
+#include "host/transfer/mouth_cut.h"
 #include "host/transfer/quality.h"
 #include "host/transfer/sequence.h"
 #include "host/transfer/transfer_rig.h"
@@ -124,6 +125,8 @@ int run_transfer(const Args& args) {
     if (options.shapes.empty()) return usage_error(self, "--shapes names no shape");
   }
   if (args.get("sequence-obj") && !args.get("frames")) return usage_error(self, "--sequence-obj needs --frames");
+  if (args.flag("cut-mouth") && args.get("mapping"))
+    return usage_error(self, "--cut-mouth with --mapping: a saved mapping is of the mesh before the cut");
 
   // Inputs.
   io::LoadRigOptions sl, tl;
@@ -147,6 +150,23 @@ int run_transfer(const Args& args) {
                                            args.get_or("device", ""));
     if (!found.ok()) return fail("transfer", found.status());
     rig->landmarks = std::move(*found);
+  }
+  if (args.flag("cut-mouth")) {
+    auto cut = transfer::cut_mouth(target->neutral, target->landmarks);
+    if (!cut.ok()) return fail("transfer", cut.status().with_context("--cut-mouth, --target " + *target_path));
+    if (cut->already_open) {
+      std::cerr << "[transfer] --cut-mouth: the lips of " << *target_path << " are apart already; nothing cut\n";
+    } else {
+      std::cerr << "[transfer] cut the mouth open along the inner lips: " << cut->copied_from.size()
+                << " vertices copied for the lower lip (the output has " << cut->mesh.num_vertices() << " vertices, "
+                << target->neutral.num_vertices() << " before)"
+                << (cut->uncut.empty() ? std::string() : "; " + std::to_string(cut->uncut.size()) + " left whole on a hole's edge")
+                << "\n";
+      target->neutral = std::move(cut->mesh);
+      target->landmarks = std::move(cut->landmarks);
+      target->deltas.clear();  // the target's own morphs are not carried over
+      target->names.clear();
+    }
   }
   auto picked = transfer::select_shapes(*source, options.shapes);
   if (!picked.ok()) return fail("transfer", picked.status().with_context("--shapes"));
@@ -274,7 +294,12 @@ const Register reg(
                  "  --no-fill-tears            keep the displacements where the mapping tears (neighbours\n"
                  "                             landing far apart on the source, away from the lids and\n"
                  "                             lips); by default they are filled in from the vertices\n"
-                 "                             around\n") + kMappingChoiceHelp + std::string(
+                 "                             around\n"
+                 "  --cut-mouth                cut a closed mouth open along the inner lips first, so that\n"
+                 "                             the lips part as the source's do (for a scan or sculpt whose\n"
+                 "                             lips are one surface: without it an opening jaw stretches it);\n"
+                 "                             the lower lip's vertices along the cut are copied, appended\n"
+                 "                             after the mesh's own (same places: the neutral looks the same)\n") + kMappingChoiceHelp + std::string(
                  "                             (these three are ignored with --mapping: the file holds its maps)\n"
                  "  --smooth-levels L          neighbour rings (default 2)\n"
                  "  --smooth-sigma S           Gaussian width over rings (default 1)\n"
@@ -291,7 +316,7 @@ const Register reg(
                  "  --sequence-obj DIR         also write the target's performance as OBJ frames (mesh frames are\n"
                  "                             transferred frame by frame, CSV frames mixed from the morphs)\n") +
          kDeviceHelp,
-     {"cpu", "smooth", "no-smooth", "fit-lids", "no-fit-lids", "no-fill-tears", "no-find-landmarks"},
+     {"cpu", "smooth", "no-smooth", "fit-lids", "no-fit-lids", "no-fill-tears", "no-find-landmarks", "cut-mouth"},
      {"source", "target", "output", "mapping", "shapes", "source-landmarks", "target-landmarks", "report",
       "smooth-levels", "smooth-sigma", "smooth-lambda", "smooth-iterations", "frames", "fps", "sequence-obj", "device",
       "carry", "displacement-map", "displacement-scale"},

@@ -1,7 +1,7 @@
 facexfer_add_test(transfer_test SOURCES transfer_test.cpp LIBS facexfer_transfer facexfer_io TIMEOUT 300)
 facexfer_add_test(tv_smooth_test SOURCES tv_smooth_test.cpp LIBS facexfer_transfer facexfer_io TIMEOUT 300)
 facexfer_add_test(lid_fit_test SOURCES lid_fit_test.cpp LIBS facexfer_transfer facexfer_eval facexfer_io TIMEOUT 300)
-facexfer_add_test(transfer_cli_test SOURCES transfer_cli_test.cpp LIBS facexfer_transfer facexfer_mapping facexfer_io
+facexfer_add_test(transfer_cli_test SOURCES transfer_cli_test.cpp LIBS facexfer_transfer facexfer_mapping facexfer_eval facexfer_io
   TIMEOUT 300)
 
 # Real clients read what `facexfer transfer` writes (the pattern of tests/clients): the fixture
@@ -37,3 +37,4 @@ find_package(TinyGLTF REQUIRED)
 facexfer_add_test(sequence_test SOURCES sequence_test.cpp LIBS facexfer_transfer facexfer_io TinyGLTF::TinyGLTF
   TIMEOUT 120)
 facexfer_add_test(tear_fill_test SOURCES tear_fill_test.cpp LIBS facexfer_transfer facexfer_eval facexfer_io TIMEOUT 300)
+facexfer_add_test(mouth_cut_test SOURCES mouth_cut_test.cpp LIBS facexfer_transfer facexfer_eval facexfer_io TIMEOUT 300)

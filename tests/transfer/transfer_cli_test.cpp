@@ -10,7 +10,10 @@
 #include "host/core/instance.h"
 #include "host/io/gltf.h"
 #include "host/io/obj.h"
+#include "host/eval/protocols.h"
+#include "host/io/landmarks_json.h"
 #include "host/io/rig.h"
+#include "host/mapping/remesh.h"
 #include "tests/common/test_data.h"
 #include "host/mapping/mapping_io.h"
 #include "host/transfer/gltf_animation.h"
@@ -178,6 +181,41 @@ TEST(TransferCli, ATurnedTargetGetsTheTurnedMorphs) {
     EXPECT_GT(largest, 0.0f);
     EXPECT_LE(worst, 1e-3f * largest) << ra->names[k];
   }
+}
+
+// --cut-mouth: a welded mouth (the far person's remeshed face, written as OBJ + landmarks) is cut
+// and the GLB holds the copies; an open one (ICT FaceKit) is left as it is, said so; with
+// --mapping (a mapping of the uncut mesh) it is a usage error, nothing written.
+TEST(TransferCli, CutMouthCutsAWeldedMouthAndLeavesAnOpenOne) {
+  const fs::path dir = testing::temp_dir("cut-mouth");
+  auto person = mapping::make_ict_person(data_path("ict-facekit"), {3, -3, 3, -3, -3});
+  ASSERT_TRUE(person.ok()) << person.status().message();
+  auto target = eval::remeshed_person(*person, 5000, false);
+  ASSERT_TRUE(target.ok()) << target.status().message();
+  ASSERT_TRUE(io::write_obj(target->rig.neutral, dir / "person.obj").ok());
+  ASSERT_TRUE(io::write_landmarks_json(target->rig.landmarks, dir / "person.landmarks.json").ok());
+  CliRun r = run("--source " + ict() + " --target " + (dir / "person.obj").string() +
+                 " --shapes jawOpen --cut-mouth -o " + (dir / "cut.glb").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("cut the mouth open along the inner lips"), std::string::npos) << r.output;
+  auto cut = io::load_rig(dir / "cut.glb");
+  ASSERT_TRUE(cut.ok()) << cut.status().message();
+  EXPECT_GT(cut->neutral.num_vertices(), target->rig.neutral.num_vertices());
+  EXPECT_EQ(cut->neutral.num_faces(), target->rig.neutral.num_faces());
+
+  r = run("--source " + ict() + " --target " + ict_neutral() + " --shapes jawOpen --cut-mouth -o " +
+          (dir / "open.glb").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("apart already; nothing cut"), std::string::npos) << r.output;
+  auto open = io::load_rig(dir / "open.glb");
+  ASSERT_TRUE(open.ok()) << open.status().message();
+  EXPECT_EQ(open->neutral.num_vertices(), testing::shared_rig("ict-facekit").neutral.num_vertices());
+
+  r = run("--source " + ict() + " --target " + ict_neutral() + " --cut-mouth --mapping " +
+          (dir / "any.fxmap").string() + " -o " + (dir / "never.glb").string());
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--cut-mouth with --mapping"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir / "never.glb"));
 }
 
 TEST(TransferCli, UnknownShapeIsNamed) {

@@ -1,0 +1,231 @@
+#include "host/transfer/mouth_cut.h"
+
+#include <algorithm>
+#include <functional>
+#include <limits>
+#include <numeric>
+#include <queue>
+#include <unordered_map>
+#include <unordered_set>
+#include <utility>
+
+#include "host/mesh/adjacency.h"
+
+namespace facexfer::transfer {
+
+namespace {
+
+uint64_t edge_key(int32_t a, int32_t b) {
+  if (a > b) std::swap(a, b);
+  return (static_cast<uint64_t>(static_cast<uint32_t>(a)) << 32) | static_cast<uint32_t>(b);
+}
+
+// The vertices of the shortest way along edges from `from` to `to` (both included), leaving out
+// the edges in `barred`; empty when `to` cannot be reached.
+std::vector<int32_t> shortest_path(const Csr& nbr, const MatrixX3f& V, int32_t from, int32_t to,
+                                   const std::unordered_set<uint64_t>& barred) {
+  std::vector<float> d(static_cast<size_t>(V.rows()), std::numeric_limits<float>::infinity());
+  std::vector<int32_t> prev(static_cast<size_t>(V.rows()), -1);
+  using Item = std::pair<float, int32_t>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+  d[size_t(from)] = 0;
+  queue.push({0.0f, from});
+  while (!queue.empty()) {
+    const auto [du, u] = queue.top();
+    queue.pop();
+    if (u == to) break;
+    if (du > d[size_t(u)]) continue;
+    for (int32_t k = nbr.offsets[u]; k < nbr.offsets[u + 1]; ++k) {
+      const int32_t v = nbr.items[k];
+      if (barred.count(edge_key(u, v))) continue;
+      const float dv = du + (V.row(u) - V.row(v)).norm();
+      if (dv < d[size_t(v)]) {
+        d[size_t(v)] = dv;
+        prev[size_t(v)] = u;
+        queue.push({dv, v});
+      }
+    }
+  }
+  std::vector<int32_t> path;
+  if (!(d[size_t(to)] < std::numeric_limits<float>::infinity())) return path;
+  for (int32_t v = to; v >= 0; v = prev[size_t(v)]) path.push_back(v);
+  std::reverse(path.begin(), path.end());
+  return path;
+}
+
+int32_t nearest_vertex(const MatrixX3f& V, const Eigen::Vector3f& p) {
+  Eigen::Index best = 0;
+  (V.rowwise() - p.transpose()).rowwise().squaredNorm().minCoeff(&best);
+  return static_cast<int32_t>(best);
+}
+
+}  // namespace
+
+Result<MouthCut> cut_mouth(const Mesh& mesh, const Landmarks& landmarks) {
+  if (landmarks.points.size() != static_cast<size_t>(kNumLandmarks))
+    return error("cutting the mouth needs the 68 landmarks of the target");
+  if (mesh.num_faces() == 0) return error("cutting the mouth: the mesh has no triangles");
+  MouthCut out;
+  out.mesh = mesh;
+  out.landmarks = landmarks;
+  const MatrixX3f& V = mesh.V;
+  auto pos = [&](int i) { return landmark_position(mesh, landmarks.points[size_t(i)]); };
+  auto vertex_at = [&](int i) {
+    const SurfacePoint& p = landmarks.points[size_t(i)];
+    return p.vertex >= 0 ? p.vertex : nearest_vertex(V, pos(i));
+  };
+  const Csr nbr = vertex_neighbors(mesh.F, mesh.num_vertices());
+  const float width = (pos(60) - pos(64)).norm();
+  if (!(width > 0)) return error("cutting the mouth: the mouth corners (landmarks 60 and 64) coincide");
+  {
+    // Already open: from one inner lip to the other the way along the edges runs round a corner.
+    const int32_t a = vertex_at(62), b = vertex_at(66);
+    const std::vector<float> d = edge_path_distances(nbr, V, {a}, 2 * width);
+    if (a != b && !(d[size_t(b)] <= 0.5f * width)) {
+      out.already_open = true;
+      return out;
+    }
+  }
+
+  // Waypoints: the corners, and the vertices nearest the middles of the facing inner lips.
+  const int32_t corner_a = vertex_at(60), corner_b = vertex_at(64);
+  std::vector<int32_t> way = {corner_a};
+  for (const auto& [u, l] : {std::pair{61, 67}, std::pair{62, 66}, std::pair{63, 65}})
+    way.push_back(nearest_vertex(V, 0.5f * (pos(u) + pos(l))));
+  way.push_back(corner_b);
+  // A polygon's own diagonal (two triangles of one quad or n-gon) may not be cut: the polygon
+  // would lose its corners' identity.
+  std::unordered_set<uint64_t> barred;
+  if (mesh.face_polygon.size() == static_cast<size_t>(mesh.num_faces())) {
+    std::unordered_map<uint64_t, int32_t> owner;
+    for (Eigen::Index t = 0; t < mesh.F.rows(); ++t)
+      for (int k = 0; k < 3; ++k) {
+        const uint64_t e = edge_key(mesh.F(t, k), mesh.F(t, (k + 1) % 3));
+        auto [it, fresh] = owner.emplace(e, mesh.face_polygon[size_t(t)]);
+        if (!fresh && it->second == mesh.face_polygon[size_t(t)]) barred.insert(e);
+      }
+  }
+  std::vector<int32_t>& path = out.path;
+  for (size_t k = 0; k + 1 < way.size(); ++k) {
+    if (way[k] == way[k + 1]) continue;
+    const std::vector<int32_t> leg = shortest_path(nbr, V, way[k], way[k + 1], barred);
+    if (leg.empty()) return error("cutting the mouth: no way along the mesh's edges between the inner lips' landmarks");
+    path.insert(path.end(), path.empty() ? leg.begin() : leg.begin() + 1, leg.end());
+  }
+  {
+    std::vector<int32_t> sorted = path;
+    std::sort(sorted.begin(), sorted.end());
+    if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end() || path.size() < 3)
+      return error("cutting the mouth: the inner lips' way along the edges crosses itself (" +
+                   std::to_string(path.size()) + " vertices)");
+  }
+
+  // Each inner path vertex's triangles fall into two sides of the path: joined across their
+  // edges from it, but not across the path's own two edges.
+  const Csr faces = vertex_faces(mesh.F, mesh.num_vertices());
+  const Eigen::Vector3f up = (pos(51) - pos(57)).normalized();
+  std::vector<std::pair<int32_t, int32_t>> lower_corners;  // (triangle, corner) taking the copy
+  std::vector<int32_t> cut_here;                            // the path vertices that get a copy
+  for (size_t i = 1; i + 1 < path.size(); ++i) {
+    const int32_t p = path[i], before = path[i - 1], after = path[i + 1];
+    const int32_t f0 = faces.offsets[p], nf = faces.size(p);
+    std::vector<int32_t> group(static_cast<size_t>(nf));
+    std::iota(group.begin(), group.end(), 0);
+    std::function<int32_t(int32_t)> root = [&](int32_t a) { return group[size_t(a)] == a ? a : group[size_t(a)] = root(group[size_t(a)]); };
+    std::unordered_map<int32_t, int32_t> first_with;  // other corner -> first local triangle with the edge (p, it)
+    for (int32_t j = 0; j < nf; ++j) {
+      const int32_t t = faces.items[size_t(f0 + j)];
+      for (int k = 0; k < 3; ++k) {
+        const int32_t x = mesh.F(t, k);
+        if (x == p || x == before || x == after) continue;
+        auto [it, fresh] = first_with.emplace(x, j);
+        if (!fresh) group[size_t(root(j))] = root(it->second);
+      }
+    }
+    std::unordered_map<int32_t, std::pair<double, int>> side;  // root -> (sum of heights, count)
+    for (int32_t j = 0; j < nf; ++j) {
+      const int32_t t = faces.items[size_t(f0 + j)];
+      const Eigen::Vector3f c = (V.row(mesh.F(t, 0)) + V.row(mesh.F(t, 1)) + V.row(mesh.F(t, 2))) / 3.0f;
+      auto& s = side[root(j)];
+      s.first += double((c - V.row(p).transpose()).dot(up));
+      ++s.second;
+    }
+    if (side.size() != 2) {
+      // On a hole's border (a scan's gap near a mouth corner) or a non-manifold vertex the fan
+      // does not split in two: the cut passes through it, uncopied.
+      out.uncut.push_back(p);
+      continue;
+    }
+    cut_here.push_back(p);
+    auto a = side.begin(), b = std::next(a);
+    const int32_t lower = a->second.first / a->second.second < b->second.first / b->second.second ? a->first : b->first;
+    for (int32_t j = 0; j < nf; ++j) {
+      if (root(j) != lower) continue;
+      const int32_t t = faces.items[size_t(f0 + j)];
+      for (int k = 0; k < 3; ++k)
+        if (mesh.F(t, k) == p) lower_corners.emplace_back(t, k);
+    }
+  }
+
+  // The copies: appended, each at its original's place, with its colour and groups.
+  const int64_t nv = mesh.num_vertices();
+  std::unordered_map<int32_t, int32_t> copy_of;
+  if (cut_here.empty())
+    return error("cutting the mouth: no vertex along the inner lips has triangles on both sides of the cut");
+  for (int32_t p : cut_here) {
+    copy_of[p] = static_cast<int32_t>(nv + static_cast<int64_t>(out.copied_from.size()));
+    out.copied_from.push_back(p);
+  }
+  const auto extra = static_cast<Eigen::Index>(out.copied_from.size());
+  out.mesh.V.conservativeResize(nv + extra, 3);
+  for (Eigen::Index k = 0; k < extra; ++k) out.mesh.V.row(nv + k) = V.row(out.copied_from[size_t(k)]);
+  if (mesh.has_colors()) {
+    out.mesh.C.conservativeResize(nv + extra, 3);
+    for (Eigen::Index k = 0; k < extra; ++k) out.mesh.C.row(nv + k) = mesh.C.row(out.copied_from[size_t(k)]);
+  }
+  for (const auto& [t, k] : lower_corners) out.mesh.F(t, k) = copy_of[mesh.F(t, k)];
+  auto copied_from_or = [&](int32_t v) { return v >= nv ? out.copied_from[size_t(v - nv)] : v; };
+  for (VertexGroup& g : out.mesh.groups) {
+    const size_t n0 = g.vertices.size();
+    for (size_t k = 0; k < n0; ++k)
+      if (auto it = copy_of.find(g.vertices[k]); it != copy_of.end()) g.vertices.push_back(it->second);
+    std::sort(g.vertices.begin(), g.vertices.end());
+  }
+  // The inner-lip landmarks go onto the cut, each on its own lip's side of it: the facing pair
+  // 61/67 at the first middle waypoint (the original for the upper lip, the copy for the lower),
+  // and so on. On a welded mouth the closest point to an upper inner-lip landmark can be a
+  // lower-lip vertex (the ground-truth fixture's upper lip hangs over the slit); the mapping
+  // takes a lip's side from where its inner landmarks lie along the surface.
+  auto on_side = [&](int32_t v, bool as_vertex) {
+    SurfacePoint s;
+    if (as_vertex) {
+      s.vertex = v;
+      return s;
+    }
+    for (int32_t j = faces.offsets[copied_from_or(v)]; j < faces.offsets[copied_from_or(v) + 1]; ++j) {
+      const int32_t t = faces.items[size_t(j)];
+      for (int k = 0; k < 3; ++k)
+        if (out.mesh.F(t, k) == v) {
+          s.triangle = t;
+          s.bary = Eigen::Vector3f::Zero();
+          s.bary[k] = 1;
+          return s;
+        }
+    }
+    s.vertex = v;  // no triangle on that side (not reached: every cut vertex has two sides)
+    return s;
+  };
+  const int facing[3][2] = {{61, 67}, {62, 66}, {63, 65}};
+  for (int k = 0; k < 3; ++k) {
+    const int32_t w = way[size_t(k) + 1];
+    auto it = copy_of.find(w);
+    if (it == copy_of.end()) continue;
+    for (int side = 0; side < 2; ++side) {
+      SurfacePoint& s = out.landmarks.points[size_t(facing[k][side])];
+      s = on_side(side == 0 ? w : it->second, s.vertex >= 0);
+    }
+  }
+  return out;
+}
+
+}  // namespace facexfer::transfer

@@ -1,0 +1,116 @@
+// transfer::cut_mouth (`facexfer transfer --cut-mouth`) on real meshes: the far ICT person's
+// remeshed face, whose lips are one surface, and ICT FaceKit, whose mouth is open.
+#include "host/transfer/mouth_cut.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+
+#include "host/eval/protocols.h"
+#include "host/mapping/remesh.h"
+#include "host/mesh/adjacency.h"
+#include "host/transfer/transfer_rig.h"
+#include "tests/common/test_data.h"
+#include "tests/transfer/assets.h"
+
+namespace facexfer {
+namespace {
+
+// Along the edges from landmark a's vertex to b's (a surface point's: the corner that weighs
+// most, as the mapping takes it; after the cut the two are on either side of it at one place).
+float along_edges(const Mesh& m, const Landmarks& l, int a, int b, float radius) {
+  auto vertex_near = [&](int i) {
+    const SurfacePoint& p = l.points[size_t(i)];
+    if (p.vertex >= 0) return p.vertex;
+    int k = 0;
+    for (int j = 1; j < 3; ++j)
+      if (p.bary[j] > p.bary[k]) k = j;
+    return m.F(p.triangle, k);
+  };
+  const std::vector<float> d = edge_path_distances(vertex_neighbors(m.F, m.num_vertices()), m.V, {vertex_near(a)}, radius);
+  return d[size_t(vertex_near(b))];
+}
+
+// Edges whose two ends' displacements differ by more than `limit` (a stretch across the lips).
+int64_t stretched_edges(const Mesh& m, const MatrixX3f& d, float limit) {
+  int64_t n = 0;
+  for (Eigen::Index t = 0; t < m.num_faces(); ++t)
+    for (int k = 0; k < 3; ++k) n += (d.row(m.F(t, k)) - d.row(m.F(t, (k + 1) % 3))).norm() > limit;
+  return n;
+}
+
+// The far person's face remeshed at ~5k vertices has one surface across the lips: the cut copies
+// the lower lip's vertices along the inner lips, keeps every position, the UVs and the other
+// vertices' ids, puts the inner-lip landmarks on it, and parts the lips (from 62 to 66 along
+// the edges now runs round a corner). ICT FaceKit's jawOpen then stretches far fewer edges
+// across the mouth (the rest lie towards the corners, where the remesh has holes and the lips
+// move together).
+TEST(MouthCut, OpensTheFarPersonsWeldedMouth) {
+  const Rig& ict = testing::shared_rig("ict-facekit");
+  auto person = mapping::make_ict_person(testing::data_path("ict-facekit"), {3, -3, 3, -3, -3});
+  ASSERT_TRUE(person.ok()) << person.status().message();
+  auto target = eval::remeshed_person(*person, 5000, false);
+  ASSERT_TRUE(target.ok()) << target.status().message();
+  const Mesh& mesh = target->rig.neutral;
+  const Landmarks& lm = target->rig.landmarks;
+  const float width = (landmark_position(mesh, lm.points[60]) - landmark_position(mesh, lm.points[64])).norm();
+  const float before = along_edges(mesh, lm, 62, 66, 2 * width);
+
+  auto cut = transfer::cut_mouth(mesh, lm);
+  ASSERT_TRUE(cut.ok()) << cut.status().message();
+  EXPECT_FALSE(cut->already_open);
+  const Mesh& m = cut->mesh;
+  const int64_t n = mesh.num_vertices();
+  const auto extra = static_cast<int64_t>(cut->copied_from.size());
+  std::printf("path %zu vertices, %lld copied, %zu left whole; 62 -> 66 along the edges %.1f mm before, %.1f after "
+              "(mouth %.1f mm)\n",
+              cut->path.size(), (long long)extra, cut->uncut.size(), 10 * before,
+              10 * along_edges(m, cut->landmarks, 62, 66, 2 * width), 10 * width);
+  EXPECT_GE(extra, 10);
+  ASSERT_EQ(m.num_vertices(), n + extra);
+  EXPECT_TRUE((m.V.topRows(n).array() == mesh.V.array()).all());
+  for (int64_t k = 0; k < extra; ++k) EXPECT_TRUE((m.V.row(n + k).array() == mesh.V.row(cut->copied_from[k]).array()).all());
+  ASSERT_EQ(m.num_faces(), mesh.num_faces());
+  EXPECT_TRUE((m.FUV.array() == mesh.FUV.array()).all());
+  EXPECT_TRUE(validate_landmarks(m, cut->landmarks, "cut").ok());
+  for (int i = 0; i < kNumLandmarks; ++i) {
+    const float moved = (landmark_position(m, cut->landmarks.points[size_t(i)]) - landmark_position(mesh, lm.points[size_t(i)])).norm();
+    EXPECT_LT(moved, i >= 61 && i <= 67 && i != 64 ? 0.3f : 1e-6f) << "landmark " << i;  // cm
+  }
+  EXPECT_LT(before, 0.5f * width);
+  EXPECT_GT(along_edges(m, cut->landmarks, 62, 66, 2 * width), 0.5f * width);
+
+  transfer::TransferOptions o;
+  o.shapes = {"jawOpen"};
+  Rig welded, parted;
+  welded.neutral = mesh;
+  welded.landmarks = lm;
+  parted.neutral = m;
+  parted.landmarks = cut->landmarks;
+  auto a = transfer::transfer_rig(ict, welded, o, nullptr);
+  auto b = transfer::transfer_rig(ict, parted, o, nullptr);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  ASSERT_TRUE(b.ok()) << b.status().message();
+  const int64_t sa = stretched_edges(mesh, a->rig.deltas[0], 1.0f), sb = stretched_edges(m, b->rig.deltas[0], 1.0f);
+  std::printf("jawOpen: triangle edges stretched by more than 10 mm: %lld welded, %lld cut\n", (long long)sa,
+              (long long)sb);
+  EXPECT_GT(sa, 0);
+  EXPECT_LT(2 * sb, sa);
+}
+
+// A mouth the mesh parts already (ICT FaceKit's lips join only at the corners) is left as it is.
+TEST(MouthCut, LeavesAnOpenMouthAlone) {
+  const Rig& ict = testing::shared_rig("ict-facekit");
+  auto cut = transfer::cut_mouth(ict.neutral, ict.landmarks);
+  ASSERT_TRUE(cut.ok()) << cut.status().message();
+  EXPECT_TRUE(cut->already_open);
+  EXPECT_TRUE(cut->copied_from.empty());
+  EXPECT_EQ(cut->mesh.num_vertices(), ict.neutral.num_vertices());
+  auto none = transfer::cut_mouth(ict.neutral, Landmarks{});
+  ASSERT_FALSE(none.ok());
+  EXPECT_NE(none.status().message().find("68 landmarks"), std::string::npos) << none.status().message();
+}
+
+}  // namespace
+}  // namespace facexfer
