@@ -112,15 +112,7 @@ int64_t lip_sides_by_surface(const Mesh& mesh, const Csr& neighbors, const Landm
                              const MatrixX3f& landmark_xyz, const MatrixX3f& canon, const MatrixX3f& landmark_canon,
                              double ratio, std::vector<int32_t>& label, std::vector<char>* parted) {
   if (parted) parted->assign(static_cast<size_t>(mesh.num_vertices()), 0);
-  // A landmark's vertex: its own, or the corner of its triangle that weighs most.
-  auto vertex_of = [&](int i) {
-    const SurfacePoint& p = landmarks.points[size_t(i)];
-    if (p.vertex >= 0) return p.vertex;
-    int k = 0;
-    for (int j = 1; j < 3; ++j)
-      if (p.bary[j] > p.bary[k]) k = j;
-    return mesh.F(p.triangle, k);
-  };
+  auto vertex_of = [&](int i) { return landmark_vertex(mesh, landmarks.points[size_t(i)]); };
   // The inner lips meet at the slit: their landmarks are the two sides' seeds.
   std::vector<int32_t> upper, lower;
   for (int i : {61, 62, 63}) upper.push_back(vertex_of(i));

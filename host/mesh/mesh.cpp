@@ -16,6 +16,14 @@ Eigen::Vector3f value_at(const MatrixX3f& X, const MatrixX3i& F, const SurfacePo
 
 Eigen::Vector3f landmark_position(const Mesh& mesh, const SurfacePoint& p) { return value_at(mesh.V, mesh.F, p); }
 
+int32_t landmark_vertex(const Mesh& mesh, const SurfacePoint& p) {
+  if (p.triangle < 0) return p.vertex;
+  int k = 0;
+  for (int j = 1; j < 3; ++j)
+    if (p.bary[j] > p.bary[k]) k = j;
+  return mesh.F(p.triangle, k);
+}
+
 MatrixX3f landmark_positions(const Mesh& mesh, const Landmarks& landmarks) {
   MatrixX3f P(static_cast<Eigen::Index>(landmarks.points.size()), 3);
   for (size_t i = 0; i < landmarks.points.size(); ++i)

@@ -71,6 +71,9 @@ Eigen::Vector3f value_at(const MatrixX3f& X, const MatrixX3i& F, const SurfacePo
 Eigen::Vector3f landmark_position(const Mesh& mesh, const SurfacePoint& p);
 // #L x 3 positions of all landmarks.
 MatrixX3f landmark_positions(const Mesh& mesh, const Landmarks& landmarks);
+// The vertex a landmark stands for: its own, or the corner of its triangle that weighs most (the
+// first of equal weights). Same precondition.
+int32_t landmark_vertex(const Mesh& mesh, const SurfacePoint& p);
 
 // A rig: a neutral mesh plus named blendshapes, each a per-vertex displacement (#V x 3) from
 // the neutral, plus the 68 landmarks on the neutral when known.

@@ -70,10 +70,7 @@ Result<MouthCut> cut_mouth(const Mesh& mesh, const Landmarks& landmarks) {
   out.landmarks = landmarks;
   const MatrixX3f& V = mesh.V;
   auto pos = [&](int i) { return landmark_position(mesh, landmarks.points[size_t(i)]); };
-  auto vertex_at = [&](int i) {
-    const SurfacePoint& p = landmarks.points[size_t(i)];
-    return p.vertex >= 0 ? p.vertex : nearest_vertex(V, pos(i));
-  };
+  auto vertex_at = [&](int i) { return landmark_vertex(mesh, landmarks.points[size_t(i)]); };
   const Csr nbr = vertex_neighbors(mesh.F, mesh.num_vertices());
   const float width = (pos(60) - pos(64)).norm();
   if (!(width > 0)) return error("cutting the mouth: the mouth corners (landmarks 60 and 64) coincide");

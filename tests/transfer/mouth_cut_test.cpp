@@ -20,16 +20,9 @@ namespace {
 // Along the edges from landmark a's vertex to b's (a surface point's: the corner that weighs
 // most, as the mapping takes it; after the cut the two are on either side of it at one place).
 float along_edges(const Mesh& m, const Landmarks& l, int a, int b, float radius) {
-  auto vertex_near = [&](int i) {
-    const SurfacePoint& p = l.points[size_t(i)];
-    if (p.vertex >= 0) return p.vertex;
-    int k = 0;
-    for (int j = 1; j < 3; ++j)
-      if (p.bary[j] > p.bary[k]) k = j;
-    return m.F(p.triangle, k);
-  };
-  const std::vector<float> d = edge_path_distances(vertex_neighbors(m.F, m.num_vertices()), m.V, {vertex_near(a)}, radius);
-  return d[size_t(vertex_near(b))];
+  const std::vector<float> d = edge_path_distances(vertex_neighbors(m.F, m.num_vertices()), m.V,
+                                                   {landmark_vertex(m, l.points[size_t(a)])}, radius);
+  return d[size_t(landmark_vertex(m, l.points[size_t(b)]))];
 }
 
 // Edges whose two ends' displacements differ by more than `limit` (a stretch across the lips).
