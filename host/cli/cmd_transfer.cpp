@@ -167,6 +167,10 @@ int run_transfer(const Args& args) {
       target->deltas.clear();  // the target's own morphs are not carried over
       target->names.clear();
     }
+  } else if (!args.get("mapping") && !target->landmarks.empty() &&
+             !transfer::lips_parted(target->neutral, target->landmarks)) {
+    std::cerr << "[transfer] the lips of " << *target_path << " are one surface: shapes that open the jaw stretch "
+              << "it; --cut-mouth cuts the mouth open first\n";
   }
   auto picked = transfer::select_shapes(*source, options.shapes);
   if (!picked.ok()) return fail("transfer", picked.status().with_context("--shapes"));

@@ -61,6 +61,19 @@ int32_t nearest_vertex(const MatrixX3f& V, const Eigen::Vector3f& p) {
 
 }  // namespace
 
+bool lips_parted(const Mesh& mesh, const Landmarks& landmarks, const Csr& neighbors) {
+  if (landmarks.points.size() != static_cast<size_t>(kNumLandmarks)) return false;
+  const float width = (landmark_position(mesh, landmarks.points[60]) - landmark_position(mesh, landmarks.points[64])).norm();
+  const int32_t a = landmark_vertex(mesh, landmarks.points[62]), b = landmark_vertex(mesh, landmarks.points[66]);
+  if (!(width > 0) || a == b) return false;
+  const std::vector<float> d = edge_path_distances(neighbors, mesh.V, {a}, 2 * width);
+  return !(d[size_t(b)] <= 0.5f * width);
+}
+
+bool lips_parted(const Mesh& mesh, const Landmarks& landmarks) {
+  return lips_parted(mesh, landmarks, vertex_neighbors(mesh.F, mesh.num_vertices()));
+}
+
 Result<MouthCut> cut_mouth(const Mesh& mesh, const Landmarks& landmarks) {
   if (landmarks.points.size() != static_cast<size_t>(kNumLandmarks))
     return error("cutting the mouth needs the 68 landmarks of the target");
@@ -74,14 +87,9 @@ Result<MouthCut> cut_mouth(const Mesh& mesh, const Landmarks& landmarks) {
   const Csr nbr = vertex_neighbors(mesh.F, mesh.num_vertices());
   const float width = (pos(60) - pos(64)).norm();
   if (!(width > 0)) return error("cutting the mouth: the mouth corners (landmarks 60 and 64) coincide");
-  {
-    // Already open: from one inner lip to the other the way along the edges runs round a corner.
-    const int32_t a = vertex_at(62), b = vertex_at(66);
-    const std::vector<float> d = edge_path_distances(nbr, V, {a}, 2 * width);
-    if (a != b && !(d[size_t(b)] <= 0.5f * width)) {
-      out.already_open = true;
-      return out;
-    }
+  if (lips_parted(mesh, landmarks, nbr)) {
+    out.already_open = true;
+    return out;
   }
 
   // Waypoints: the corners, and the vertices nearest the middles of the facing inner lips.

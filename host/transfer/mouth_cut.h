@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "host/core/status.h"
+#include "host/mesh/adjacency.h"
 #include "host/mesh/mesh.h"
 
 namespace facexfer::transfer {
@@ -31,13 +32,19 @@ struct MouthCut {
 // follow the copies. The inner-lip landmarks move onto the cut's waypoints, each on its own lip's
 // side (61-63 on the originals, 65-67 on the copies; as vertices if they were given as vertices):
 // on a welded mouth the closest surface point to an upper inner-lip landmark can lie on the lower
-// lip, and the mapping takes the lips' sides from where these lie along the surface. A mouth already open (the way along the edges from the vertex at 62 to the
-// one at 66 longer than half the mouth's width: it runs round a corner) is returned as it is,
-// with already_open.
+// lip, and the mapping takes the lips' sides from where these lie along the surface.
+// A mouth the mesh parts already (lips_parted below) is returned as it is, with already_open.
 // A path vertex whose triangles do not fall into two sides (on a hole's border, non-manifold)
 // stays whole (`uncut`): the cut passes through it.
 // Errors: no 68 landmarks, no way along the edges, a path that repeats a vertex, no path vertex
 // with two sides.
 Result<MouthCut> cut_mouth(const Mesh& mesh, const Landmarks& landmarks);
+
+// Whether the mesh parts the lips: the way along its edges from landmark 62's vertex to 66's
+// (landmark_vertex) is longer than half the mouth's width (60 to 64), as when it runs round a
+// mouth corner. False on a welded mouth, where the two are one vertex or a row apart, and without
+// 68 landmarks. `neighbors`: vertex_neighbors of the mesh.
+bool lips_parted(const Mesh& mesh, const Landmarks& landmarks, const Csr& neighbors);
+bool lips_parted(const Mesh& mesh, const Landmarks& landmarks);
 
 }  // namespace facexfer::transfer

@@ -183,8 +183,9 @@ TEST(TransferCli, ATurnedTargetGetsTheTurnedMorphs) {
   }
 }
 
-// --cut-mouth: a welded mouth (the far person's remeshed face, written as OBJ + landmarks) is cut
-// and the GLB holds the copies; an open one (ICT FaceKit) is left as it is, said so; with
+// --cut-mouth: a welded mouth (the far person's remeshed face, written as OBJ + landmarks) gets a
+// hint without it and is cut with it, the GLB holding the copies; an open one (ICT FaceKit) gets
+// no hint and is left as it is, said so; with
 // --mapping (a mapping of the uncut mesh) it is a usage error, nothing written.
 TEST(TransferCli, CutMouthCutsAWeldedMouthAndLeavesAnOpenOne) {
   const fs::path dir = testing::temp_dir("cut-mouth");
@@ -194,10 +195,17 @@ TEST(TransferCli, CutMouthCutsAWeldedMouthAndLeavesAnOpenOne) {
   ASSERT_TRUE(target.ok()) << target.status().message();
   ASSERT_TRUE(io::write_obj(target->rig.neutral, dir / "person.obj").ok());
   ASSERT_TRUE(io::write_landmarks_json(target->rig.landmarks, dir / "person.landmarks.json").ok());
-  CliRun r = run("--source " + ict() + " --target " + (dir / "person.obj").string() +
-                 " --shapes jawOpen --cut-mouth -o " + (dir / "cut.glb").string());
+  // Without the option the welded mouth gets a hint, with it the cut.
+  CliRun r = run("--source " + ict() + " --target " + (dir / "person.obj").string() + " --shapes jawOpen -o " +
+                 (dir / "welded.glb").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("are one surface: shapes that open the jaw stretch it; --cut-mouth"), std::string::npos)
+      << r.output;
+  r = run("--source " + ict() + " --target " + (dir / "person.obj").string() + " --shapes jawOpen --cut-mouth -o " +
+          (dir / "cut.glb").string());
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("cut the mouth open along the inner lips"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("are one surface"), std::string::npos) << r.output;
   auto cut = io::load_rig(dir / "cut.glb");
   ASSERT_TRUE(cut.ok()) << cut.status().message();
   EXPECT_GT(cut->neutral.num_vertices(), target->rig.neutral.num_vertices());
@@ -207,6 +215,9 @@ TEST(TransferCli, CutMouthCutsAWeldedMouthAndLeavesAnOpenOne) {
           (dir / "open.glb").string());
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("apart already; nothing cut"), std::string::npos) << r.output;
+  r = run("--source " + ict() + " --target " + ict_neutral() + " --shapes jawOpen -o " + (dir / "open2.glb").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(r.output.find("are one surface"), std::string::npos) << r.output;
   auto open = io::load_rig(dir / "open.glb");
   ASSERT_TRUE(open.ok()) << open.status().message();
   EXPECT_EQ(open->neutral.num_vertices(), testing::shared_rig("ict-facekit").neutral.num_vertices());
