@@ -94,20 +94,7 @@ class ModelBuilder {
  public:
   explicit ModelBuilder(tinygltf::Model& m) : m_(m) { m_.buffers.resize(1); }
 
-  // Appends bytes as a new bufferView (4-byte aligned, as accessors of floats and uint32 need).
-  int view(const void* data, size_t bytes, int target) {
-    auto& buf = m_.buffers[0].data;
-    while (buf.size() % 4) buf.push_back(0);
-    tinygltf::BufferView v;
-    v.buffer = 0;
-    v.byteOffset = buf.size();
-    v.byteLength = bytes;
-    v.target = target;
-    const auto* p = static_cast<const unsigned char*>(data);
-    buf.insert(buf.end(), p, p + bytes);
-    m_.bufferViews.push_back(v);
-    return static_cast<int>(m_.bufferViews.size() - 1);
-  }
+  int view(const void* data, size_t bytes, int target) { return append_gltf_buffer_view(m_, data, bytes, target); }
 
   int accessor(int view, int component_type, int type, size_t count, std::vector<double> min = {},
                std::vector<double> max = {}) {
@@ -777,6 +764,20 @@ Status load_gltf_model(const std::filesystem::path& path, tinygltf::Model& model
 Status read_gltf_accessor(const tinygltf::Model& model, int index, int want, std::vector<double>& out,
                           const std::string& what) {
   return read_accessor(model, index, want, /*allow_more=*/false, out, what);
+}
+
+int append_gltf_buffer_view(tinygltf::Model& model, const void* bytes, size_t size, int target) {
+  auto& buf = model.buffers[0].data;
+  while (buf.size() % 4) buf.push_back(0);
+  tinygltf::BufferView v;
+  v.buffer = 0;
+  v.byteOffset = buf.size();
+  v.byteLength = size;
+  v.target = target;
+  const auto* p = static_cast<const unsigned char*>(bytes);
+  buf.insert(buf.end(), p, p + size);
+  model.bufferViews.push_back(v);
+  return static_cast<int>(model.bufferViews.size()) - 1;
 }
 
 std::vector<std::string> gltf_target_names(const tinygltf::Mesh& mesh) {

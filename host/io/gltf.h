@@ -80,5 +80,9 @@ Status read_gltf_accessor(const tinygltf::Model& model, int index, int want, std
 // A mesh's morph target names: its extras.targetNames, else its first primitive's; empty when
 // there are none or an entry is not a string.
 std::vector<std::string> gltf_target_names(const tinygltf::Mesh& mesh);
+// For writers: appends `size` bytes to the model's buffer 0 (padded first to 4 bytes, as accessors
+// of floats and uint32 need) as a new buffer view with `target` (0: none); returns its index.
+// Precondition: the model has a buffer.
+int append_gltf_buffer_view(tinygltf::Model& model, const void* bytes, size_t size, int target = 0);
 
 }  // namespace facexfer::io

@@ -11,21 +11,6 @@
 
 namespace facexfer::transfer {
 
-namespace {
-// Appends `bytes` to buffer 0 (4-byte aligned) as a new buffer view; returns its index.
-int add_view(tinygltf::Model& model, const void* bytes, size_t size) {
-  auto& data = model.buffers[0].data;
-  while (data.size() % 4) data.push_back(0);
-  tinygltf::BufferView v;
-  v.buffer = 0;
-  v.byteOffset = data.size();
-  v.byteLength = size;
-  const auto* p = static_cast<const unsigned char*>(bytes);
-  data.insert(data.end(), p, p + size);
-  model.bufferViews.push_back(v);
-  return static_cast<int>(model.bufferViews.size()) - 1;
-}
-}  // namespace
 
 Status write_gltf_animation(const Rig& rig, const std::vector<float>& times, const Eigen::MatrixXf& weights,
                             const std::filesystem::path& path, const std::string& name) {
@@ -58,7 +43,7 @@ Status write_gltf_animation(const Rig& rig, const std::vector<float>& times, con
   if (node < 0) return error(what + ": the rig's mesh has no node");
 
   tinygltf::Accessor in;
-  in.bufferView = add_view(model, times.data(), times.size() * sizeof(float));
+  in.bufferView = io::append_gltf_buffer_view(model, times.data(), times.size() * sizeof(float));
   in.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
   in.type = TINYGLTF_TYPE_SCALAR;
   in.count = times.size();
@@ -72,7 +57,7 @@ Status write_gltf_animation(const Rig& rig, const std::vector<float>& times, con
   for (Eigen::Index f = 0; f < weights.rows(); ++f)
     for (Eigen::Index k = 0; k < weights.cols(); ++k) packed[f * weights.cols() + k] = weights(f, k);
   tinygltf::Accessor out;
-  out.bufferView = add_view(model, packed.data(), packed.size() * sizeof(float));
+  out.bufferView = io::append_gltf_buffer_view(model, packed.data(), packed.size() * sizeof(float));
   out.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
   out.type = TINYGLTF_TYPE_SCALAR;
   out.count = packed.size();

@@ -112,17 +112,8 @@ void rewrite_output(const fs::path& path, const fs::path& out, const std::string
   tinygltf::TinyGLTF loader;
   std::string err, warn;
   ASSERT_TRUE(loader.LoadBinaryFromFile(&model, &err, &warn, path.string())) << err;
-  auto& data = model.buffers[0].data;
-  while (data.size() % 4) data.push_back(0);
-  tinygltf::BufferView v;
-  v.buffer = 0;
-  v.byteOffset = data.size();
-  v.byteLength = size;
-  data.insert(data.end(), static_cast<const unsigned char*>(bytes), static_cast<const unsigned char*>(bytes) + size);
-  while (data.size() % 4) data.push_back(0);
-  model.bufferViews.push_back(v);
   tinygltf::Accessor a;
-  a.bufferView = int(model.bufferViews.size()) - 1;
+  a.bufferView = io::append_gltf_buffer_view(model, bytes, size);
   a.componentType = component;
   a.normalized = normalized;
   a.type = TINYGLTF_TYPE_SCALAR;
