@@ -8,13 +8,12 @@
 #include <cstdio>
 #include <map>
 
-#include "host/eval/protocols.h"
 #include "host/io/rig.h"
-#include "host/mapping/remesh.h"
 #include "host/transfer/lid_fit.h"
 #include "host/transfer/quality.h"
 #include "host/transfer/transfer_rig.h"
 #include "tests/common/test_data.h"
+#include "tests/transfer/far_person.h"
 #include "tests/common/vk_fixture.h"
 #include "tests/transfer/assets.h"
 
@@ -185,9 +184,7 @@ TEST_F(LidFitTest, AWiderEyeClosesByTheMoveAndLeavesTheOtherShapes) {
 // comes within 0.5 mm (0.22 mm the worst).
 TEST_F(LidFitTest, OnACoarseMeshTheLidLandmarksTakeTheirLidsMove) {
   const Rig& ict = shared_rig("ict-facekit");
-  auto person = mapping::make_ict_person(testing::data_path("ict-facekit"), {3, -3, 3, -3, -3});
-  ASSERT_TRUE(person.ok()) << person.status().message();
-  auto target = eval::remeshed_person(*person, 5000, /*uniform=*/true);
+  auto target = testing::far_person(5000, /*uniform=*/true);
   ASSERT_TRUE(target.ok()) << target.status().message();
   transfer::TransferOptions o;
   o.shapes = {"eyeBlink_L", "eyeBlink_R"};

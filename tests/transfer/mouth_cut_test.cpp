@@ -7,11 +7,10 @@
 #include <algorithm>
 #include <cstdio>
 
-#include "host/eval/protocols.h"
-#include "host/mapping/remesh.h"
 #include "host/mesh/adjacency.h"
 #include "host/transfer/transfer_rig.h"
 #include "tests/common/test_data.h"
+#include "tests/transfer/far_person.h"
 #include "tests/transfer/assets.h"
 
 namespace facexfer {
@@ -41,9 +40,7 @@ int64_t stretched_edges(const Mesh& m, const MatrixX3f& d, float limit) {
 // move together).
 TEST(MouthCut, OpensTheFarPersonsWeldedMouth) {
   const Rig& ict = testing::shared_rig("ict-facekit");
-  auto person = mapping::make_ict_person(testing::data_path("ict-facekit"), {3, -3, 3, -3, -3});
-  ASSERT_TRUE(person.ok()) << person.status().message();
-  auto target = eval::remeshed_person(*person, 5000, false);
+  auto target = testing::far_person(5000, false);
   ASSERT_TRUE(target.ok()) << target.status().message();
   const Mesh& mesh = target->rig.neutral;
   const Landmarks& lm = target->rig.landmarks;

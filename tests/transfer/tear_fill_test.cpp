@@ -10,9 +10,9 @@
 
 #include "host/eval/metrics.h"
 #include "host/eval/protocols.h"
-#include "host/mapping/remesh.h"
 #include "host/transfer/transfer_rig.h"
 #include "tests/common/test_data.h"
+#include "tests/transfer/far_person.h"
 #include "tests/transfer/assets.h"
 
 namespace facexfer {
@@ -106,9 +106,7 @@ TEST(TearFill, TakesTheTornVerticesAndFillsThemHarmonically) {
 // flipped triangles with the fill, and no more error against the truth.
 TEST(TearFill, RemovesFoldsOnTheFarPersonWithoutAddingError) {
   const Rig& ict = testing::shared_rig("ict-facekit");
-  auto person = mapping::make_ict_person(testing::data_path("ict-facekit"), {3, -3, 3, -3, -3});
-  ASSERT_TRUE(person.ok()) << person.status().message();
-  auto target = eval::remeshed_person(*person, 5000, false);
+  auto target = testing::far_person(5000, false);
   ASSERT_TRUE(target.ok()) << target.status().message();
   Rig t;
   t.neutral = target->rig.neutral;

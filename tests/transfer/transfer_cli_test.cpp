@@ -10,11 +10,10 @@
 #include "host/core/instance.h"
 #include "host/io/gltf.h"
 #include "host/io/obj.h"
-#include "host/eval/protocols.h"
 #include "host/io/landmarks_json.h"
 #include "host/io/rig.h"
-#include "host/mapping/remesh.h"
 #include "tests/common/test_data.h"
+#include "tests/transfer/far_person.h"
 #include "host/mapping/mapping_io.h"
 #include "host/transfer/gltf_animation.h"
 #include "tests/transfer/assets.h"
@@ -189,9 +188,7 @@ TEST(TransferCli, ATurnedTargetGetsTheTurnedMorphs) {
 // --mapping (a mapping of the uncut mesh) it is a usage error, nothing written.
 TEST(TransferCli, CutMouthCutsAWeldedMouthAndLeavesAnOpenOne) {
   const fs::path dir = testing::temp_dir("cut-mouth");
-  auto person = mapping::make_ict_person(data_path("ict-facekit"), {3, -3, 3, -3, -3});
-  ASSERT_TRUE(person.ok()) << person.status().message();
-  auto target = eval::remeshed_person(*person, 5000, false);
+  auto target = testing::far_person(5000, false);
   ASSERT_TRUE(target.ok()) << target.status().message();
   ASSERT_TRUE(io::write_obj(target->rig.neutral, dir / "person.obj").ok());
   ASSERT_TRUE(io::write_landmarks_json(target->rig.landmarks, dir / "person.landmarks.json").ok());
