@@ -63,9 +63,32 @@ int32_t nearest_vertex(const MatrixX3f& V, const Eigen::Vector3f& p) {
 
 bool lips_parted(const Mesh& mesh, const Landmarks& landmarks, const Csr& neighbors) {
   if (landmarks.points.size() != static_cast<size_t>(kNumLandmarks)) return false;
-  const float width = (landmark_position(mesh, landmarks.points[60]) - landmark_position(mesh, landmarks.points[64])).norm();
-  const int32_t a = landmark_vertex(mesh, landmarks.points[62]), b = landmark_vertex(mesh, landmarks.points[66]);
-  if (!(width > 0) || a == b) return false;
+  auto pos = [&](int i) { return landmark_position(mesh, landmarks.points[size_t(i)]); };
+  const float width = (pos(60) - pos(64)).norm();
+  if (!(width > 0)) return false;
+  // A point a quarter of the way from each inner-lip landmark to its outer one (62 -> 51 up,
+  // 66 -> 57 down): on its own lip even where the two inner landmarks sit on one lip's edge (the
+  // Jeeliz boy's 62 and 66 are 0.3 units apart on a 27-unit mouth, both on the upper lip's rim,
+  // one vertex, while its mesh parts the lips: 35 units round the corner from one lip to the
+  // other), and still a fraction of the lips' height from the slit, so a welded mouth joins them
+  // within a few edges.
+  // Both taken among the vertices the lips' surface reaches (not a tooth or an eyeball nearer
+  // in space).
+  const std::vector<float> reach = edge_path_distances(neighbors, mesh.V, {landmark_vertex(mesh, landmarks.points[62])}, 2 * width);
+  auto nearest_reached = [&](const Eigen::Vector3f& q) {
+    int32_t best = -1;
+    float best_d = std::numeric_limits<float>::infinity();
+    for (Eigen::Index v = 0; v < mesh.V.rows(); ++v)
+      if (reach[size_t(v)] < std::numeric_limits<float>::infinity())
+        if (const float dv = (mesh.V.row(v) - q.transpose()).squaredNorm(); dv < best_d) {
+          best_d = dv;
+          best = static_cast<int32_t>(v);
+        }
+    return best;
+  };
+  const int32_t a = nearest_reached(pos(62) + 0.25f * (pos(51) - pos(62)));
+  const int32_t b = nearest_reached(pos(66) + 0.25f * (pos(57) - pos(66)));
+  if (a < 0 || b < 0 || a == b) return false;
   const std::vector<float> d = edge_path_distances(neighbors, mesh.V, {a}, 2 * width);
   return !(d[size_t(b)] <= 0.5f * width);
 }

@@ -102,5 +102,37 @@ TEST(MouthCut, LeavesAnOpenMouthAlone) {
   EXPECT_NE(none.status().message().find("68 landmarks"), std::string::npos) << none.status().message();
 }
 
+// Whether the lips are parted is read from the lips, not from landmarks 62 and 66: the Jeeliz
+// boy's two sit on the upper lip's rim (one vertex for both), yet its mesh parts the lips (from
+// the upper lip to the lower one runs round a mouth corner), so it is open, and --cut-mouth
+// leaves it alone (the old test, 62 -> 66 along the edges, took it for welded, and the cut then
+// stretched more of jawOpen's edges than it saved: 569 -> 689 in session 13).
+// MediaPipe's canonical face is one surface across the lips.
+TEST(MouthCut, TellsPartedLipsByTheLipsNotByTheirInnerLandmarks) {
+  auto load = [](const std::string& relative, const std::string& sidecar) {
+    io::LoadRigOptions lo;
+    lo.landmarks = testing::source_dir() / "tests/data/landmarks" / sidecar;
+    auto r = io::load_rig(testing::data_path(relative), lo);
+    EXPECT_TRUE(r.ok()) << relative << ": " << r.status().message();
+    return r.ok() ? std::move(r).value() : Rig{};
+  };
+  const Rig boy = load("jeeliz-boy", "jeeliz-boy.landmarks.json");
+  ASSERT_EQ(boy.landmarks.points.size(), size_t(kNumLandmarks));
+  const float width = (landmark_position(boy.neutral, boy.landmarks.points[60]) -
+                       landmark_position(boy.neutral, boy.landmarks.points[64]))
+                          .norm();
+  const float inner = along_edges(boy.neutral, boy.landmarks, 62, 66, 2 * width);
+  std::printf("Jeeliz boy: 62 -> 66 along the edges %.2f (mouth width %.2f)\n", inner, width);
+  EXPECT_LT(inner, 0.1f * width);  // what fooled the old test
+  EXPECT_TRUE(transfer::lips_parted(boy.neutral, boy.landmarks));
+  auto cut = transfer::cut_mouth(boy.neutral, boy.landmarks);
+  ASSERT_TRUE(cut.ok()) << cut.status().message();
+  EXPECT_TRUE(cut->already_open);
+
+  const Rig mediapipe = load("mediapipe/canonical_face_model.obj", "mediapipe.landmarks.json");
+  ASSERT_EQ(mediapipe.landmarks.points.size(), size_t(kNumLandmarks));
+  EXPECT_FALSE(transfer::lips_parted(mediapipe.neutral, mediapipe.landmarks));
+}
+
 }  // namespace
 }  // namespace facexfer
