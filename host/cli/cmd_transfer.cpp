@@ -255,6 +255,17 @@ int run_transfer(const Args& args) {
     std::cerr << line << "\n";
   }
   std::cerr << transfer::quality_table(r->quality);
+  if (!r->quality.empty()) {
+    std::string one_lip;
+    for (const transfer::GapQuality& g : r->quality.front().gaps)
+      if (g.unmeasurable == "landmarks on one lip")
+        one_lip += (one_lip.empty() ? "" : ", ") + std::to_string(g.upper) + "/" + std::to_string(g.lower);
+    if (!one_lip.empty())
+      std::cerr << "[transfer] the lip landmarks " << one_lip << " of " << *target_path
+                << " lie on one lip (the mesh parts the lips beside them), so their gaps are not measured (lip gap "
+                   "\"-\"); to measure them, put 61-63 on the upper lip and 65-67 on the lower "
+                   "(facexfer landmarks, then --target-landmarks)\n";
+  }
   size_t flagged = 0;
   for (const auto& q : r->quality) flagged += !q.warnings.empty();
   const auto& t = r->timings;

@@ -903,6 +903,8 @@ Result<OpeningsResult> run_openings(EvalInputs& in) {
     qi.target_landmarks = &t->rig.landmarks;
     FX_ASSIGN_OR_RETURN(const Mapping* fm, in.forward_mapping(*t));
     qi.scale = transfer::displacement_scale(*fm);
+    const std::array<bool, 3> one_lip = transfer::lip_pairs_on_one_lip(t->rig.neutral, t->rig.landmarks);
+    qi.lips_on_one_lip = &one_lip;
     for (size_t k = 0; k < probes.size(); ++k) {
       const transfer::ShapeQuality q = transfer::compute_quality(qi, probes[k].e.name, fields[k], out[k]);
       if (q.gaps.size() != std::size(transfer::kGapPairs)) return error("openings: no gaps measured on " + t->name);
@@ -920,6 +922,7 @@ Result<OpeningsResult> run_openings(EvalInputs& in) {
         row.closes = std::abs(row.gap_mm - row.expected_mm) <= 0.5;
         row.crossed = g.crossed;
         row.measurable = g.measurable;
+        row.unmeasurable = g.unmeasurable;
         if (pi < 4) {
           ++r.lid_rows;
           r.lid_closing += row.closes;
@@ -1072,7 +1075,7 @@ std::string to_markdown(const OpeningsResult& r) {
   for (const OpeningRow& w : r.rows)
     s += "| " + w.target + " | " + w.expression + " | " + w.pair + " | " + num(w.source_gap_mm) + " | " +
          num(w.neutral_gap_mm) + " | " + num(w.gap, "%.4g") + " | " + num(w.gap_mm) + " | " + num(w.expected_mm) +
-         " | " + (w.closes ? "yes" : "**no**") + (w.measurable ? "" : " (landmarks on one triangle)") + " | " +
+         " | " + (w.closes ? "yes" : "**no**") + (w.measurable ? "" : " (" + w.unmeasurable + ")") + " | " +
          (w.crossed ? "**yes**" : "no") + " |\n";
   s += "\nLids within 0.5 mm: " + std::to_string(r.lid_closing) + " of " + std::to_string(r.lid_rows) +
        " lid measurements";
@@ -1166,7 +1169,7 @@ std::string to_json(const OpeningsResult& r) {
     rows.push_back({{"target", w.target}, {"expression", w.expression}, {"pair", w.pair},
                     {"source_gap_mm", w.source_gap_mm}, {"gap", w.gap}, {"gap_mm", w.gap_mm},
                     {"expected_mm", w.expected_mm}, {"neutral_gap_mm", w.neutral_gap_mm}, {"closes", w.closes},
-                    {"crossed", w.crossed}, {"measurable", w.measurable}});
+                    {"crossed", w.crossed}, {"measurable", w.measurable}, {"unmeasurable", w.unmeasurable}});
   j["rows"] = rows;
   return j.dump(1);
 }

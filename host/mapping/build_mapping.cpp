@@ -113,13 +113,28 @@ int64_t lip_sides_by_surface(const Mesh& mesh, const Csr& neighbors, const Landm
                              double ratio, std::vector<int32_t>& label, std::vector<char>* parted) {
   if (parted) parted->assign(static_cast<size_t>(mesh.num_vertices()), 0);
   auto vertex_of = [&](int i) { return landmark_vertex(mesh, landmarks.points[size_t(i)]); };
-  // The inner lips meet at the slit: their landmarks are the two sides' seeds.
+  // The inner lips meet at the slit: their landmarks are the two sides' seeds...
   std::vector<int32_t> upper, lower;
   for (int i : {61, 62, 63}) upper.push_back(vertex_of(i));
   for (int i : {65, 66, 67}) lower.push_back(vertex_of(i));
   const float radius = (landmark_xyz.row(60) - landmark_xyz.row(64)).norm();  // the mouth's width
   if (!(radius > 0)) return 0;
-  const std::vector<float> du = edge_path_distances(neighbors, mesh.V, upper, radius);
+  std::vector<float> du = edge_path_distances(neighbors, mesh.V, upper, radius);
+  // ... unless they do not show the mesh parting the lips (66 within half a mouth width of the
+  // upper ones along the edges) while the quarter-way seeds of lip_seeds do: 62 and 66 then sit
+  // on one lip (the Jeeliz boy; Lee Perry-Smith with the landmarks `facexfer landmarks` finds,
+  // whose 66 lies on the upper lip's fold). Everywhere else the inner landmarks stay the seeds:
+  // the quarter-way ones everywhere moved the double transfer by -0.6 (the boy) to +1.7 points
+  // (MediaPipe, 34.2 -> 35.9 %; person-40k-face 9.7 -> 10.2 %).
+  if (!(du[size_t(vertex_of(66))] > 0.5f * radius)) {
+    const LipSeeds quarter = lip_seeds(mesh, landmarks, neighbors);
+    std::vector<float> qu = edge_path_distances(neighbors, mesh.V, quarter.upper, radius);
+    if (quarter.lower.size() == 3 && qu[size_t(quarter.lower[1])] > 0.5f * radius) {
+      upper = quarter.upper;
+      lower = quarter.lower;
+      du = std::move(qu);
+    }
+  }
   const std::vector<float> dl = edge_path_distances(neighbors, mesh.V, lower, radius);
   const MatrixX3i& st = super_triangles();
   int64_t moved = 0;
@@ -189,6 +204,33 @@ int64_t count_labelled(const std::vector<int32_t>& l) {
 }
 
 }  // namespace
+
+LipSeeds lip_seeds(const Mesh& mesh, const Landmarks& landmarks, const Csr& neighbors) {
+  LipSeeds out;
+  if (landmarks.points.size() != static_cast<size_t>(kNumLandmarks)) return out;
+  auto pos = [&](int i) { return landmark_position(mesh, landmarks.points[size_t(i)]); };
+  const float width = (pos(60) - pos(64)).norm();
+  if (!(width > 0)) return out;
+  std::vector<int32_t> inner;
+  for (int i = 60; i <= 67; ++i) inner.push_back(landmark_vertex(mesh, landmarks.points[size_t(i)]));
+  const std::vector<float> reach = edge_path_distances(neighbors, mesh.V, inner, 2 * width);
+  auto nearest_reached = [&](const Eigen::Vector3f& q) {
+    int32_t best = -1;
+    float best_d = std::numeric_limits<float>::infinity();
+    for (Eigen::Index v = 0; v < mesh.V.rows(); ++v)
+      if (reach[size_t(v)] < std::numeric_limits<float>::infinity())
+        if (const float d = (mesh.V.row(v) - q.transpose()).squaredNorm(); d < best_d) {
+          best_d = d;
+          best = static_cast<int32_t>(v);
+        }
+    return best;
+  };
+  for (const auto& [in, outer] : {std::pair{61, 50}, std::pair{62, 51}, std::pair{63, 52}})
+    out.upper.push_back(nearest_reached(pos(in) + 0.25f * (pos(outer) - pos(in))));
+  for (const auto& [in, outer] : {std::pair{67, 58}, std::pair{66, 57}, std::pair{65, 56}})
+    out.lower.push_back(nearest_reached(pos(in) + 0.25f * (pos(outer) - pos(in))));
+  return out;
+}
 
 Result<DisplacementFrame> displacement_frame(const MatrixX3f& source_landmarks, const MatrixX3f& target_landmarks,
                                              double scale_option) {

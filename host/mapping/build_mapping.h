@@ -9,6 +9,7 @@
 #include "cpu_reference/project.h"
 #include "host/core/device.h"
 #include "host/mapping/mapping.h"
+#include "host/mesh/adjacency.h"
 #include "host/mesh/mesh.h"
 
 namespace facexfer::mapping {
@@ -161,7 +162,14 @@ struct MappingOptions {
   // --protocol double`, mean e_disp: Jeeliz boy 13.72 -> 13.41 %, MediaPipe 36.35 -> 34.19 %,
   // Lee Perry-Smith 6.34 -> 6.35 %, fox 20.45 -> 20.38 %, the persons 12.99 / 16.29 / 10.94 /
   // 10.73 -> 12.69 / 15.67 / 9.69 / 9.99 %; the ground truth, the openings and the Jeeliz
-  // comparison unchanged; a ratio of 3 gave 0.1-0.4 points less. 0: off.
+  // comparison unchanged; a ratio of 3 gave 0.1-0.4 points less. Where 62 and 66 sit on one
+  // lip (66 within half a mouth width of the upper inner landmarks along the edges, while the
+  // quarter-way seeds of lip_seeds are farther apart: the Jeeliz boy; Lee Perry-Smith with the
+  // landmarks `facexfer landmarks` finds untextured, on the upper lip's fold) those seeds stand
+  // in for the inner landmarks: the boy's double transfer 13.41 -> 12.80 %, Lee Perry-Smith's
+  // jawOpen with those landmarks 44 -> 8 edges stretched by over a quarter of its largest
+  // displacement (tests/transfer/mouth_cut_test.cpp); every other figure of `facexfer evaluate`
+  // unchanged. 0: off.
   double lip_sides_by_surface = 2.0;
   // Keep intermediate results in the report (MappingReport::detail), for tests.
   bool keep_detail = false;
@@ -225,6 +233,21 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
                               const vk::Device* device, MappingReport* report);
 Result<Mapping> build_mapping(const Rig& source, const Mesh& target, const Landmarks& target_landmarks,
                               const MappingOptions& options, const vk::Device* device, MappingReport* report);
+
+// The vertices that stand for the two lips near the slit, where the lips' sides are read along
+// the surface (MappingOptions::lip_sides_by_surface, transfer::lips_parted): for each inner-lip
+// landmark of the middle (61-63 upper, 67-65 lower), the vertex nearest the point a quarter of
+// the way to its outer-lip landmark (50-52, 58-56), among those the surface reaches from the
+// inner lips' landmarks (60-67) within two mouth widths (not a tooth nearer in space). Why not
+// the inner landmarks' own vertices: where a mesh's lip rolls into the mouth, 62 and 66 can both
+// sit on one lip's rim (the Jeeliz boy: one vertex for both; Lee Perry-Smith with the landmarks
+// `facexfer landmarks` finds: 66 on the upper lip's fold, which dips below the slit), and the
+// quarter-way points still lie on their own lips, a fraction of the lips' height from the slit.
+// Empty lists without 68 landmarks or with the mouth corners (60, 64) at one place.
+struct LipSeeds {
+  std::vector<int32_t> upper, lower;
+};
+LipSeeds lip_seeds(const Mesh& mesh, const Landmarks& landmarks, const Csr& neighbors);
 
 // Where target vertex v lands on the source: sum_k bary_k * source.V[F(t, k)] (t its triangle).
 MatrixX3f mapped_positions(const Mapping& mapping, const Mesh& source);

@@ -9,6 +9,7 @@
 #include <unordered_set>
 #include <utility>
 
+#include "host/mapping/build_mapping.h"
 #include "host/mesh/adjacency.h"
 
 namespace facexfer::transfer {
@@ -66,31 +67,18 @@ bool lips_parted(const Mesh& mesh, const Landmarks& landmarks, const Csr& neighb
   auto pos = [&](int i) { return landmark_position(mesh, landmarks.points[size_t(i)]); };
   const float width = (pos(60) - pos(64)).norm();
   if (!(width > 0)) return false;
-  // A point a quarter of the way from each inner-lip landmark to its outer one (62 -> 51 up,
-  // 66 -> 57 down): on its own lip even where the two inner landmarks sit on one lip's edge (the
-  // Jeeliz boy's 62 and 66 are 0.3 units apart on a 27-unit mouth, both on the upper lip's rim,
-  // one vertex, while its mesh parts the lips: 35 units round the corner from one lip to the
-  // other), and still a fraction of the lips' height from the slit, so a welded mouth joins them
-  // within a few edges.
-  // Both taken among the vertices the lips' surface reaches (not a tooth or an eyeball nearer
-  // in space).
-  const std::vector<float> reach = edge_path_distances(neighbors, mesh.V, {landmark_vertex(mesh, landmarks.points[62])}, 2 * width);
-  auto nearest_reached = [&](const Eigen::Vector3f& q) {
-    int32_t best = -1;
-    float best_d = std::numeric_limits<float>::infinity();
-    for (Eigen::Index v = 0; v < mesh.V.rows(); ++v)
-      if (reach[size_t(v)] < std::numeric_limits<float>::infinity())
-        if (const float dv = (mesh.V.row(v) - q.transpose()).squaredNorm(); dv < best_d) {
-          best_d = dv;
-          best = static_cast<int32_t>(v);
-        }
-    return best;
+  // Between 62's vertex and 66's (landmark_vertex), or between the middle pair of
+  // mapping::lip_seeds, which lie on their own lips where 62 and 66 sit on one lip's rim (the
+  // Jeeliz boy's two are one vertex on the upper lip, while its mesh parts the lips: 35 units
+  // round the corner from one lip to the other on a 27-unit mouth).
+  auto apart = [&](int32_t a, int32_t b) {
+    if (a < 0 || b < 0 || a == b) return false;
+    const std::vector<float> d = edge_path_distances(neighbors, mesh.V, {a}, 2 * width);
+    return !(d[size_t(b)] <= 0.5f * width);
   };
-  const int32_t a = nearest_reached(pos(62) + 0.25f * (pos(51) - pos(62)));
-  const int32_t b = nearest_reached(pos(66) + 0.25f * (pos(57) - pos(66)));
-  if (a < 0 || b < 0 || a == b) return false;
-  const std::vector<float> d = edge_path_distances(neighbors, mesh.V, {a}, 2 * width);
-  return !(d[size_t(b)] <= 0.5f * width);
+  if (apart(landmark_vertex(mesh, landmarks.points[62]), landmark_vertex(mesh, landmarks.points[66]))) return true;
+  const mapping::LipSeeds seeds = mapping::lip_seeds(mesh, landmarks, neighbors);
+  return seeds.upper.size() == 3 && seeds.lower.size() == 3 && apart(seeds.upper[1], seeds.lower[1]);
 }
 
 bool lips_parted(const Mesh& mesh, const Landmarks& landmarks) {

@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
+#include "host/mapping/build_mapping.h"
+#include "host/mesh/adjacency.h"
 #include "host/transfer/lid_fit.h"
 
 namespace facexfer::transfer {
@@ -158,7 +160,15 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
     g.source_gap = (su - slo).norm();
     g.source_neutral_gap = source_neutral_gap;
     g.expected_gap = g.source_gap * in.scale;
-    g.measurable = !one_triangle(T.F, TL.points[pair.upper], TL.points[pair.lower]);
+    // One lip before one triangle: it says what to mend (the landmarks).
+    if (pair.upper >= 60 && in.lips_on_one_lip &&
+        (*in.lips_on_one_lip)[static_cast<size_t>(&pair - kGapPairs) - 4]) {  // lips left, middle, right
+      g.measurable = false;
+      g.unmeasurable = "landmarks on one lip";
+    } else if (one_triangle(T.F, TL.points[pair.upper], TL.points[pair.lower])) {
+      g.measurable = false;
+      g.unmeasurable = "landmarks on one triangle";
+    }
     g.signed_gap = (tu - tlo).dot(tf.up);
     g.source_signed_gap = (su - slo).dot(sf.up);
     g.crossed = g.signed_gap < -0.01 * tf.eye_width;
@@ -203,6 +213,28 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
   return q;
 }
 
+std::array<bool, 3> lip_pairs_on_one_lip(const Mesh& mesh, const Landmarks& landmarks) {
+  std::array<bool, 3> out{false, false, false};
+  if (landmarks.points.size() != static_cast<size_t>(kNumLandmarks)) return out;
+  const float width = (landmark_position(mesh, landmarks.points[60]) - landmark_position(mesh, landmarks.points[64])).norm();
+  if (!(width > 0)) return out;
+  const Csr nbr = vertex_neighbors(mesh.F, mesh.num_vertices());
+  const mapping::LipSeeds seeds = mapping::lip_seeds(mesh, landmarks, nbr);
+  if (seeds.upper.size() != 3 || seeds.lower.size() != 3) return out;
+  const std::vector<float> du = edge_path_distances(nbr, mesh.V, seeds.upper, width);
+  if (!(du[size_t(seeds.lower[1])] > 0.5f * width)) return out;  // welded
+  const std::vector<float> dl = edge_path_distances(nbr, mesh.V, seeds.lower, width);
+  auto side = [&](int k) {  // 1 upper, -1 lower, 0 undecided
+    const auto v = static_cast<size_t>(landmark_vertex(mesh, landmarks.points[size_t(k)]));
+    return dl[v] > 2 * du[v] ? 1 : du[v] > 2 * dl[v] ? -1 : 0;
+  };
+  for (size_t i = 0; i < 3; ++i) {
+    const int s = side(kGapPairs[4 + i].upper);
+    out[i] = s != 0 && s == side(kGapPairs[4 + i].lower);
+  }
+  return out;
+}
+
 std::vector<uint8_t> reached_source_vertices(const Mapping& mapping, const Mesh& source) {
   std::vector<uint8_t> reached(size_t(source.num_vertices()), 0);
   for (int32_t t : mapping.source_triangle)
@@ -228,6 +260,7 @@ std::string quality_json(const std::vector<ShapeQuality>& report) {
                       {"upper", g.upper},
                       {"lower", g.lower},
                       {"measurable", g.measurable},
+                      {"unmeasurable", g.unmeasurable},
                       {"gap", g.gap},
                       {"neutral_gap", g.neutral_gap},
                       {"source_gap", g.source_gap},

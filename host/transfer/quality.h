@@ -2,6 +2,7 @@
 // shape (issue 4 item 3). Plain functions of the meshes and displacements, no GPU.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -39,8 +40,10 @@ struct GapQuality {
   // other's): that triangle spans the opening, so the gap measured inside it says nothing of how
   // far the lips or lids part (two coincident points never part at all). A closed mouth's inner
   // lip landmarks on a remeshed face (person-40k-face: 61/67 and 62/66), the Jeeliz boy's closed
-  // lips. Such a pair gives no warnings.
+  // lips. Also false for a lip pair whose two landmarks the surface puts on one lip
+  // (QualityInputs::lips_on_one_lip). Such a pair gives no warnings.
   bool measurable = true;
+  std::string unmeasurable;  // why not: "landmarks on one triangle" or "landmarks on one lip"
 };
 
 struct ShapeQuality {
@@ -77,7 +80,20 @@ struct QualityInputs {
   // what no target vertex maps to (ICT FaceKit's PupilDilate moves its irises; a scan has no
   // eyeballs) carries nothing: that is a note, not a displacement ratio of 1e-6 to look at.
   const std::vector<uint8_t>* source_reached = nullptr;
+  // Per lip pair of kGapPairs (lips left, middle, right): true where the target's surface puts
+  // both of its landmarks on one lip (lip_pairs_on_one_lip). Null: none.
+  const std::array<bool, 3>* lips_on_one_lip = nullptr;
 };
+
+// For the lip pairs of kGapPairs (61/67, 62/66, 63/65), whether the mesh's surface puts both
+// landmarks of the pair on one lip: where the mesh parts the lips (the quarter-way seeds of
+// mapping::lip_seeds more than half a mouth width apart along the edges), each landmark's vertex
+// (landmark_vertex) is on the lip whose seeds are more than twice nearer along the edges. Lee
+// Perry-Smith with the landmarks `facexfer landmarks` finds: 61/67 and 62/66 on the upper lip's
+// fold, which dips below the slit; the gap between them stays shut when the jaw opens, though
+// the mouth opens below them. All false on a welded mouth (the surface tells no sides) and
+// without 68 landmarks.
+std::array<bool, 3> lip_pairs_on_one_lip(const Mesh& mesh, const Landmarks& landmarks);
 
 // The source vertices `mapping` reaches (see QualityInputs::source_reached): #Vs entries.
 std::vector<uint8_t> reached_source_vertices(const Mapping& mapping, const Mesh& source);

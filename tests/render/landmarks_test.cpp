@@ -221,6 +221,7 @@ constexpr Sidecar kSidecars[] = {
     {"jeeliz-boy.landmarks.json", "jeeliz-boy/base.obj", ""},
     {"mediapipe.landmarks.json", "mediapipe/canonical_face_model.obj", ""},
     {"lee-perry-smith.landmarks.json", "lee-perry-smith/LeePerrySmith.obj", "--texture @lee-perry-smith/Map-COL.jpg"},
+    {"lee-perry-smith.untextured.landmarks.json", "lee-perry-smith/LeePerrySmith.obj", ""},
     // No dlib face: its 68 points were placed by hand on the 800 px front render.
     {"jeeliz-fox.landmarks.json", "jeeliz-fox/base.obj",
      "--size 800 --points ^tests/data/landmarks/jeeliz-fox.points.json --texture @jeeliz-fox/diffuse_fox.jpg"},

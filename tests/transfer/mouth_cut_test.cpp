@@ -5,9 +5,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 
 #include "host/mesh/adjacency.h"
+#include "host/transfer/quality.h"
 #include "host/transfer/transfer_rig.h"
 #include "tests/common/test_data.h"
 #include "tests/transfer/far_person.h"
@@ -132,6 +134,68 @@ TEST(MouthCut, TellsPartedLipsByTheLipsNotByTheirInnerLandmarks) {
   const Rig mediapipe = load("mediapipe/canonical_face_model.obj", "mediapipe.landmarks.json");
   ASSERT_EQ(mediapipe.landmarks.points.size(), size_t(kNumLandmarks));
   EXPECT_FALSE(transfer::lips_parted(mediapipe.neutral, mediapipe.landmarks));
+}
+
+// Lee Perry-Smith with the landmarks `facexfer transfer` finds by itself (an untextured render,
+// tests/data/landmarks/README.md): the inner lip points 61-67 all sit on the upper lip's fold,
+// which dips below the slit, while the mesh parts the lips below them. The mapping then reads the
+// lips' sides from the quarter-way seeds (mapping::lip_seeds), so the fold stays with the upper
+// lip. jawOpen's edges whose ends' displacements differ by more than a quarter of its largest
+// (the GLB `facexfer transfer` writes, read back): 44, the worst 0.67 of 0.74, with 66 as the
+// lower lip's seed; 8 now, the worst 0.22 (this test counts 7 on the OBJ's own edges). The report does not measure gaps between landmarks on one
+// lip (before: "lips left: the gap changes by 0.218, the source's by 0.554"), while the textured
+// landmarks, which straddle the slit, keep their gaps measured.
+TEST(MouthCut, LipSidesComeFromTheLipsWhereTheInnerLandmarksSitOnOne) {
+  auto load = [](const std::string& relative, const std::string& sidecar) {
+    io::LoadRigOptions lo;
+    lo.landmarks = testing::source_dir() / "tests/data/landmarks" / sidecar;
+    auto r = io::load_rig(testing::data_path(relative), lo);
+    EXPECT_TRUE(r.ok()) << relative << ": " << r.status().message();
+    return r.ok() ? std::move(r).value() : Rig{};
+  };
+  const Rig found = load("lee-perry-smith/LeePerrySmith.obj", "lee-perry-smith.untextured.landmarks.json");
+  const Rig textured = load("lee-perry-smith/LeePerrySmith.obj", "lee-perry-smith.landmarks.json");
+  const Rig boy = load("jeeliz-boy", "jeeliz-boy.landmarks.json");
+  const Rig& ict = testing::shared_rig("ict-facekit");
+  ASSERT_EQ(found.landmarks.points.size(), size_t(kNumLandmarks));
+  ASSERT_EQ(textured.landmarks.points.size(), size_t(kNumLandmarks));
+  using Pairs = std::array<bool, 3>;
+  EXPECT_EQ(transfer::lip_pairs_on_one_lip(found.neutral, found.landmarks), (Pairs{true, true, true}));
+  EXPECT_EQ(transfer::lip_pairs_on_one_lip(textured.neutral, textured.landmarks), (Pairs{false, false, false}));
+  EXPECT_EQ(transfer::lip_pairs_on_one_lip(ict.neutral, ict.landmarks), (Pairs{false, false, false}));
+  EXPECT_EQ(transfer::lip_pairs_on_one_lip(boy.neutral, boy.landmarks), (Pairs{true, true, false}));
+  EXPECT_TRUE(transfer::lips_parted(found.neutral, found.landmarks));
+
+  transfer::TransferOptions o;
+  o.shapes = {"jawOpen"};
+  for (const Rig* target : {&found, &textured}) {
+    mapping::MappingReport report;
+    auto m = mapping::build_mapping(ict, target->neutral, target->landmarks, o.mapping, nullptr, &report);
+    ASSERT_TRUE(m.ok()) << m.status().message();
+    auto r = transfer::transfer_rig(ict, *target, o, nullptr, &*m);
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    const MatrixX3f& d = r->rig.deltas[0];
+    const float limit = 0.25f * d.rowwise().norm().maxCoeff();
+    int64_t stretched = 0;  // each edge once
+    for (Eigen::Index t = 0; t < target->neutral.num_faces(); ++t)
+      for (int k = 0; k < 3; ++k) {
+        const int32_t a = target->neutral.F(t, k), b = target->neutral.F(t, (k + 1) % 3);
+        stretched += a < b && (d.row(a) - d.row(b)).norm() > limit;
+      }
+    const transfer::ShapeQuality& q = r->quality.at(0);
+    std::printf("%s landmarks: jawOpen stretches %lld edges by more than a quarter of its largest displacement; "
+                "%lld lip vertices moved by the surface; lips middle %s\n",
+                target == &found ? "found" : "textured", (long long)stretched,
+                (long long)report.target_lip_sides_by_surface,
+                q.gaps.at(5).measurable ? "measured" : q.gaps.at(5).unmeasurable.c_str());
+    EXPECT_LT(stretched, 20);
+    for (const std::string& w : q.warnings) EXPECT_EQ(w.find("lips"), std::string::npos) << w;
+    for (size_t k = 4; k < 7; ++k) EXPECT_EQ(q.gaps.at(k).measurable, target == &textured) << q.gaps.at(k).name;
+    if (target == &found) {
+      EXPECT_GT(report.target_lip_sides_by_surface, 0);
+      EXPECT_EQ(q.gaps.at(4).unmeasurable, "landmarks on one lip");
+    }
+  }
 }
 
 }  // namespace
