@@ -226,6 +226,28 @@ TEST(TransferCli, CutMouthCutsAWeldedMouthAndLeavesAnOpenOne) {
   EXPECT_FALSE(fs::exists(dir / "never.glb"));
 }
 
+// Lee Perry-Smith with the landmarks `facexfer landmarks` finds untextured: its inner lip points
+// lie on the upper lip's fold, so their gaps are not measured, and the command says which pairs
+// and what to do, instead of flagging jawOpen's mouth as not opening; no hint to cut the mouth
+// (the mesh parts the lips). With the textured landmarks the message is not there.
+TEST(TransferCli, SaysWhichLipLandmarksLieOnOneLip) {
+  const fs::path dir = testing::temp_dir("one-lip");
+  const std::string lps = testing::data_path("lee-perry-smith/LeePerrySmith.obj").string();
+  const fs::path sidecars = testing::source_dir() / "tests/data/landmarks";
+  CliRun r = run("--source " + ict() + " --target " + lps + " --target-landmarks " +
+                 (sidecars / "lee-perry-smith.untextured.landmarks.json").string() + " --shapes jawOpen -o " +
+                 (dir / "found.glb").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("the lip landmarks 61/67, 62/66, 63/65 of " + lps + " lie on one lip"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("LOOK"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("are one surface"), std::string::npos) << r.output;
+  r = run("--source " + ict() + " --target " + lps + " --target-landmarks " +
+          (sidecars / "lee-perry-smith.landmarks.json").string() + " --shapes jawOpen -o " + (dir / "textured.glb").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(r.output.find("lie on one lip"), std::string::npos) << r.output;
+}
+
 TEST(TransferCli, UnknownShapeIsNamed) {
   const fs::path out = testing::temp_dir("unknown-shape") / "out.glb";
   const CliRun r = run("--source " + ict() + " --target " + ict_neutral() + " --shapes jawOpen,smirkOfDoom -o " +
