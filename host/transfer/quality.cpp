@@ -52,15 +52,22 @@ FaceFrame face_frame(const Mesh& m, const Landmarks& l) {
   return {n > 0 ? Eigen::Vector3f(up / n) : Eigen::Vector3f::UnitY(), width};
 }
 
-int64_t count_flips(const MatrixX3f& V, const MatrixX3f& D, const MatrixX3i& F) {
+// Triangles of V (F) whose normal turns past 90 degrees under D; `small` (when given) counts those
+// of them whose neutral area is below small_area.
+int64_t count_flips(const MatrixX3f& V, const MatrixX3f& D, const MatrixX3i& F, double small_area = 0,
+                    int64_t* small = nullptr) {
   int64_t flips = 0;
+  if (small) *small = 0;
   for (Eigen::Index t = 0; t < F.rows(); ++t) {
     const Eigen::Vector3f a = V.row(F(t, 0)), b = V.row(F(t, 1)), c = V.row(F(t, 2));
     const Eigen::Vector3f n0 = (b - a).cross(c - a);
     if (n0.squaredNorm() == 0) continue;  // degenerate in the neutral: no orientation to keep
     const Eigen::Vector3f a1 = a + D.row(F(t, 0)).transpose(), b1 = b + D.row(F(t, 1)).transpose(),
                           c1 = c + D.row(F(t, 2)).transpose();
-    if (n0.dot((b1 - a1).cross(c1 - a1)) < 0) ++flips;
+    if (n0.dot((b1 - a1).cross(c1 - a1)) < 0) {
+      ++flips;
+      if (small && 0.5 * double(n0.norm()) < small_area) ++*small;
+    }
   }
   return flips;
 }
@@ -98,7 +105,7 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
   q.name = name;
   const Mesh& S = *in.source;
   const Mesh& T = *in.target;
-  q.flipped_triangles = count_flips(T.V, td, T.F);
+  q.flipped_triangles = count_flips(T.V, td, T.F, in.small_triangle_area, &q.flipped_small);
   q.source_flipped = count_flips(S.V, sd, S.F);
   Eigen::Index at = 0;
   q.max_displacement = td.rows() ? double(td.rowwise().norm().maxCoeff(&at)) : 0.0;
@@ -124,10 +131,15 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
   const bool unreached = q.source_max_displacement > 0 &&
                          q.source_reached_max_displacement < 0.01 * q.source_max_displacement;
   char buf[200];
-  if (q.flipped_triangles > flip_allowance(q.source_flipped)) {
+  if (q.flipped_triangles - q.flipped_small > flip_allowance(q.source_flipped)) {
     std::snprintf(buf, sizeof buf, "%lld triangles flipped (source: %lld)", (long long)q.flipped_triangles,
                   (long long)q.source_flipped);
     q.warnings.push_back(buf);
+  } else if (q.flipped_triangles > flip_allowance(q.source_flipped)) {
+    std::snprintf(buf, sizeof buf,
+                  "%lld triangles flipped (source: %lld), %lld of them under a tenth of the median triangle's area",
+                  (long long)q.flipped_triangles, (long long)q.source_flipped, (long long)q.flipped_small);
+    q.notes.push_back(buf);
   }
   if (unreached) {
     std::snprintf(buf, sizeof buf,
@@ -213,6 +225,18 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
   return q;
 }
 
+double small_triangle_area(const Mesh& mesh) {
+  std::vector<double> area;
+  area.reserve(size_t(mesh.num_faces()));
+  for (Eigen::Index t = 0; t < mesh.F.rows(); ++t) {
+    const Eigen::Vector3f a = mesh.V.row(mesh.F(t, 0)), b = mesh.V.row(mesh.F(t, 1)), c = mesh.V.row(mesh.F(t, 2));
+    if (const double x = 0.5 * double((b - a).cross(c - a).norm()); x > 0) area.push_back(x);
+  }
+  if (area.empty()) return 0;
+  std::nth_element(area.begin(), area.begin() + area.size() / 2, area.end());
+  return 0.1 * area[area.size() / 2];
+}
+
 std::array<bool, 3> lip_pairs_on_one_lip(const Mesh& mesh, const Landmarks& landmarks) {
   std::array<bool, 3> out{false, false, false};
   if (landmarks.points.size() != static_cast<size_t>(kNumLandmarks)) return out;
@@ -249,6 +273,7 @@ std::string quality_json(const std::vector<ShapeQuality>& report) {
     nlohmann::ordered_json s;
     s["name"] = q.name;
     s["flipped_triangles"] = q.flipped_triangles;
+    s["flipped_small_triangles"] = q.flipped_small;
     s["source_flipped_triangles"] = q.source_flipped;
     s["max_displacement"] = q.max_displacement;
     s["source_max_displacement"] = q.source_max_displacement;

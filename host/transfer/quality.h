@@ -49,6 +49,7 @@ struct GapQuality {
 struct ShapeQuality {
   std::string name;
   int64_t flipped_triangles = 0;   // target triangles whose normal turns > 90 deg from the neutral's
+  int64_t flipped_small = 0;       // ... of them below QualityInputs::small_triangle_area
   int64_t source_flipped = 0;      // the same count on the source shape
   double max_displacement = 0;     // largest |d| on the target (target units)
   double source_max_displacement = 0;  // largest |delta| on the source (source units)
@@ -83,7 +84,16 @@ struct QualityInputs {
   // Per lip pair of kGapPairs (lips left, middle, right): true where the target's surface puts
   // both of its landmarks on one lip (lip_pairs_on_one_lip). Null: none.
   const std::array<bool, 3>* lips_on_one_lip = nullptr;
+  // Flipped target triangles of a smaller neutral area (target units squared) are counted but
+  // make no warning, only a note (small_triangle_area: a tenth of the median). A scan's eye and
+  // mouth corners hold folds of tiny triangles that flip under a glance: on Lee Perry-Smith
+  // eyeLookIn_R flips 14, all under 4 % of the median triangle's area, moving at most 0.037 units
+  // (under 6 % of the mouth's width). 0: every flip counts.
+  double small_triangle_area = 0;
 };
+
+// A tenth of the median area of the mesh's non-degenerate triangles (0 without any).
+double small_triangle_area(const Mesh& mesh);
 
 // For the lip pairs of kGapPairs (61/67, 62/66, 63/65), whether the mesh's surface puts both
 // landmarks of the pair on one lip: where the mesh parts the lips (the quarter-way seeds of
@@ -102,7 +112,7 @@ std::vector<uint8_t> reached_source_vertices(const Mapping& mapping, const Mesh&
 // Up axis of each face: from the chin (8) to the middle of the eyes (36-47), made orthogonal to
 // the eye line (36 -> 45). A gap "crosses" when the signed gap is below -1 % of the eye line's
 // length (so touching lips are not counted). Warnings: flipped triangles beyond the source's
-// (more than source + 10 % + 2);
+// (more than source + 10 % + 2, not counting QualityInputs::small_triangle_area's: a note then);
 // a displacement ratio outside [0.5, 2]; a crossing that the source does not have; a gap that
 // closes in the source (below 10 % of the source neutral's, or 2 % of the eye line, from a
 // neutral gap of at least 2 % of the eye line) but stays above 25 % of the target neutral's; a gap whose change from the neutral differs from the

@@ -215,6 +215,7 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
     in.source_reached = &reached;
     const std::array<bool, 3> one_lip = lip_pairs_on_one_lip(r.rig.neutral, r.rig.landmarks);
     in.lips_on_one_lip = &one_lip;
+    in.small_triangle_area = small_triangle_area(r.rig.neutral);
     // Shapes on the CPU reference's threads, each on its own (compute_quality only reads).
     r.quality.resize(picked.size());
     ref::parallel_for(static_cast<int64_t>(picked.size()), 1, [&](int64_t first, int64_t last) {

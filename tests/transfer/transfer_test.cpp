@@ -309,6 +309,36 @@ TEST(Quality, AShapeMovingOnlyWhatNoTargetVertexReachesIsANoteNotAWarning) {
   EXPECT_NEAR(j.displacement_ratio * j.source_reached_max_displacement, j.max_displacement, 1e-6);
 }
 
+// Flipped triangles smaller than a tenth of the median one make a note, not a warning: Lee
+// Perry-Smith's scan folds tiny triangles at the eye corners, and eyeLookIn_R flips 14 of them,
+// moving at most 0.037 units, under 6 % of the mouth's width (17 of the 57 shapes were flagged
+// for a look, 5 now); cheekPuff_R flips triangles of more than half the median size beside the
+// nostril, and keeps its warning.
+TEST(Quality, SmallTrianglesFlippingMakeANoteNotAWarning) {
+  io::LoadRigOptions lo;
+  lo.landmarks = testing::source_dir() / "tests/data/landmarks/lee-perry-smith.landmarks.json";
+  auto lps = io::load_rig(testing::data_path("lee-perry-smith/LeePerrySmith.obj"), lo);
+  ASSERT_TRUE(lps.ok()) << lps.status().message();
+  transfer::TransferOptions o;
+  o.shapes = {"eyeLookIn_R", "cheekPuff_R"};
+  auto r = transfer::transfer_rig(shared_rig(kIct), *lps, o, nullptr);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const transfer::ShapeQuality &look = r->quality.at(0), &puff = r->quality.at(1);
+  std::printf("eyeLookIn_R: %lld flipped, %lld small; cheekPuff_R: %lld flipped, %lld small (source %lld)\n",
+              (long long)look.flipped_triangles, (long long)look.flipped_small, (long long)puff.flipped_triangles,
+              (long long)puff.flipped_small, (long long)puff.source_flipped);
+  EXPECT_GT(look.flipped_triangles, 2);  // past the allowance for a source that flips none
+  EXPECT_EQ(look.flipped_small, look.flipped_triangles);
+  EXPECT_TRUE(look.warnings.empty()) << look.warnings.front();
+  ASSERT_FALSE(look.notes.empty());
+  EXPECT_NE(look.notes.front().find("under a tenth of the median triangle's area"), std::string::npos)
+      << look.notes.front();
+  EXPECT_GT(puff.flipped_triangles - puff.flipped_small, puff.source_flipped + 2);
+  ASSERT_FALSE(puff.warnings.empty());
+  EXPECT_NE(puff.warnings.front().find("triangles flipped"), std::string::npos) << puff.warnings.front();
+  EXPECT_NE(transfer::quality_json(r->quality).find("\"flipped_small_triangles\""), std::string::npos);
+}
+
 TEST(Quality, DisplacementScaleIsTheMapsMedianScale) {
   Mapping m;
   EXPECT_EQ(transfer::displacement_scale(m), 1.0);
