@@ -126,10 +126,13 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
   q.displacement_ratio = q.source_reached_max_displacement > 0
                              ? q.max_displacement / (q.source_reached_max_displacement * in.scale * factor)
                              : 0;
-  // Below 1 % of its largest displacement where the target maps, the shape moves parts the target
-  // has none of; its carried motion is rounding, and any ratio of it is noise.
+  // Below 5 % of its largest displacement where the target maps, the shape moves parts the target
+  // has none of; its carried motion is rounding or a triangle's edge at that part, and any ratio
+  // of it is noise. (ICT FaceKit's PupilDilate_R reaches 1.0-1.1 % on the demo's face and on Lee
+  // Perry-Smith, through a triangle at the iris's rim, and was flagged at "0.257 x the source's":
+  // 12 microns; the next shape, eyeBlink, reaches half of its largest.)
   const bool unreached = q.source_max_displacement > 0 &&
-                         q.source_reached_max_displacement < 0.01 * q.source_max_displacement;
+                         q.source_reached_max_displacement < 0.05 * q.source_max_displacement;
   char buf[200];
   if (q.flipped_triangles - q.flipped_small > flip_allowance(q.source_flipped)) {
     std::snprintf(buf, sizeof buf, "%lld triangles flipped (source: %lld)", (long long)q.flipped_triangles,

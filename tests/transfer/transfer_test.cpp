@@ -314,13 +314,13 @@ TEST(Quality, AShapeMovingOnlyWhatNoTargetVertexReachesIsANoteNotAWarning) {
 // moving at most 0.037 units, under 6 % of the mouth's width (17 of the 57 shapes were flagged
 // for a look, 5 now); cheekPuff_R flips triangles of more than half the median size beside the
 // nostril, and keeps its warning.
-TEST(Quality, SmallTrianglesFlippingMakeANoteNotAWarning) {
+TEST(Quality, SmallTrianglesFlippingAndAnUnreachedPupilMakeNotesNotWarnings) {
   io::LoadRigOptions lo;
   lo.landmarks = testing::source_dir() / "tests/data/landmarks/lee-perry-smith.landmarks.json";
   auto lps = io::load_rig(testing::data_path("lee-perry-smith/LeePerrySmith.obj"), lo);
   ASSERT_TRUE(lps.ok()) << lps.status().message();
   transfer::TransferOptions o;
-  o.shapes = {"eyeLookIn_R", "cheekPuff_R"};
+  o.shapes = {"eyeLookIn_R", "cheekPuff_R", "PupilDilate_R"};
   auto r = transfer::transfer_rig(shared_rig(kIct), *lps, o, nullptr);
   ASSERT_TRUE(r.ok()) << r.status().message();
   const transfer::ShapeQuality &look = r->quality.at(0), &puff = r->quality.at(1);
@@ -337,6 +337,14 @@ TEST(Quality, SmallTrianglesFlippingMakeANoteNotAWarning) {
   ASSERT_FALSE(puff.warnings.empty());
   EXPECT_NE(puff.warnings.front().find("triangles flipped"), std::string::npos) << puff.warnings.front();
   EXPECT_NE(transfer::quality_json(r->quality).find("\"flipped_small_triangles\""), std::string::npos);
+  // PupilDilate_R reaches the scan through a triangle at the iris's rim: about 1 % of its largest
+  // displacement, nothing to carry (a note).
+  const transfer::ShapeQuality& pupil = r->quality.at(2);
+  EXPECT_LT(pupil.source_reached_max_displacement, 0.05 * pupil.source_max_displacement);
+  EXPECT_GT(pupil.source_reached_max_displacement, 0.01 * pupil.source_max_displacement);
+  EXPECT_TRUE(pupil.warnings.empty());
+  ASSERT_FALSE(pupil.notes.empty());
+  EXPECT_NE(pupil.notes.front().find("no counterpart"), std::string::npos) << pupil.notes.front();
 }
 
 TEST(Quality, DisplacementScaleIsTheMapsMedianScale) {
