@@ -258,7 +258,7 @@ int run_transfer(const Args& args) {
   if (!r->quality.empty()) {
     std::string one_lip;
     for (const transfer::GapQuality& g : r->quality.front().gaps)
-      if (g.unmeasurable == "landmarks on one lip")
+      if (g.unmeasurable == transfer::kOnOneLip)
         one_lip += (one_lip.empty() ? "" : ", ") + std::to_string(g.upper) + "/" + std::to_string(g.lower);
     if (!one_lip.empty())
       std::cerr << "[transfer] the lip landmarks " << one_lip << " of " << *target_path

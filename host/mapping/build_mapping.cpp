@@ -128,11 +128,10 @@ int64_t lip_sides_by_surface(const Mesh& mesh, const Csr& neighbors, const Landm
   // (MediaPipe, 34.2 -> 35.9 %; person-40k-face 9.7 -> 10.2 %).
   if (!(du[size_t(vertex_of(66))] > 0.5f * radius)) {
     const LipSeeds quarter = lip_seeds(mesh, landmarks, neighbors);
-    std::vector<float> qu = edge_path_distances(neighbors, mesh.V, quarter.upper, radius);
-    if (quarter.lower.size() == 3 && qu[size_t(quarter.lower[1])] > 0.5f * radius) {
+    if (quarter.parted) {
       upper = quarter.upper;
       lower = quarter.lower;
-      du = std::move(qu);
+      du = edge_path_distances(neighbors, mesh.V, upper, radius);
     }
   }
   const std::vector<float> dl = edge_path_distances(neighbors, mesh.V, lower, radius);
@@ -229,6 +228,8 @@ LipSeeds lip_seeds(const Mesh& mesh, const Landmarks& landmarks, const Csr& neig
     out.upper.push_back(nearest_reached(pos(in) + 0.25f * (pos(outer) - pos(in))));
   for (const auto& [in, outer] : {std::pair{67, 58}, std::pair{66, 57}, std::pair{65, 56}})
     out.lower.push_back(nearest_reached(pos(in) + 0.25f * (pos(outer) - pos(in))));
+  out.parted = edge_path_distances(neighbors, mesh.V, out.upper, 0.5f * width)[size_t(out.lower[1])] ==
+               std::numeric_limits<float>::infinity();
   return out;
 }
 

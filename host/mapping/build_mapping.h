@@ -243,9 +243,13 @@ Result<Mapping> build_mapping(const Rig& source, const Mesh& target, const Landm
 // sit on one lip's rim (the Jeeliz boy: one vertex for both; Lee Perry-Smith with the landmarks
 // `facexfer landmarks` finds: 66 on the upper lip's fold, which dips below the slit), and the
 // quarter-way points still lie on their own lips, a fraction of the lips' height from the slit.
-// Empty lists without 68 landmarks or with the mouth corners (60, 64) at one place.
+// `parted`: whether the mesh parts the lips between the seeds: the middle lower seed (66's) more
+// than half a mouth width from the upper seeds along the edges, as when the way runs round a
+// mouth corner (a welded mouth joins them within a few edges). Empty lists (and not parted)
+// without 68 landmarks or with the mouth corners (60, 64) at one place.
 struct LipSeeds {
-  std::vector<int32_t> upper, lower;
+  std::vector<int32_t> upper, lower;  // 3 each: 61-63's, 67-65's
+  bool parted = false;
 };
 LipSeeds lip_seeds(const Mesh& mesh, const Landmarks& landmarks, const Csr& neighbors);
 

@@ -67,18 +67,17 @@ bool lips_parted(const Mesh& mesh, const Landmarks& landmarks, const Csr& neighb
   auto pos = [&](int i) { return landmark_position(mesh, landmarks.points[size_t(i)]); };
   const float width = (pos(60) - pos(64)).norm();
   if (!(width > 0)) return false;
-  // Between 62's vertex and 66's (landmark_vertex), or between the middle pair of
-  // mapping::lip_seeds, which lie on their own lips where 62 and 66 sit on one lip's rim (the
-  // Jeeliz boy's two are one vertex on the upper lip, while its mesh parts the lips: 35 units
-  // round the corner from one lip to the other on a 27-unit mouth).
+  // Between 62's vertex and 66's (landmark_vertex), or between the seeds of mapping::lip_seeds,
+  // which lie on their own lips where 62 and 66 sit on one lip's rim (the Jeeliz boy's two are one
+  // vertex on the upper lip, while its mesh parts the lips: 35 units round the corner from one
+  // lip to the other on a 27-unit mouth).
   auto apart = [&](int32_t a, int32_t b) {
     if (a < 0 || b < 0 || a == b) return false;
     const std::vector<float> d = edge_path_distances(neighbors, mesh.V, {a}, 2 * width);
     return !(d[size_t(b)] <= 0.5f * width);
   };
-  if (apart(landmark_vertex(mesh, landmarks.points[62]), landmark_vertex(mesh, landmarks.points[66]))) return true;
-  const mapping::LipSeeds seeds = mapping::lip_seeds(mesh, landmarks, neighbors);
-  return seeds.upper.size() == 3 && seeds.lower.size() == 3 && apart(seeds.upper[1], seeds.lower[1]);
+  return apart(landmark_vertex(mesh, landmarks.points[62]), landmark_vertex(mesh, landmarks.points[66])) ||
+         mapping::lip_seeds(mesh, landmarks, neighbors).parted;
 }
 
 bool lips_parted(const Mesh& mesh, const Landmarks& landmarks) {

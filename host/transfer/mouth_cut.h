@@ -41,11 +41,11 @@ struct MouthCut {
 Result<MouthCut> cut_mouth(const Mesh& mesh, const Landmarks& landmarks);
 
 // Whether the mesh parts the lips: the way along its edges from the upper lip to the lower one
-// is longer than half the mouth's width (60 to 64), as when it runs round a mouth corner. The
-// two ends are the vertices nearest a quarter of the way from 62 towards 51 and from 66 towards
-// 57 (among those the surface reaches from 62's vertex within two mouth widths), so that they lie
-// on their own lips even where 62 and 66 sit on one lip's rim. False on a welded mouth, where the
-// two are a few edges apart, and without 68 landmarks. `neighbors`: vertex_neighbors of the mesh.
+// is longer than half the mouth's width (60 to 64), as when it runs round a mouth corner. From
+// 62's vertex to 66's (landmark_vertex), or between the quarter-way seeds of mapping::lip_seeds
+// (LipSeeds::parted), which lie on their own lips even where 62 and 66 sit on one lip's rim.
+// False on a welded mouth, where both are a few edges apart, and without 68 landmarks.
+// `neighbors`: vertex_neighbors of the mesh.
 bool lips_parted(const Mesh& mesh, const Landmarks& landmarks, const Csr& neighbors);
 bool lips_parted(const Mesh& mesh, const Landmarks& landmarks);
 

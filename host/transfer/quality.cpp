@@ -179,10 +179,10 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
     if (pair.upper >= 60 && in.lips_on_one_lip &&
         (*in.lips_on_one_lip)[static_cast<size_t>(&pair - kGapPairs) - 4]) {  // lips left, middle, right
       g.measurable = false;
-      g.unmeasurable = "landmarks on one lip";
+      g.unmeasurable = kOnOneLip;
     } else if (one_triangle(T.F, TL.points[pair.upper], TL.points[pair.lower])) {
       g.measurable = false;
-      g.unmeasurable = "landmarks on one triangle";
+      g.unmeasurable = kOnOneTriangle;
     }
     g.signed_gap = (tu - tlo).dot(tf.up);
     g.source_signed_gap = (su - slo).dot(sf.up);
@@ -247,9 +247,8 @@ std::array<bool, 3> lip_pairs_on_one_lip(const Mesh& mesh, const Landmarks& land
   if (!(width > 0)) return out;
   const Csr nbr = vertex_neighbors(mesh.F, mesh.num_vertices());
   const mapping::LipSeeds seeds = mapping::lip_seeds(mesh, landmarks, nbr);
-  if (seeds.upper.size() != 3 || seeds.lower.size() != 3) return out;
+  if (!seeds.parted) return out;  // welded: the surface tells no sides
   const std::vector<float> du = edge_path_distances(nbr, mesh.V, seeds.upper, width);
-  if (!(du[size_t(seeds.lower[1])] > 0.5f * width)) return out;  // welded
   const std::vector<float> dl = edge_path_distances(nbr, mesh.V, seeds.lower, width);
   auto side = [&](int k) {  // 1 upper, -1 lower, 0 undecided
     const auto v = static_cast<size_t>(landmark_vertex(mesh, landmarks.points[size_t(k)]));

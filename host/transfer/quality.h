@@ -43,8 +43,10 @@ struct GapQuality {
   // lips. Also false for a lip pair whose two landmarks the surface puts on one lip
   // (QualityInputs::lips_on_one_lip). Such a pair gives no warnings.
   bool measurable = true;
-  std::string unmeasurable;  // why not: "landmarks on one triangle" or "landmarks on one lip"
+  std::string unmeasurable;  // why not: kOnOneTriangle or kOnOneLip (below); empty when measurable
 };
+inline constexpr const char* kOnOneTriangle = "landmarks on one triangle";
+inline constexpr const char* kOnOneLip = "landmarks on one lip";
 
 struct ShapeQuality {
   std::string name;
@@ -96,8 +98,8 @@ struct QualityInputs {
 double small_triangle_area(const Mesh& mesh);
 
 // For the lip pairs of kGapPairs (61/67, 62/66, 63/65), whether the mesh's surface puts both
-// landmarks of the pair on one lip: where the mesh parts the lips (the quarter-way seeds of
-// mapping::lip_seeds more than half a mouth width apart along the edges), each landmark's vertex
+// landmarks of the pair on one lip: where the mesh parts the lips between the quarter-way seeds
+// of mapping::lip_seeds (LipSeeds::parted), each landmark's vertex
 // (landmark_vertex) is on the lip whose seeds are more than twice nearer along the edges. Lee
 // Perry-Smith with the landmarks `facexfer landmarks` finds: 61/67 and 62/66 on the upper lip's
 // fold, which dips below the slit; the gap between them stays shut when the jaw opens, though

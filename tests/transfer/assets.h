@@ -26,6 +26,16 @@ inline const Rig& shared_rig(const std::string& relative) {
   return *slot;
 }
 
+// load_rig of data_path(relative) with the landmarks of tests/data/landmarks/<sidecar> (not
+// cached). Fails the test (and returns an empty rig) on error.
+inline Rig rig_with_sidecar(const std::string& relative, const std::string& sidecar) {
+  io::LoadRigOptions lo;
+  lo.landmarks = source_dir() / "tests/data/landmarks" / sidecar;
+  auto r = io::load_rig(data_path(relative), lo);
+  EXPECT_TRUE(r.ok()) << relative << ": " << r.status().message();
+  return r.ok() ? std::move(r).value() : Rig{};
+}
+
 // A one-triangle rig with a morph target per name (target k lifts vertex k % 3 by 1 along z): for
 // the files where only the shapes' names and an animation of their weights matter.
 inline Rig tiny_rig(const std::vector<std::string>& names) {

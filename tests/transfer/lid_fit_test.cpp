@@ -24,13 +24,6 @@ using testing::shared_rig;
 
 class LidFitTest : public testing::VulkanTest {};
 
-Rig target_with_sidecar(const std::string& relative, const std::string& sidecar) {
-  io::LoadRigOptions lo;
-  lo.landmarks = testing::source_dir() / "tests/data/landmarks" / sidecar;
-  auto r = io::load_rig(testing::data_path(relative), lo);
-  EXPECT_TRUE(r.ok()) << relative << ": " << r.status().message();
-  return r.ok() ? std::move(r).value() : Rig{};
-}
 
 // |gap - expected| per lid pair for the two blinks (the pairs each one closes), in target units,
 // in the order of the result's shapes; other shapes are skipped.
@@ -51,7 +44,7 @@ TEST_F(LidFitTest, BlinksCloseNearerTheSourcesGap) {
       {"lee-perry-smith/LeePerrySmith.obj", "lee-perry-smith.landmarks.json"},
       {"jeeliz-boy", "jeeliz-boy.landmarks.json"}};
   for (const auto& [path, sidecar] : targets) {
-    const Rig target = target_with_sidecar(path, sidecar);
+    const Rig target = testing::rig_with_sidecar(path, sidecar);
     ASSERT_FALSE(target.landmarks.empty()) << path;
     transfer::TransferOptions o;
     o.shapes = {"eyeBlink_L", "eyeBlink_R"};
@@ -105,7 +98,7 @@ TEST_F(LidFitTest, BlinksCloseNearerTheSourcesGap) {
 
 TEST_F(LidFitTest, GpuMatchesCpuWithTheFit) {
   const Rig& ict = shared_rig("ict-facekit");
-  const Rig target = target_with_sidecar("lee-perry-smith/LeePerrySmith.obj", "lee-perry-smith.landmarks.json");
+  const Rig target = testing::rig_with_sidecar("lee-perry-smith/LeePerrySmith.obj", "lee-perry-smith.landmarks.json");
   transfer::TransferOptions o;
   o.shapes = {"eyeBlink_L", "eyeBlink_R", "eyeSquint_L", "eyeWide_R"};
   o.fit_lids = true;

@@ -111,14 +111,7 @@ TEST(MouthCut, LeavesAnOpenMouthAlone) {
 // stretched more of jawOpen's edges than it saved: 569 -> 689 in session 13).
 // MediaPipe's canonical face is one surface across the lips.
 TEST(MouthCut, TellsPartedLipsByTheLipsNotByTheirInnerLandmarks) {
-  auto load = [](const std::string& relative, const std::string& sidecar) {
-    io::LoadRigOptions lo;
-    lo.landmarks = testing::source_dir() / "tests/data/landmarks" / sidecar;
-    auto r = io::load_rig(testing::data_path(relative), lo);
-    EXPECT_TRUE(r.ok()) << relative << ": " << r.status().message();
-    return r.ok() ? std::move(r).value() : Rig{};
-  };
-  const Rig boy = load("jeeliz-boy", "jeeliz-boy.landmarks.json");
+  const Rig boy = testing::rig_with_sidecar("jeeliz-boy", "jeeliz-boy.landmarks.json");
   ASSERT_EQ(boy.landmarks.points.size(), size_t(kNumLandmarks));
   const float width = (landmark_position(boy.neutral, boy.landmarks.points[60]) -
                        landmark_position(boy.neutral, boy.landmarks.points[64]))
@@ -131,7 +124,7 @@ TEST(MouthCut, TellsPartedLipsByTheLipsNotByTheirInnerLandmarks) {
   ASSERT_TRUE(cut.ok()) << cut.status().message();
   EXPECT_TRUE(cut->already_open);
 
-  const Rig mediapipe = load("mediapipe/canonical_face_model.obj", "mediapipe.landmarks.json");
+  const Rig mediapipe = testing::rig_with_sidecar("mediapipe/canonical_face_model.obj", "mediapipe.landmarks.json");
   ASSERT_EQ(mediapipe.landmarks.points.size(), size_t(kNumLandmarks));
   EXPECT_FALSE(transfer::lips_parted(mediapipe.neutral, mediapipe.landmarks));
 }
@@ -142,20 +135,15 @@ TEST(MouthCut, TellsPartedLipsByTheLipsNotByTheirInnerLandmarks) {
 // lips' sides from the quarter-way seeds (mapping::lip_seeds), so the fold stays with the upper
 // lip. jawOpen's edges whose ends' displacements differ by more than a quarter of its largest
 // (the GLB `facexfer transfer` writes, read back): 44, the worst 0.67 of 0.74, with 66 as the
-// lower lip's seed; 8 now, the worst 0.22 (this test counts 7 on the OBJ's own edges). The report does not measure gaps between landmarks on one
-// lip (before: "lips left: the gap changes by 0.218, the source's by 0.554"), while the textured
-// landmarks, which straddle the slit, keep their gaps measured.
+// lower lip's seed; 8 now, the worst 0.22 (this test counts 7 on the OBJ's own edges). The
+// report does not measure gaps between landmarks on one lip (before: "lips left: the gap changes
+// by 0.218, the source's by 0.554"), while the textured landmarks, which straddle the slit, keep
+// their gaps measured.
 TEST(MouthCut, LipSidesComeFromTheLipsWhereTheInnerLandmarksSitOnOne) {
-  auto load = [](const std::string& relative, const std::string& sidecar) {
-    io::LoadRigOptions lo;
-    lo.landmarks = testing::source_dir() / "tests/data/landmarks" / sidecar;
-    auto r = io::load_rig(testing::data_path(relative), lo);
-    EXPECT_TRUE(r.ok()) << relative << ": " << r.status().message();
-    return r.ok() ? std::move(r).value() : Rig{};
-  };
-  const Rig found = load("lee-perry-smith/LeePerrySmith.obj", "lee-perry-smith.untextured.landmarks.json");
-  const Rig textured = load("lee-perry-smith/LeePerrySmith.obj", "lee-perry-smith.landmarks.json");
-  const Rig boy = load("jeeliz-boy", "jeeliz-boy.landmarks.json");
+  const std::string lps = "lee-perry-smith/LeePerrySmith.obj";
+  const Rig found = testing::rig_with_sidecar(lps, "lee-perry-smith.untextured.landmarks.json");
+  const Rig textured = testing::rig_with_sidecar(lps, "lee-perry-smith.landmarks.json");
+  const Rig boy = testing::rig_with_sidecar("jeeliz-boy", "jeeliz-boy.landmarks.json");
   const Rig& ict = testing::shared_rig("ict-facekit");
   ASSERT_EQ(found.landmarks.points.size(), size_t(kNumLandmarks));
   ASSERT_EQ(textured.landmarks.points.size(), size_t(kNumLandmarks));
@@ -193,7 +181,7 @@ TEST(MouthCut, LipSidesComeFromTheLipsWhereTheInnerLandmarksSitOnOne) {
     for (size_t k = 4; k < 7; ++k) EXPECT_EQ(q.gaps.at(k).measurable, target == &textured) << q.gaps.at(k).name;
     if (target == &found) {
       EXPECT_GT(report.target_lip_sides_by_surface, 0);
-      EXPECT_EQ(q.gaps.at(4).unmeasurable, "landmarks on one lip");
+      EXPECT_EQ(q.gaps.at(4).unmeasurable, transfer::kOnOneLip);
     }
   }
 }

@@ -315,13 +315,11 @@ TEST(Quality, AShapeMovingOnlyWhatNoTargetVertexReachesIsANoteNotAWarning) {
 // for a look, 5 now); cheekPuff_R flips triangles of more than half the median size beside the
 // nostril, and keeps its warning.
 TEST(Quality, SmallTrianglesFlippingAndAnUnreachedPupilMakeNotesNotWarnings) {
-  io::LoadRigOptions lo;
-  lo.landmarks = testing::source_dir() / "tests/data/landmarks/lee-perry-smith.landmarks.json";
-  auto lps = io::load_rig(testing::data_path("lee-perry-smith/LeePerrySmith.obj"), lo);
-  ASSERT_TRUE(lps.ok()) << lps.status().message();
+  const Rig lps = testing::rig_with_sidecar("lee-perry-smith/LeePerrySmith.obj", "lee-perry-smith.landmarks.json");
+  ASSERT_EQ(lps.landmarks.points.size(), size_t(kNumLandmarks));
   transfer::TransferOptions o;
   o.shapes = {"eyeLookIn_R", "cheekPuff_R", "PupilDilate_R"};
-  auto r = transfer::transfer_rig(shared_rig(kIct), *lps, o, nullptr);
+  auto r = transfer::transfer_rig(shared_rig(kIct), lps, o, nullptr);
   ASSERT_TRUE(r.ok()) << r.status().message();
   const transfer::ShapeQuality &look = r->quality.at(0), &puff = r->quality.at(1);
   std::printf("eyeLookIn_R: %lld flipped, %lld small; cheekPuff_R: %lld flipped, %lld small (source %lld)\n",
