@@ -921,12 +921,11 @@ Result<OpeningsResult> run_openings(EvalInputs& in) {
         row.neutral_gap_mm = g.neutral_gap * t->scale_to_mm;
         row.closes = std::abs(row.gap_mm - row.expected_mm) <= 0.5;
         row.crossed = g.crossed;
-        row.measurable = g.measurable;
         row.unmeasurable = g.unmeasurable;
         if (pi < 4) {
           ++r.lid_rows;
           r.lid_closing += row.closes;
-          r.lid_unmeasurable += !row.measurable;
+          r.lid_unmeasurable += !row.measurable();
         }
         r.rows.push_back(row);
       }
@@ -1075,7 +1074,7 @@ std::string to_markdown(const OpeningsResult& r) {
   for (const OpeningRow& w : r.rows)
     s += "| " + w.target + " | " + w.expression + " | " + w.pair + " | " + num(w.source_gap_mm) + " | " +
          num(w.neutral_gap_mm) + " | " + num(w.gap, "%.4g") + " | " + num(w.gap_mm) + " | " + num(w.expected_mm) +
-         " | " + (w.closes ? "yes" : "**no**") + (w.measurable ? "" : " (" + w.unmeasurable + ")") + " | " +
+         " | " + (w.closes ? "yes" : "**no**") + (w.measurable() ? "" : " (" + w.unmeasurable + ")") + " | " +
          (w.crossed ? "**yes**" : "no") + " |\n";
   s += "\nLids within 0.5 mm: " + std::to_string(r.lid_closing) + " of " + std::to_string(r.lid_rows) +
        " lid measurements";
@@ -1169,7 +1168,7 @@ std::string to_json(const OpeningsResult& r) {
     rows.push_back({{"target", w.target}, {"expression", w.expression}, {"pair", w.pair},
                     {"source_gap_mm", w.source_gap_mm}, {"gap", w.gap}, {"gap_mm", w.gap_mm},
                     {"expected_mm", w.expected_mm}, {"neutral_gap_mm", w.neutral_gap_mm}, {"closes", w.closes},
-                    {"crossed", w.crossed}, {"measurable", w.measurable}, {"unmeasurable", w.unmeasurable}});
+                    {"crossed", w.crossed}, {"measurable", w.measurable()}, {"unmeasurable", w.unmeasurable}});
   j["rows"] = rows;
   return j.dump(1);
 }

@@ -193,8 +193,8 @@ struct OpeningRow {
   double neutral_gap_mm = 0;  // the target's neutral gap
   bool closes = false;        // within 0.5 mm of the expected gap (lids: the target)
   bool crossed = false;       // upper landmark ends below the lower one
-  bool measurable = true;     // transfer::GapQuality::measurable (false: both landmarks on one triangle or lip)
-  std::string unmeasurable;  // transfer::GapQuality::unmeasurable
+  std::string unmeasurable;   // transfer::GapQuality::unmeasurable (empty: measured)
+  bool measurable() const { return unmeasurable.empty(); }
 };
 struct OpeningsResult {
   std::vector<OpeningRow> rows;

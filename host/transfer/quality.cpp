@@ -178,17 +178,15 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
     // One lip before one triangle: it says what to mend (the landmarks).
     if (pair.upper >= 60 && in.lips_on_one_lip &&
         (*in.lips_on_one_lip)[static_cast<size_t>(&pair - kGapPairs) - 4]) {  // lips left, middle, right
-      g.measurable = false;
       g.unmeasurable = kOnOneLip;
     } else if (one_triangle(T.F, TL.points[pair.upper], TL.points[pair.lower])) {
-      g.measurable = false;
       g.unmeasurable = kOnOneTriangle;
     }
     g.signed_gap = (tu - tlo).dot(tf.up);
     g.source_signed_gap = (su - slo).dot(sf.up);
     g.crossed = g.signed_gap < -0.01 * tf.eye_width;
     g.crossed_in_source = g.source_signed_gap < -0.01 * sf.eye_width;
-    if (!g.measurable) {
+    if (!g.measurable()) {
       q.gaps.push_back(g);
       continue;
     }
@@ -286,7 +284,7 @@ std::string quality_json(const std::vector<ShapeQuality>& report) {
       gaps.push_back({{"name", g.name},
                       {"upper", g.upper},
                       {"lower", g.lower},
-                      {"measurable", g.measurable},
+                      {"measurable", g.measurable()},
                       {"unmeasurable", g.unmeasurable},
                       {"gap", g.gap},
                       {"neutral_gap", g.neutral_gap},
@@ -319,7 +317,7 @@ std::string quality_table(const std::vector<ShapeQuality>& report) {
     double lid = 0, lip = 0;  // the smallest gap of each kind (the one that matters for closing)
     bool first_lid = true, first_lip = true;
     for (const GapQuality& g : q.gaps) {
-      if (!g.measurable) continue;
+      if (!g.measurable()) continue;
       const bool is_lip = g.upper >= 60;
       double& v = is_lip ? lip : lid;
       bool& first = is_lip ? first_lip : first_lid;

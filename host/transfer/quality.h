@@ -36,14 +36,15 @@ struct GapQuality {
   double source_signed_gap = 0;   // the same on the source (source units)
   bool crossed = false;           // the target's upper landmark ends below the lower one
   bool crossed_in_source = false; // ... and the source's (then the target only follows it)
-  // False when the pair's two target landmarks lie on one triangle (or one on a corner of the
+  // Why the gap is not measured, empty when it is: kOnOneTriangle (below) when the pair's two
+  // target landmarks lie on one triangle (or one on a corner of the
   // other's): that triangle spans the opening, so the gap measured inside it says nothing of how
   // far the lips or lids part (two coincident points never part at all). A closed mouth's inner
   // lip landmarks on a remeshed face (person-40k-face: 61/67 and 62/66), the Jeeliz boy's closed
   // lips. Also false for a lip pair whose two landmarks the surface puts on one lip
-  // (QualityInputs::lips_on_one_lip). Such a pair gives no warnings.
-  bool measurable = true;
-  std::string unmeasurable;  // why not: kOnOneTriangle or kOnOneLip (below); empty when measurable
+  // (QualityInputs::lips_on_one_lip): kOnOneLip. Such a pair gives no warnings.
+  std::string unmeasurable;
+  bool measurable() const { return unmeasurable.empty(); }
 };
 inline constexpr const char* kOnOneTriangle = "landmarks on one triangle";
 inline constexpr const char* kOnOneLip = "landmarks on one lip";

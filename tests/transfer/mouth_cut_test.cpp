@@ -175,10 +175,10 @@ TEST(MouthCut, LipSidesComeFromTheLipsWhereTheInnerLandmarksSitOnOne) {
                 "%lld lip vertices moved by the surface; lips middle %s\n",
                 target == &found ? "found" : "textured", (long long)stretched,
                 (long long)report.target_lip_sides_by_surface,
-                q.gaps.at(5).measurable ? "measured" : q.gaps.at(5).unmeasurable.c_str());
+                q.gaps.at(5).measurable() ? "measured" : q.gaps.at(5).unmeasurable.c_str());
     EXPECT_LT(stretched, 20);
     for (const std::string& w : q.warnings) EXPECT_EQ(w.find("lips"), std::string::npos) << w;
-    for (size_t k = 4; k < 7; ++k) EXPECT_EQ(q.gaps.at(k).measurable, target == &textured) << q.gaps.at(k).name;
+    for (size_t k = 4; k < 7; ++k) EXPECT_EQ(q.gaps.at(k).measurable(), target == &textured) << q.gaps.at(k).name;
     if (target == &found) {
       EXPECT_GT(report.target_lip_sides_by_surface, 0);
       EXPECT_EQ(q.gaps.at(4).unmeasurable, transfer::kOnOneLip);

@@ -231,7 +231,7 @@ TEST_F(TransferKernelTest, QualityReportMatchesTheSourceOnACopyAndFlagsACrossing
   EXPECT_TRUE(std::any_of(shut.warnings.begin(), shut.warnings.end(), [](const std::string& w) {
     return w.find("lips middle: the gap changes by 0") != std::string::npos;
   })) << (shut.warnings.empty() ? "no warnings" : shut.warnings.front());
-  for (const auto& g : shut.gaps) EXPECT_TRUE(g.measurable) << g.name;
+  for (const auto& g : shut.gaps) EXPECT_TRUE(g.measurable()) << g.name;
   // The same with the target's lower middle inner-lip landmark (66) on the upper one's vertex, as
   // a closed mouth's landmarks land on a remeshed face: that gap measures nothing, so no warning
   // names it; the other pairs still warn.
@@ -241,8 +241,8 @@ TEST_F(TransferKernelTest, QualityReportMatchesTheSourceOnACopyAndFlagsACrossing
                                        ict.deltas[index_of(ict, "jawOpen")],
                                        MatrixX3f::Zero(target.neutral.num_vertices(), 3));
   ASSERT_EQ(one.gaps.size(), 7u);
-  EXPECT_FALSE(one.gaps[5].measurable);
-  EXPECT_TRUE(one.gaps[4].measurable && one.gaps[6].measurable);
+  EXPECT_FALSE(one.gaps[5].measurable());
+  EXPECT_TRUE(one.gaps[4].measurable() && one.gaps[6].measurable());
   for (const std::string& w : one.warnings) EXPECT_EQ(w.find("lips middle"), std::string::npos) << w;
   EXPECT_TRUE(std::any_of(one.warnings.begin(), one.warnings.end(),
                           [](const std::string& w) { return w.find("lips left") != std::string::npos; }));
