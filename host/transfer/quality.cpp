@@ -58,7 +58,12 @@ int64_t count_flips(const MatrixX3f& V, const MatrixX3f& D, const MatrixX3i& F, 
                     int64_t* small = nullptr) {
   int64_t flips = 0;
   if (small) *small = 0;
+  // A triangle none of whose corners moves keeps its normal exactly (a + 0 = a), so it is skipped
+  // unread: most shapes leave half a face or more still, and this ran per shape on every triangle.
+  std::vector<uint8_t> moves(static_cast<size_t>(D.rows()));
+  for (Eigen::Index v = 0; v < D.rows(); ++v) moves[size_t(v)] = D(v, 0) != 0 || D(v, 1) != 0 || D(v, 2) != 0;
   for (Eigen::Index t = 0; t < F.rows(); ++t) {
+    if (!moves[size_t(F(t, 0))] && !moves[size_t(F(t, 1))] && !moves[size_t(F(t, 2))]) continue;
     const Eigen::Vector3f a = V.row(F(t, 0)), b = V.row(F(t, 1)), c = V.row(F(t, 2));
     const Eigen::Vector3f n0 = (b - a).cross(c - a);
     if (n0.squaredNorm() == 0) continue;  // degenerate in the neutral: no orientation to keep
@@ -75,6 +80,18 @@ int64_t count_flips(const MatrixX3f& V, const MatrixX3f& D, const MatrixX3i& F, 
 // Flips beyond the source's that are worth a look: a mapping onto another topology moves a few
 // triangles across a fold that the source already folds, so 10 % + 2 more are let pass.
 int64_t flip_allowance(int64_t source_flips) { return source_flips + source_flips / 10 + 2; }
+
+// value_at(V + D, F, p) without forming V + D (the same sums, so the same bits): the gaps below
+// need a few points, and copying both meshes per shape cost as much as counting their flips.
+Eigen::Vector3f moved_at(const MatrixX3f& V, const MatrixX3f& D, const MatrixX3i& F, const SurfacePoint& p) {
+  if (p.triangle < 0) return (V.row(p.vertex) + D.row(p.vertex)).transpose();
+  Eigen::Vector3f x = Eigen::Vector3f::Zero();
+  for (int c = 0; c < 3; ++c) {
+    const int32_t v = F(p.triangle, c);
+    x += p.bary[c] * (V.row(v) + D.row(v)).transpose();
+  }
+  return x;
+}
 
 double max_norm(const MatrixX3f& D) { return D.rows() ? double(D.rowwise().norm().maxCoeff()) : 0.0; }
 
@@ -160,14 +177,15 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
   const Landmarks& SL = *in.source_landmarks;
   const Landmarks& TL = *in.target_landmarks;
   const FaceFrame sf = face_frame(S, SL), tf = face_frame(T, TL);
-  const MatrixX3f Ss = S.V + sd, Ts = T.V + td;
   for (const LandmarkPair& pair : kGapPairs) {
     GapQuality g;
     g.name = pair.name;
     g.upper = pair.upper;
     g.lower = pair.lower;
-    const Eigen::Vector3f tu = value_at(Ts, T.F, TL.points[pair.upper]), tlo = value_at(Ts, T.F, TL.points[pair.lower]);
-    const Eigen::Vector3f su = value_at(Ss, S.F, SL.points[pair.upper]), slo = value_at(Ss, S.F, SL.points[pair.lower]);
+    const Eigen::Vector3f tu = moved_at(T.V, td, T.F, TL.points[pair.upper]),
+                          tlo = moved_at(T.V, td, T.F, TL.points[pair.lower]);
+    const Eigen::Vector3f su = moved_at(S.V, sd, S.F, SL.points[pair.upper]),
+                          slo = moved_at(S.V, sd, S.F, SL.points[pair.lower]);
     const double source_neutral_gap =
         (value_at(S.V, S.F, SL.points[pair.upper]) - value_at(S.V, S.F, SL.points[pair.lower])).norm();
     g.gap = (tu - tlo).norm();
