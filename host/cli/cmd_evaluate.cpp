@@ -65,6 +65,7 @@ int run_evaluate(const Args& args) {
   if (args.flag("fit-lids") && args.flag("no-fit-lids")) return usage_error(self, "--fit-lids and --no-fit-lids together");
   o.transfer.fit_lids = !args.flag("no-fit-lids");
   o.transfer.fill_tears = !args.flag("no-fill-tears");
+  o.transfer.rigid_parts = !args.flag("no-rigid-parts");
   auto choice = parse_mapping_choice(args);
   if (!choice.ok()) return usage_error(self, choice.status().message());
   o.transfer.mapping.carry = choice->carry;
@@ -166,9 +167,10 @@ const Register reg(
          "  --fit-lids            fit the lids (as `transfer --fit-lids`; the default)\n"
          "  --no-fit-lids         carry the lids' motion as it is (as `transfer --no-fit-lids`)\n"
          "  --no-fill-tears       leave the mapping's tears unfilled (as `transfer --no-fill-tears`)\n"
+         "  --no-rigid-parts      bend separate parts vertex by vertex (as `transfer --no-rigid-parts`)\n"
          "mapping (as for `facexfer map`; each protocol runs with them):\n") +
          kMappingChoiceHelp + kDeviceHelp,
-     {"cpu", "quick", "smooth", "fit-lids", "no-fit-lids", "no-fill-tears"},
+     {"cpu", "quick", "smooth", "fit-lids", "no-fit-lids", "no-fill-tears", "no-rigid-parts"},
      {"protocol", "source", "data", "landmarks-dir", "person-weights", "targets", "peer", "export", "json", "markdown",
       "device", "carry", "displacement-map", "displacement-scale"},
      run_evaluate});

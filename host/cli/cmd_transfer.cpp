@@ -101,6 +101,7 @@ int run_transfer(const Args& args) {
   if (args.flag("fit-lids") && args.flag("no-fit-lids")) return usage_error(self, "--fit-lids and --no-fit-lids together");
   options.fit_lids = !args.flag("no-fit-lids");
   options.fill_tears = !args.flag("no-fill-tears");
+  options.rigid_parts = !args.flag("no-rigid-parts");
   auto disp = parse_mapping_choice(args);
   if (!disp.ok()) return usage_error(self, disp.status().message());
   options.mapping.displacement_map =
@@ -216,6 +217,7 @@ int run_transfer(const Args& args) {
       for (const auto& f : perf->source_frames) fields.push_back(f - source->neutral.V);
       transfer::TransferOptions frame_options = options;
       frame_options.lid_fit = r->lid_fit;  // the rig's lid fit: frames close the lids as its shapes do
+      frame_options.rigid = r->rigid;      // and its rigid parts
       auto fr = transfer::transfer_fields(source->neutral, source->landmarks, r->rig.neutral, r->mapping, fields,
                                           frame_options, device);
       if (!fr.ok()) return fail("transfer", fr.status().with_context("--frames"));
@@ -253,6 +255,18 @@ int run_transfer(const Args& args) {
       line += buf;
     }
     std::cerr << line << "\n";
+  }
+  if (!r->rigid.empty()) {
+    // Which separate parts moved as rigid bodies, so a user who wanted them to bend knows.
+    size_t vertices = 0, anchors = 0;
+    for (const auto& p : r->rigid.parts) {
+      vertices += p.vertices.size();
+      anchors += p.anchors.size();
+    }
+    std::cerr << "[transfer] rigid parts: " << r->rigid.parts.size() << " separate part"
+              << (r->rigid.parts.size() == 1 ? "" : "s") << " (" << vertices
+              << " vertices) moved as rigid bodies, fitted to the " << anchors
+              << " vertices that landed on source parts moving as one (--no-rigid-parts: vertex by vertex)\n";
   }
   std::cerr << transfer::quality_table(r->quality);
   if (!r->quality.empty()) {
@@ -313,6 +327,10 @@ const Register reg(
                  "                             landing far apart on the source, away from the lids and\n"
                  "                             lips); by default they are filled in from the vertices\n"
                  "                             around\n"
+                 "  --no-rigid-parts           bend separate parts (teeth, eyeballs) vertex by vertex; by\n"
+                 "                             default a part that lands mostly on source parts moving as\n"
+                 "                             one rigid body (ICT FaceKit's upper or lower teeth) moves\n"
+                 "                             rigidly with them\n"
                  "  --cut-mouth                cut a closed mouth open along the inner lips first, so that\n"
                  "                             the lips part as the source's do (for a scan or sculpt whose\n"
                  "                             lips are one surface: without it an opening jaw stretches it);\n"
@@ -334,7 +352,8 @@ const Register reg(
                  "  --sequence-obj DIR         also write the target's performance as OBJ frames (mesh frames are\n"
                  "                             transferred frame by frame, CSV frames mixed from the morphs)\n") +
          kDeviceHelp,
-     {"cpu", "smooth", "no-smooth", "fit-lids", "no-fit-lids", "no-fill-tears", "no-find-landmarks", "cut-mouth"},
+     {"cpu", "smooth", "no-smooth", "fit-lids", "no-fit-lids", "no-fill-tears", "no-rigid-parts", "no-find-landmarks",
+      "cut-mouth"},
      {"source", "target", "output", "mapping", "shapes", "source-landmarks", "target-landmarks", "report",
       "smooth-levels", "smooth-sigma", "smooth-lambda", "smooth-iterations", "frames", "fps", "sequence-obj", "device",
       "carry", "displacement-map", "displacement-scale"},

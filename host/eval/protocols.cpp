@@ -296,12 +296,15 @@ transfer::TransferOptions transfer_options(const EvalOptions& o) {
 }
 
 // The transfer options with the lid fit of ICT FaceKit onto a target (as transfer_rig makes it:
-// the source's most closed lids over all its shapes), when lids are fitted.
+// the source's most closed lids over all its shapes), when lids are fitted, and its rigid parts.
 Result<transfer::TransferOptions> forward_options(const EvalOptions& o, const Rig& src, const Mesh& target,
                                                   const Landmarks& target_lm, const Mapping& m) {
   transfer::TransferOptions t = transfer_options(o);
   if (t.fit_lids) {
     FX_ASSIGN_OR_RETURN(t.lid_fit, transfer::fit_lids(src.neutral, src.landmarks, src.deltas, target, target_lm, m));
+  }
+  if (t.rigid_parts) {
+    FX_ASSIGN_OR_RETURN(t.rigid, transfer::find_rigid_parts(src.neutral, src.landmarks, src.deltas, target, target_lm, m));
   }
   return t;
 }
@@ -339,6 +342,10 @@ Result<std::vector<MatrixX3f>> carry_back(const EvalOptions& o, const Rig& src, 
   if (back_opt.fit_lids) {
     FX_ASSIGN_OR_RETURN(back_opt.lid_fit, transfer::fit_lids(target.rig.neutral, target.rig.landmarks, target_blinks,
                                                              src.neutral, src.landmarks, backward));
+  }
+  if (back_opt.rigid_parts) {
+    FX_ASSIGN_OR_RETURN(back_opt.rigid, transfer::find_rigid_parts(target.rig.neutral, target.rig.landmarks, there,
+                                                                   src.neutral, src.landmarks, backward));
   }
   FX_ASSIGN_OR_RETURN(transfer::FieldsResult back, transfer::transfer_fields(target.rig.neutral, target.rig.landmarks,
                                                                              src.neutral, backward, fields, back_opt,

@@ -50,26 +50,11 @@ MatrixX2f xy(const MatrixX3f& p) { return p.leftCols<2>(); }
 // part, not a face with hundreds of "inner parts".
 constexpr double kWeldTolerance = 1e-6;
 
-// 0 for vertices in a connected component that holds a landmark, 1 for the others (inner parts:
-// separate eyeballs, teeth, tongue...). Components are counted with seams welded. A landmark on a
-// triangle marks the triangle's corners. A vertex on no triangle is a stray point, not an inner
-// part: 0.
+// 0 for vertices of a part that holds a landmark (or of no part: a stray point), 1 for the others
+// (inner parts: separate eyeballs, teeth, tongue...).
 std::vector<int32_t> vertex_classes(const Mesh& mesh, const Landmarks& landmarks) {
-  int32_t count = 0;
-  const std::vector<int32_t> comp = welded_components(mesh, kWeldTolerance, &count);
-  std::vector<char> has_landmark(static_cast<size_t>(count), 0);
-  for (const SurfacePoint& p : landmarks.points) {
-    if (p.vertex >= 0) {
-      has_landmark[comp[p.vertex]] = 1;
-    } else {
-      for (int k = 0; k < 3; ++k) has_landmark[comp[mesh.F(p.triangle, k)]] = 1;
-    }
-  }
-  std::vector<int32_t> cls(comp.size());
-  std::vector<char> on_triangle(comp.size(), 0);
-  for (Eigen::Index t = 0; t < mesh.F.rows(); ++t)
-    for (int k = 0; k < 3; ++k) on_triangle[mesh.F(t, k)] = 1;
-  for (size_t v = 0; v < comp.size(); ++v) cls[v] = has_landmark[comp[v]] || !on_triangle[v] ? 0 : 1;
+  std::vector<int32_t> cls = landmark_free_parts(mesh, landmarks, nullptr);
+  for (int32_t& c : cls) c = c >= 0 ? 1 : 0;
   return cls;
 }
 
@@ -203,6 +188,32 @@ int64_t count_labelled(const std::vector<int32_t>& l) {
 }
 
 }  // namespace
+
+std::vector<int32_t> landmark_free_parts(const Mesh& mesh, const Landmarks& landmarks, int32_t* count) {
+  int32_t parts = 0;
+  const std::vector<int32_t> comp = welded_components(mesh, kWeldTolerance, &parts);
+  std::vector<char> has_landmark(static_cast<size_t>(parts), 0);
+  for (const SurfacePoint& p : landmarks.points) {
+    if (p.vertex >= 0) {
+      has_landmark[comp[p.vertex]] = 1;
+    } else {
+      for (int k = 0; k < 3; ++k) has_landmark[comp[mesh.F(p.triangle, k)]] = 1;
+    }
+  }
+  std::vector<char> on_triangle(comp.size(), 0);
+  for (Eigen::Index t = 0; t < mesh.F.rows(); ++t)
+    for (int k = 0; k < 3; ++k) on_triangle[mesh.F(t, k)] = 1;
+  // Renumbered densely, in the order of the parts' lowest vertices.
+  std::vector<int32_t> id(static_cast<size_t>(parts), -1), out(comp.size(), -1);
+  int32_t next = 0;
+  for (size_t v = 0; v < comp.size(); ++v) {
+    if (has_landmark[comp[v]] || !on_triangle[v]) continue;
+    if (id[comp[v]] < 0) id[comp[v]] = next++;
+    out[v] = id[comp[v]];
+  }
+  if (count) *count = next;
+  return out;
+}
 
 LipSeeds lip_seeds(const Mesh& mesh, const Landmarks& landmarks, const Csr& neighbors) {
   LipSeeds out;

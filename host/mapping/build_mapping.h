@@ -234,6 +234,14 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
 Result<Mapping> build_mapping(const Rig& source, const Mesh& target, const Landmarks& target_landmarks,
                               const MappingOptions& options, const vk::Device* device, MappingReport* report);
 
+// The parts of a mesh that hold no landmark (inner parts: separate eyeballs, teeth, tongue...):
+// per vertex its part's id in [0, *count), or -1 for a vertex of a part with a landmark (the face)
+// or on no triangle (a stray point). Parts are connected components with vertices at one position
+// joined (welded_components at 1e-6 of the bounding box diagonal): a head exported in pieces along
+// its UV seams (the Jeeliz boy: 655 pieces, 16 once welded) is one part. A landmark on a triangle
+// marks the triangle's corners. `count` may be null.
+std::vector<int32_t> landmark_free_parts(const Mesh& mesh, const Landmarks& landmarks, int32_t* count);
+
 // The vertices that stand for the two lips near the slit, where the lips' sides are read along
 // the surface (MappingOptions::lip_sides_by_surface, transfer::lips_parted): for each inner-lip
 // landmark of the middle (61-63 upper, 67-65 lower), the vertex nearest the point a quarter of

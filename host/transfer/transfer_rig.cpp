@@ -130,6 +130,12 @@ Result<FieldsResult> transfer_fields(const Mesh& source, const Landmarks& source
       if (v < 0 || v >= map.num_target_vertices())
         return error("the lid fit names target vertex " + std::to_string(v) + ", the target has " +
                      std::to_string(map.num_target_vertices()));
+  for (const RigidParts::Part& p : options.rigid.parts)
+    for (const auto* list : {&p.vertices, &p.anchors})
+      for (int32_t v : *list)
+        if (v < 0 || v >= map.num_target_vertices())
+          return error("the rigid parts name target vertex " + std::to_string(v) + ", the target has " +
+                       std::to_string(map.num_target_vertices()));
   apply_lid_fit(options.lid_fit, map);
   r.pack_ms = ms_since(t0);
   if (progress) progress("transfer", 0, fields.size());
@@ -142,13 +148,18 @@ Result<FieldsResult> transfer_fields(const Mesh& source, const Landmarks& source
   }
   const Landmarks& src_lm = mapping.source_landmarks.empty() ? source_landmarks : mapping.source_landmarks;
   add_lid_moves(options.lid_fit, source, src_lm, fields, r.fields);
+  // Rigid parts before the tear fill, which leaves them alone: their anchors' motion is the
+  // mapping's own, and a part has no edge to the rest of the mesh.
+  apply_rigid_parts(options.rigid, target.V, r.fields);
   if (options.fill_tears) {
     const Csr neighbors = vertex_neighbors(target.F, target.num_vertices());
     std::vector<int32_t> torn = torn_vertices(mapping, source, src_lm, target, neighbors, options.tear_fill);
-    // The lid fit's vertices keep what the fit gave them.
+    // The lid fit's vertices keep what the fit gave them, and the rigid parts their motion.
     std::vector<char> fitted(static_cast<size_t>(target.num_vertices()), 0);
     for (const auto* list : {&options.lid_fit.vertex, &options.lid_fit.move_vertex})
       for (int32_t v : *list) fitted[v] = 1;
+    for (const RigidParts::Part& p : options.rigid.parts)
+      for (int32_t v : p.vertices) fitted[v] = 1;
     std::erase_if(torn, [&](int32_t v) { return fitted[v] != 0; });
     fill_torn(r.fields, torn, neighbors, options.tear_fill.iterations);
     r.torn_vertices = static_cast<int64_t>(torn.size());
@@ -187,10 +198,15 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
     FX_ASSIGN_OR_RETURN(topt.lid_fit, fit_lids(source.neutral, source_landmarks, source.deltas, target.neutral,
                                                target_landmarks, mapping));
   }
+  if (options.rigid_parts && options.rigid.empty()) {
+    FX_ASSIGN_OR_RETURN(topt.rigid, find_rigid_parts(source.neutral, source_landmarks, source.deltas, target.neutral,
+                                                     target_landmarks, mapping));
+  }
   FX_ASSIGN_OR_RETURN(FieldsResult f, transfer_fields(source.neutral, source.landmarks, target.neutral, mapping, deltas,
                                                       topt, device, progress));
   TransferResult r;
   r.lid_fit = topt.lid_fit;
+  r.rigid = topt.rigid;
   r.torn_vertices = f.torn_vertices;
   r.device = device ? device->info().name : "CPU reference";
   r.timings.pack_ms = f.pack_ms;

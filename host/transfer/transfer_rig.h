@@ -14,6 +14,7 @@
 #include "host/mesh/mesh.h"
 #include "host/transfer/lid_fit.h"
 #include "host/transfer/quality.h"
+#include "host/transfer/rigid_parts.h"
 #include "host/transfer/tear_fill.h"
 
 namespace facexfer::transfer {
@@ -52,6 +53,11 @@ struct TransferOptions {
   // session 5, before the lid fit was on by default.
   bool fill_tears = true;
   TearFillOptions tear_fill;
+  // Rigid parts (rigid_parts.h): transfer_rig* finds them from the rigs unless `rigid` is already
+  // given; transfer_fields applies `rigid` as given (empty: none), after the tear fill and before
+  // any smoothing. On by default.
+  bool rigid_parts = true;
+  RigidParts rigid;
 };
 
 struct TransferTimings {  // wall-clock milliseconds of each stage (uploads and downloads included)
@@ -65,6 +71,7 @@ struct TransferResult {
   std::vector<double> energy_before, energy_after;  // smoothing energy per shape (empty when not smoothed)
   std::vector<ShapeQuality> quality;  // per shape, when options.quality
   LidFit lid_fit;                     // the lid fit applied (empty: none), for later frames
+  RigidParts rigid;                   // the rigid parts applied (empty: none), for later frames
   int64_t torn_vertices = 0;          // target vertices the tear fill filled
   TransferTimings timings;
   std::string device;  // what ran the kernels: the Vulkan device's name or "CPU reference"

@@ -1,0 +1,158 @@
+#include "host/transfer/rigid_parts.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <string>
+
+#include "host/mapping/build_mapping.h"
+
+namespace facexfer::transfer {
+
+namespace {
+
+// The rigid motion (R, t) that best carries the rows `idx` of X onto those of X + D (Kabsch, no
+// scaling). `ok` false where they span no plane.
+struct Motion {
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+  bool ok = false;
+};
+
+Motion fit_motion(const MatrixX3f& X, const MatrixX3f& D, const std::vector<int32_t>& idx) {
+  Motion m;
+  if (idx.size() < 3) return m;
+  Eigen::Matrix3Xd a(3, Eigen::Index(idx.size())), b(3, Eigen::Index(idx.size()));
+  for (size_t i = 0; i < idx.size(); ++i) {
+    a.col(Eigen::Index(i)) = X.row(idx[i]).transpose().cast<double>();
+    b.col(Eigen::Index(i)) = (X.row(idx[i]) + D.row(idx[i])).transpose().cast<double>();
+  }
+  // Spanning a plane: the centred points' second singular value is not negligible.
+  const Eigen::Matrix3Xd c = a.colwise() - a.rowwise().mean();
+  const Eigen::Vector3d sv = Eigen::JacobiSVD<Eigen::Matrix3d>(c * c.transpose()).singularValues();
+  if (!(sv(1) > 1e-12 * sv(0)) || !(sv(0) > 0)) return m;
+  const Eigen::Matrix4d u = Eigen::umeyama(a, b, false);
+  m.R = u.topLeftCorner<3, 3>();
+  m.t = u.topRightCorner<3, 1>();
+  m.ok = true;
+  return m;
+}
+
+// The largest distance, over `idx`, between where `m` puts a vertex and where X + D has it.
+double misfit(const Motion& m, const MatrixX3f& X, const MatrixX3f& D, const std::vector<int32_t>& idx) {
+  double worst = 0;
+  for (int32_t v : idx) {
+    const Eigen::Vector3d x = X.row(v).transpose().cast<double>();
+    const Eigen::Vector3d y = (X.row(v) + D.row(v)).transpose().cast<double>();
+    worst = std::max(worst, (m.R * x + m.t - y).norm());
+  }
+  return worst;
+}
+
+}  // namespace
+
+Result<RigidParts> find_rigid_parts(const Mesh& source, const Landmarks& source_landmarks,
+                                    const std::vector<MatrixX3f>& source_deltas, const Mesh& target,
+                                    const Landmarks& target_landmarks, const Mapping& mapping,
+                                    const RigidPartsOptions& options) {
+  for (size_t k = 0; k < source_deltas.size(); ++k)
+    if (source_deltas[k].rows() != source.num_vertices())
+      return error("rigid parts: source shape " + std::to_string(k) + " has " +
+                   std::to_string(source_deltas[k].rows()) + " rows, the source " +
+                   std::to_string(source.num_vertices()) + " vertices");
+  if (static_cast<int64_t>(mapping.source_triangle.size()) != target.num_vertices())
+    return error("rigid parts: the mapping is not the target's");
+  RigidParts out;
+  int32_t num_source_parts = 0, num_target_parts = 0;
+  const std::vector<int32_t> sp = mapping::landmark_free_parts(source, source_landmarks, &num_source_parts);
+  const std::vector<int32_t> tp = mapping::landmark_free_parts(target, target_landmarks, &num_target_parts);
+  if (num_source_parts == 0 || num_target_parts == 0) return out;
+  std::vector<std::vector<int32_t>> source_part(static_cast<size_t>(num_source_parts));
+  for (int32_t v = 0; v < source.num_vertices(); ++v)
+    if (sp[size_t(v)] >= 0) source_part[size_t(sp[size_t(v)])].push_back(v);
+
+  // Source groups: rigid parts that move as one in every shape. A part joins the first group
+  // whose first part's motion, in every shape, carries it too within the tolerance.
+  std::vector<double> tol(source_deltas.size());
+  for (size_t k = 0; k < source_deltas.size(); ++k)
+    tol[k] = options.tolerance * (source_deltas[k].rows() ? double(source_deltas[k].rowwise().norm().maxCoeff()) : 0.0);
+  std::vector<int32_t> group(static_cast<size_t>(num_source_parts), -1);
+  std::vector<std::vector<Motion>> group_motion;  // per group, per shape: its first part's motion
+  for (int32_t p = 0; p < num_source_parts; ++p) {
+    const std::vector<int32_t>& idx = source_part[size_t(p)];
+    std::vector<Motion> motion(source_deltas.size());
+    bool rigid = true;
+    for (size_t k = 0; k < source_deltas.size() && rigid; ++k) {
+      motion[k] = fit_motion(source.V, source_deltas[k], idx);
+      rigid = motion[k].ok && misfit(motion[k], source.V, source_deltas[k], idx) <= tol[k];
+    }
+    if (!rigid) continue;
+    for (size_t g = 0; g < group_motion.size() && group[size_t(p)] < 0; ++g) {
+      bool same = true;
+      for (size_t k = 0; k < source_deltas.size() && same; ++k)
+        same = misfit(group_motion[g][k], source.V, source_deltas[k], idx) <= tol[k];
+      if (same) group[size_t(p)] = static_cast<int32_t>(g);
+    }
+    if (group[size_t(p)] < 0) {
+      group[size_t(p)] = static_cast<int32_t>(group_motion.size());
+      group_motion.push_back(std::move(motion));
+    }
+  }
+  if (group_motion.empty()) return out;
+
+  // Each target part: the group most of its vertices land on (their foot's heaviest corner).
+  std::vector<std::vector<int32_t>> target_part(static_cast<size_t>(num_target_parts));
+  for (int32_t v = 0; v < target.num_vertices(); ++v)
+    if (tp[size_t(v)] >= 0) target_part[size_t(tp[size_t(v)])].push_back(v);
+  auto group_of = [&](int32_t v) {
+    const int32_t t = mapping.source_triangle[size_t(v)];
+    if (t < 0 || t >= source.num_faces()) return -1;
+    int k = 0;
+    for (int j = 1; j < 3; ++j)
+      if (mapping.bary(v, j) > mapping.bary(v, k)) k = j;
+    const int32_t p = sp[size_t(source.F(t, k))];
+    return p >= 0 ? group[size_t(p)] : -1;
+  };
+  for (std::vector<int32_t>& verts : target_part) {
+    std::vector<int64_t> votes(group_motion.size(), 0);
+    for (int32_t v : verts)
+      if (const int32_t g = group_of(v); g >= 0) ++votes[size_t(g)];
+    const auto best = std::max_element(votes.begin(), votes.end());
+    if (double(*best) < options.majority * double(verts.size())) continue;
+    int64_t second = 0;
+    for (auto it = votes.begin(); it != votes.end(); ++it)
+      if (it != best) second = std::max(second, *it);
+    if (double(*best) < options.margin * double(second)) continue;
+    const auto g = static_cast<int32_t>(best - votes.begin());
+    RigidParts::Part part;
+    for (int32_t v : verts)
+      if (group_of(v) == g) part.anchors.push_back(v);
+    // Every vertex on the group: the part moves with it already, vertex by vertex, and keeps the
+    // source's own motion (ICT FaceKit's lower teeth are rigid within 0.13 mm in jawOpen, not
+    // exactly: onto itself the rig comes back as it is).
+    if (part.anchors.size() == verts.size()) continue;
+    part.vertices = std::move(verts);
+    out.parts.push_back(std::move(part));
+  }
+  return out;
+}
+
+void apply_rigid_parts(const RigidParts& parts, const MatrixX3f& target_neutral, std::vector<MatrixX3f>& fields) {
+  for (MatrixX3f& D : fields)
+    for (const RigidParts::Part& part : parts.parts) {
+      // Anchors that do not move: the part stays exactly still (a fit would leave rounding).
+      const bool still = std::all_of(part.anchors.begin(), part.anchors.end(),
+                                     [&](int32_t v) { return D.row(v).isZero(0); });
+      if (still && !part.anchors.empty()) {
+        for (int32_t v : part.vertices) D.row(v).setZero();
+        continue;
+      }
+      const Motion m = fit_motion(target_neutral, D, part.anchors);
+      if (!m.ok) continue;
+      for (int32_t v : part.vertices) {
+        const Eigen::Vector3d x = target_neutral.row(v).transpose().cast<double>();
+        D.row(v) = (m.R * x + m.t - x).cast<float>().transpose();
+      }
+    }
+}
+
+}  // namespace facexfer::transfer
