@@ -37,14 +37,17 @@ Motion fit_motion(const MatrixX3f& X, const MatrixX3f& D, const std::vector<int3
   return m;
 }
 
-// The largest distance, over `idx`, between where `m` puts a vertex and where X + D has it.
+// How far `m` puts vertex v from where X + D has it.
+double vertex_misfit(const Motion& m, const MatrixX3f& X, const MatrixX3f& D, int32_t v) {
+  const Eigen::Vector3d x = X.row(v).transpose().cast<double>();
+  const Eigen::Vector3d y = (X.row(v) + D.row(v)).transpose().cast<double>();
+  return (m.R * x + m.t - y).norm();
+}
+
+// The largest of that over `idx`.
 double misfit(const Motion& m, const MatrixX3f& X, const MatrixX3f& D, const std::vector<int32_t>& idx) {
   double worst = 0;
-  for (int32_t v : idx) {
-    const Eigen::Vector3d x = X.row(v).transpose().cast<double>();
-    const Eigen::Vector3d y = (X.row(v) + D.row(v)).transpose().cast<double>();
-    worst = std::max(worst, (m.R * x + m.t - y).norm());
-  }
+  for (int32_t v : idx) worst = std::max(worst, vertex_misfit(m, X, D, v));
   return worst;
 }
 
@@ -98,34 +101,63 @@ Result<RigidParts> find_rigid_parts(const Mesh& source, const Landmarks& source_
     }
   }
   if (group_motion.empty()) return out;
+  // Per source vertex, its group: that of its rigid part (`part_group`), and also, on a soft
+  // part, the first group whose motion carries the vertex too in every shape (`vertex_group`).
+  // ICT FaceKit's gums and mouth bag are one part that stretches as the jaw opens, but its upper
+  // gums stand still with the upper teeth and its lower gums turn with the jaw.
+  std::vector<int32_t> part_group(static_cast<size_t>(source.num_vertices()), -1);
+  std::vector<int32_t> vertex_group = part_group;
+  for (int32_t p = 0; p < num_source_parts; ++p)
+    for (int32_t v : source_part[size_t(p)]) {
+      if (group[size_t(p)] >= 0) {
+        part_group[size_t(v)] = vertex_group[size_t(v)] = group[size_t(p)];
+        continue;
+      }
+      for (size_t g = 0; g < group_motion.size() && vertex_group[size_t(v)] < 0; ++g) {
+        bool same = true;
+        for (size_t k = 0; k < source_deltas.size() && same; ++k)
+          same = vertex_misfit(group_motion[g][k], source.V, source_deltas[k], v) <= tol[k];
+        if (same) vertex_group[size_t(v)] = static_cast<int32_t>(g);
+      }
+    }
 
-  // Each target part: the group most of its vertices land on (their foot's heaviest corner).
+  // Each target part: the group most of its vertices land on (their foot's heaviest corner),
+  // counting first only the rigid source parts, and where that gives no verdict the soft parts'
+  // vertices too, which must then be nearly all on one group (options.soft_majority). The first
+  // count decides the Jeeliz boy's teeth rows, the second then its tongue and mouth floor.
   std::vector<std::vector<int32_t>> target_part(static_cast<size_t>(num_target_parts));
   for (int32_t v = 0; v < target.num_vertices(); ++v)
     if (tp[size_t(v)] >= 0) target_part[size_t(tp[size_t(v)])].push_back(v);
-  auto group_of = [&](int32_t v) {
+  auto group_of = [&](int32_t v, const std::vector<int32_t>& of) {
     const int32_t t = mapping.source_triangle[size_t(v)];
     if (t < 0 || t >= source.num_faces()) return -1;
     int k = 0;
     for (int j = 1; j < 3; ++j)
       if (mapping.bary(v, j) > mapping.bary(v, k)) k = j;
-    const int32_t p = sp[size_t(source.F(t, k))];
-    return p >= 0 ? group[size_t(p)] : -1;
+    return of[size_t(source.F(t, k))];
   };
-  for (std::vector<int32_t>& verts : target_part) {
+  // The part's group under `of` (at least `share` of its vertices on it, and `margin` times as
+  // many as on any other group), or -1 for no verdict.
+  auto verdict = [&](const std::vector<int32_t>& verts, const std::vector<int32_t>& of, double share) {
     std::vector<int64_t> votes(group_motion.size(), 0);
     for (int32_t v : verts)
-      if (const int32_t g = group_of(v); g >= 0) ++votes[size_t(g)];
+      if (const int32_t g = group_of(v, of); g >= 0) ++votes[size_t(g)];
     const auto best = std::max_element(votes.begin(), votes.end());
-    if (double(*best) < options.majority * double(verts.size())) continue;
+    if (double(*best) < share * double(verts.size())) return -1;
     int64_t second = 0;
     for (auto it = votes.begin(); it != votes.end(); ++it)
       if (it != best) second = std::max(second, *it);
-    if (double(*best) < options.margin * double(second)) continue;
-    const auto g = static_cast<int32_t>(best - votes.begin());
+    if (double(*best) < options.margin * double(second)) return -1;
+    return static_cast<int32_t>(best - votes.begin());
+  };
+  for (std::vector<int32_t>& verts : target_part) {
+    const std::vector<int32_t>* of = &part_group;
+    int32_t g = verdict(verts, *of, options.majority);
+    if (g < 0) g = verdict(verts, *(of = &vertex_group), options.soft_majority);
+    if (g < 0) continue;
     RigidParts::Part part;
     for (int32_t v : verts)
-      if (group_of(v) == g) part.anchors.push_back(v);
+      if (group_of(v, *of) == g) part.anchors.push_back(v);
     // Every vertex on the group: the part moves with it already, vertex by vertex, and keeps the
     // source's own motion (ICT FaceKit's lower teeth are rigid within 0.13 mm in jawOpen, not
     // exactly: onto itself the rig comes back as it is).

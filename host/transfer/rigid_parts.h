@@ -8,6 +8,7 @@
 // jawOpen turns with the jaw, and partly on its gums; jawOpen then tore the row apart: 310 of the
 // boy's 331 flipped triangles in that shape were in its teeth and gums rows. A tooth does not
 // bend, so the row takes the rigid motion of the vertices that landed on the part it lands on most.
+// With rigid parts the boy's jawOpen flips 71 triangles (source: 54), jawLeft 21 (source: 39).
 #pragma once
 
 #include <cstdint>
@@ -26,7 +27,8 @@ struct RigidPartsOptions {
   // its gums and mouth bag, which stretch as the jaw opens: 59 %.
   double tolerance = 0.02;
   // A target part moves rigidly when at least this share of its vertices lands on one group of
-  // source parts that move together (the others may land on soft parts or on another group).
+  // source parts that move together (the others may land on soft parts or on another group);
+  // counted first on the rigid source parts only (then see soft_majority).
   double majority = 0.5;
   // ... and at least this many times as many as on any other group: a near tie is no verdict,
   // and the part keeps its motion vertex by vertex. The Jeeliz fox's lower teeth land 190 to 176
@@ -34,6 +36,15 @@ struct RigidPartsOptions {
   // (made rigid: they stay still in jawOpen, where they tore; the next part, its lower teeth,
   // lands 1,117 to 135 on the lower teeth). Chosen between those two: 1.08 and 1.25.
   double margin = 1.2;
+  // The second count, with the vertices of soft source parts that move as a group does in every
+  // shape (ICT FaceKit's upper gums stand still with its upper teeth, its lower gums turn with
+  // the jaw), needs this share of the part's vertices on one group: a part landing on a soft
+  // part whose pieces move in different ways is soft too. ICT FaceKit onto itself: its mouth bag
+  // lands 1,285 / 1,690 on still and turning pieces, its corneas (which PupilDilate stretches)
+  // 540 of 800 on still ones: both stay soft. The Jeeliz boy's tongue and mouth floor land
+  // 1,779 of 1,779 and 511 of 513 on the jaw's: rigid (its artist's mouthOpen moves them as one
+  // with the lower teeth); its upper gums, 712 of 1,021 on the still ones: soft.
+  double soft_majority = 0.9;
 };
 
 struct RigidParts {

@@ -131,24 +131,27 @@ TEST(RigidParts, TheJeelizBoysTeethRowsMoveRigidlyAndStopTearingInJawOpen) {
     const int64_t with = a->quality[s].flipped_triangles, without = b->quality[s].flipped_triangles;
     std::printf("%s: %lld triangles flipped with rigid parts, %lld without (source: %lld)\n", on.shapes[s].c_str(),
                 (long long)with, (long long)without, (long long)a->quality[s].source_flipped);
-    // Measured: jawOpen 331 -> 81 (source 54), jawLeft 105 -> 23 (source 39).
+    // Measured: jawOpen 331 -> 71 (source 54), jawLeft 105 -> 21 (source 39).
     EXPECT_LT(with, without / 2) << on.shapes[s];
   }
   // The upper teeth row lands mostly on ICT FaceKit's upper teeth, which jawOpen leaves still:
-  // some rigid part of over a thousand vertices stands exactly still in jawOpen, and another
-  // (the lower row) opens with the jaw.
-  bool still = false, opens = false;
+  // some rigid part of over 500 vertices stands exactly still in jawOpen, and two open with the
+  // jaw: the lower row, on the lower teeth, and the mouth floor (513 vertices), which lands on ICT
+  // FaceKit's gums where they turn with the jaw (the second count). (The tongue lands wholly
+  // there and so moves with the jaw already.)
+  bool still = false;
+  int opens = 0;
   const MatrixX3f& jaw = a->rig.deltas[0];
   const double largest = jaw.rowwise().norm().maxCoeff();
   for (const auto& p : a->rigid.parts) {
-    if (p.vertices.size() < 1000) continue;
+    if (p.vertices.size() < 500) continue;
     double m = 0;
     for (int32_t v : p.vertices) m = std::max(m, double(jaw.row(v).norm()));
     still = still || m == 0;
-    opens = opens || m > 0.5 * largest;
+    opens += m > 0.5 * largest ? 1 : 0;
   }
   EXPECT_TRUE(still);
-  EXPECT_TRUE(opens);
+  EXPECT_EQ(opens, 2);
 }
 
 TEST(RigidParts, OntoItsOwnNeutralTheRigComesBackWithinATenthOfAMillimetre) {
