@@ -8,6 +8,7 @@
 #include "host/mapping/build_mapping.h"
 #include "host/mesh/adjacency.h"
 #include "host/transfer/lid_fit.h"
+#include "host/transfer/rigid_parts.h"
 
 namespace facexfer::transfer {
 
@@ -277,10 +278,16 @@ std::array<bool, 3> lip_pairs_on_one_lip(const Mesh& mesh, const Landmarks& land
   return out;
 }
 
-std::vector<uint8_t> reached_source_vertices(const Mapping& mapping, const Mesh& source) {
+std::vector<uint8_t> reached_source_vertices(const Mapping& mapping, const Mesh& source, const RigidParts* rigid) {
+  std::vector<char> carried(mapping.source_triangle.size(), 1);
+  if (rigid)
+    for (const RigidParts::Part& p : rigid->parts) {
+      for (int32_t v : p.vertices) carried[size_t(v)] = 0;
+      for (int32_t v : p.anchors) carried[size_t(v)] = 1;
+    }
   std::vector<uint8_t> reached(size_t(source.num_vertices()), 0);
-  for (int32_t t : mapping.source_triangle)
-    if (t >= 0 && t < source.num_faces())
+  for (size_t v = 0; v < mapping.source_triangle.size(); ++v)
+    if (const int32_t t = mapping.source_triangle[v]; carried[v] && t >= 0 && t < source.num_faces())
       for (int k = 0; k < 3; ++k) reached[size_t(source.F(t, k))] = 1;
   return reached;
 }

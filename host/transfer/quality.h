@@ -11,7 +11,8 @@
 
 namespace facexfer::transfer {
 
-struct LidFit;  // lid_fit.h
+struct LidFit;      // lid_fit.h
+struct RigidParts;  // rigid_parts.h
 
 // The landmark pairs whose gap is measured: upper lid / lower lid, upper inner lip / lower inner
 // lip (iBUG 68 indices).
@@ -108,8 +109,12 @@ double small_triangle_area(const Mesh& mesh);
 // without 68 landmarks.
 std::array<bool, 3> lip_pairs_on_one_lip(const Mesh& mesh, const Landmarks& landmarks);
 
-// The source vertices `mapping` reaches (see QualityInputs::source_reached): #Vs entries.
-std::vector<uint8_t> reached_source_vertices(const Mapping& mapping, const Mesh& source);
+// The source vertices `mapping` reaches (see QualityInputs::source_reached): #Vs entries. The
+// vertices of `rigid`'s parts other than their anchors carry their part's motion, not that of
+// where they land, and reach nothing (null: none): the Jeeliz fox's eyeballs stand still with
+// ICT FaceKit's, and the iris that 38 of their 209 vertices land on is not what they carry.
+std::vector<uint8_t> reached_source_vertices(const Mapping& mapping, const Mesh& source,
+                                             const RigidParts* rigid = nullptr);
 
 // The report of one shape: `source_delta` #Vs x 3 and `target_delta` #Vt x 3.
 // Up axis of each face: from the chin (8) to the middle of the eyes (36-47), made orthogonal to

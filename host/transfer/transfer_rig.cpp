@@ -227,7 +227,7 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
     QualityInputs in{&source.neutral, &sl, &r.rig.neutral, &r.rig.landmarks, 1.0};
     in.scale = displacement_scale(mapping);
     if (!topt.lid_fit.empty()) in.lid_fit = &topt.lid_fit;
-    const std::vector<uint8_t> reached = reached_source_vertices(mapping, source.neutral);
+    const std::vector<uint8_t> reached = reached_source_vertices(mapping, source.neutral, &topt.rigid);
     in.source_reached = &reached;
     const std::array<bool, 3> one_lip = lip_pairs_on_one_lip(r.rig.neutral, r.rig.landmarks);
     in.lips_on_one_lip = &one_lip;

@@ -9,6 +9,7 @@
 #include <cstdio>
 
 #include "host/mesh/adjacency.h"
+#include "host/transfer/quality.h"
 #include "host/transfer/transfer_rig.h"
 #include "tests/common/test_data.h"
 #include "tests/transfer/assets.h"
@@ -99,6 +100,18 @@ TEST(RigidParts, APartTornBetweenTwoRigidGroupsFollowsTheOneItLandsOnMost) {
   transfer::apply_rigid_parts(*parts, target.V, fields);
   for (int v = 0; v < 4; ++v) EXPECT_TRUE(fields[0].row(v).isZero(0)) << "vertex " << v;
   for (int v = 4; v < 12; ++v) EXPECT_EQ(fields[0].row(v), carried.row(v)) << "vertex " << v;
+
+  // What the quality report counts as reached: T0's fourth corner lands on C but carries A's
+  // stillness, so with the rigid parts C is reached by nothing.
+  const Mapping only = onto_vertices(source, {0, 1, 2, 10, 4, 5, 6, 7, 0, 1, 2, 3});
+  auto one = transfer::find_rigid_parts(source, Landmarks{}, {d}, target, Landmarks{}, only);
+  ASSERT_TRUE(one.ok());
+  ASSERT_EQ(one->parts.size(), 1u);
+  const std::vector<uint8_t> all = transfer::reached_source_vertices(only, source);
+  const std::vector<uint8_t> kept = transfer::reached_source_vertices(only, source, &*one);
+  EXPECT_EQ(all[10], 1);
+  for (int v = 8; v < 12; ++v) EXPECT_EQ(kept[size_t(v)], 0) << "vertex " << v;
+  for (int v = 0; v < 8; ++v) EXPECT_EQ(kept[size_t(v)], 1) << "vertex " << v;
 
   // D stretches: it is no group, and a part landing on it stays as it is.
   const Mapping soft = onto_vertices(source, {12, 13, 14, 15, 4, 5, 6, 7, 8, 9, 10, 11});
