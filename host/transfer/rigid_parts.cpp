@@ -75,9 +75,14 @@ Result<RigidParts> find_rigid_parts(const Mesh& source, const Landmarks& source_
 
   // Source groups: rigid parts that move as one in every shape. A part joins the first group
   // whose first part's motion, in every shape, carries it too within the tolerance.
+  // A shape that moves nothing still allows rounding: a millionth of the source's size.
+  const Bounds b = bounds(source.V);
+  const double floor = 1e-6 * double((b.max - b.min).norm());
   std::vector<double> tol(source_deltas.size());
   for (size_t k = 0; k < source_deltas.size(); ++k)
-    tol[k] = options.tolerance * (source_deltas[k].rows() ? double(source_deltas[k].rowwise().norm().maxCoeff()) : 0.0);
+    tol[k] = std::max(floor, options.tolerance * (source_deltas[k].rows()
+                                                      ? double(source_deltas[k].rowwise().norm().maxCoeff())
+                                                      : 0.0));
   std::vector<int32_t> group(static_cast<size_t>(num_source_parts), -1);
   std::vector<std::vector<Motion>> group_motion;  // per group, per shape: its first part's motion
   for (int32_t p = 0; p < num_source_parts; ++p) {

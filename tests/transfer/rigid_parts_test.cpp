@@ -80,7 +80,9 @@ TEST(RigidParts, APartTornBetweenTwoRigidGroupsFollowsTheOneItLandsOnMost) {
   // T2 lands wholly on C: it moves with C already and is left alone.
   const Mesh target = squares(3);
   const Mapping m = onto_vertices(source, {0, 1, 2, 10, 4, 5, 9, 10, 8, 9, 10, 11});
-  auto parts = transfer::find_rigid_parts(source, Landmarks{}, {d}, target, Landmarks{}, m);
+  // A second shape that moves nothing changes nothing: every part is rigid in it.
+  const MatrixX3f none_moves = MatrixX3f::Zero(16, 3);
+  auto parts = transfer::find_rigid_parts(source, Landmarks{}, {d, none_moves}, target, Landmarks{}, m);
   ASSERT_TRUE(parts.ok()) << parts.status().message();
   ASSERT_EQ(parts->parts.size(), 1u);
   EXPECT_EQ(parts->parts[0].vertices, (std::vector<int32_t>{0, 1, 2, 3}));
