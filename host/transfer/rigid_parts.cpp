@@ -37,17 +37,15 @@ Motion fit_motion(const MatrixX3f& X, const MatrixX3f& D, const std::vector<int3
   return m;
 }
 
-// How far `m` puts vertex v from where X + D has it.
-double vertex_misfit(const Motion& m, const MatrixX3f& X, const MatrixX3f& D, int32_t v) {
-  const Eigen::Vector3d x = X.row(v).transpose().cast<double>();
-  const Eigen::Vector3d y = (X.row(v) + D.row(v)).transpose().cast<double>();
-  return (m.R * x + m.t - y).norm();
-}
-
-// The largest of that over `idx`.
-double misfit(const Motion& m, const MatrixX3f& X, const MatrixX3f& D, const std::vector<int32_t>& idx) {
+// The largest distance, over the n vertices idx[0..n), between where `m` puts a vertex and where
+// X + D has it.
+double misfit(const Motion& m, const MatrixX3f& X, const MatrixX3f& D, const int32_t* idx, size_t n) {
   double worst = 0;
-  for (int32_t v : idx) worst = std::max(worst, vertex_misfit(m, X, D, v));
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d x = X.row(idx[i]).transpose().cast<double>();
+    const Eigen::Vector3d y = (X.row(idx[i]) + D.row(idx[i])).transpose().cast<double>();
+    worst = std::max(worst, (m.R * x + m.t - y).norm());
+  }
   return worst;
 }
 
@@ -85,21 +83,23 @@ Result<RigidParts> find_rigid_parts(const Mesh& source, const Landmarks& source_
                                                       : 0.0));
   std::vector<int32_t> group(static_cast<size_t>(num_source_parts), -1);
   std::vector<std::vector<Motion>> group_motion;  // per group, per shape: its first part's motion
+  // Whether group g's motion carries the n vertices idx[0..n) too, in every shape.
+  auto moves_with = [&](size_t g, const int32_t* idx, size_t n) {
+    for (size_t k = 0; k < source_deltas.size(); ++k)
+      if (misfit(group_motion[g][k], source.V, source_deltas[k], idx, n) > tol[k]) return false;
+    return true;
+  };
   for (int32_t p = 0; p < num_source_parts; ++p) {
     const std::vector<int32_t>& idx = source_part[size_t(p)];
     std::vector<Motion> motion(source_deltas.size());
     bool rigid = true;
     for (size_t k = 0; k < source_deltas.size() && rigid; ++k) {
       motion[k] = fit_motion(source.V, source_deltas[k], idx);
-      rigid = motion[k].ok && misfit(motion[k], source.V, source_deltas[k], idx) <= tol[k];
+      rigid = motion[k].ok && misfit(motion[k], source.V, source_deltas[k], idx.data(), idx.size()) <= tol[k];
     }
     if (!rigid) continue;
-    for (size_t g = 0; g < group_motion.size() && group[size_t(p)] < 0; ++g) {
-      bool same = true;
-      for (size_t k = 0; k < source_deltas.size() && same; ++k)
-        same = misfit(group_motion[g][k], source.V, source_deltas[k], idx) <= tol[k];
-      if (same) group[size_t(p)] = static_cast<int32_t>(g);
-    }
+    for (size_t g = 0; g < group_motion.size() && group[size_t(p)] < 0; ++g)
+      if (moves_with(g, idx.data(), idx.size())) group[size_t(p)] = static_cast<int32_t>(g);
     if (group[size_t(p)] < 0) {
       group[size_t(p)] = static_cast<int32_t>(group_motion.size());
       group_motion.push_back(std::move(motion));
@@ -118,12 +118,8 @@ Result<RigidParts> find_rigid_parts(const Mesh& source, const Landmarks& source_
         part_group[size_t(v)] = vertex_group[size_t(v)] = group[size_t(p)];
         continue;
       }
-      for (size_t g = 0; g < group_motion.size() && vertex_group[size_t(v)] < 0; ++g) {
-        bool same = true;
-        for (size_t k = 0; k < source_deltas.size() && same; ++k)
-          same = vertex_misfit(group_motion[g][k], source.V, source_deltas[k], v) <= tol[k];
-        if (same) vertex_group[size_t(v)] = static_cast<int32_t>(g);
-      }
+      for (size_t g = 0; g < group_motion.size() && vertex_group[size_t(v)] < 0; ++g)
+        if (moves_with(g, &v, 1)) vertex_group[size_t(v)] = static_cast<int32_t>(g);
     }
 
   // Each target part: the group most of its vertices land on (their foot's heaviest corner),

@@ -13,6 +13,7 @@
 #include "host/transfer/transfer_rig.h"
 #include "tests/common/test_data.h"
 #include "tests/transfer/assets.h"
+#include "tests/transfer/test_mappings.h"
 
 namespace facexfer {
 namespace {
@@ -30,26 +31,6 @@ Mesh squares(int parts) {
     m.V.row(4 * p + 3) << x, 1, 0;
     m.F.row(2 * p) << 4 * p, 4 * p + 1, 4 * p + 2;
     m.F.row(2 * p + 1) << 4 * p, 4 * p + 2, 4 * p + 3;
-  }
-  return m;
-}
-
-// Target vertex v on source vertex to[v] (a corner of its first triangle, weight 1).
-Mapping onto_vertices(const Mesh& source, const std::vector<int32_t>& to) {
-  const Csr inc = vertex_faces(source.F, source.num_vertices());
-  Mapping m;
-  const auto n = static_cast<Eigen::Index>(to.size());
-  m.num_source_vertices = source.num_vertices();
-  m.num_source_triangles = source.num_faces();
-  m.num_target_vertices = n;
-  m.region.assign(to.size(), 0);
-  m.source_triangle.resize(to.size());
-  m.bary.setZero(n, 3);
-  m.offset.assign(to.size(), 0.0f);
-  for (Eigen::Index v = 0; v < n; ++v) {
-    const int32_t t = inc.items[inc.offsets[to[size_t(v)]]];
-    m.source_triangle[size_t(v)] = t;
-    for (int k = 0; k < 3; ++k) m.bary(v, k) = source.F(t, k) == to[size_t(v)] ? 1.0f : 0.0f;
   }
   return m;
 }
@@ -79,7 +60,7 @@ TEST(RigidParts, APartTornBetweenTwoRigidGroupsFollowsTheOneItLandsOnMost) {
   // follows A and B's group, which stands still. T1 lands 2 and 2 on B and C: a tie, left alone.
   // T2 lands wholly on C: it moves with C already and is left alone.
   const Mesh target = squares(3);
-  const Mapping m = onto_vertices(source, {0, 1, 2, 10, 4, 5, 9, 10, 8, 9, 10, 11});
+  const Mapping m = testing::vertex_mapping(source, {0, 1, 2, 10, 4, 5, 9, 10, 8, 9, 10, 11});
   // A second shape that moves nothing changes nothing: every part is rigid in it.
   const MatrixX3f none_moves = MatrixX3f::Zero(16, 3);
   auto parts = transfer::find_rigid_parts(source, Landmarks{}, {d, none_moves}, target, Landmarks{}, m);
@@ -105,7 +86,7 @@ TEST(RigidParts, APartTornBetweenTwoRigidGroupsFollowsTheOneItLandsOnMost) {
 
   // What the quality report counts as reached: T0's fourth corner lands on C but carries A's
   // stillness, so with the rigid parts C is reached by nothing.
-  const Mapping only = onto_vertices(source, {0, 1, 2, 10, 4, 5, 6, 7, 0, 1, 2, 3});
+  const Mapping only = testing::vertex_mapping(source, {0, 1, 2, 10, 4, 5, 6, 7, 0, 1, 2, 3});
   auto one = transfer::find_rigid_parts(source, Landmarks{}, {d}, target, Landmarks{}, only);
   ASSERT_TRUE(one.ok());
   ASSERT_EQ(one->parts.size(), 1u);
@@ -116,7 +97,7 @@ TEST(RigidParts, APartTornBetweenTwoRigidGroupsFollowsTheOneItLandsOnMost) {
   for (int v = 0; v < 8; ++v) EXPECT_EQ(kept[size_t(v)], 1) << "vertex " << v;
 
   // D stretches: it is no group, and a part landing on it stays as it is.
-  const Mapping soft = onto_vertices(source, {12, 13, 14, 15, 4, 5, 6, 7, 8, 9, 10, 11});
+  const Mapping soft = testing::vertex_mapping(source, {12, 13, 14, 15, 4, 5, 6, 7, 8, 9, 10, 11});
   auto none = transfer::find_rigid_parts(source, Landmarks{}, {d}, target, Landmarks{}, soft);
   ASSERT_TRUE(none.ok());
   EXPECT_TRUE(none->empty());

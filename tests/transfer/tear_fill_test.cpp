@@ -14,6 +14,7 @@
 #include "tests/common/test_data.h"
 #include "tests/transfer/far_person.h"
 #include "tests/transfer/assets.h"
+#include "tests/transfer/test_mappings.h"
 
 namespace facexfer {
 namespace {
@@ -35,26 +36,6 @@ Mesh grid(int n) {
   return m;
 }
 
-// Each target vertex on the source vertex `to[v]` (a corner of one of its triangles).
-Mapping vertex_mapping(const Mesh& source, const std::vector<int32_t>& to) {
-  const Csr inc = vertex_faces(source.F, source.num_vertices());
-  Mapping m;
-  const auto n = static_cast<Eigen::Index>(to.size());
-  m.num_source_vertices = source.num_vertices();
-  m.num_source_triangles = source.num_faces();
-  m.num_target_vertices = n;
-  m.region.assign(to.size(), 0);
-  m.source_triangle.resize(to.size());
-  m.bary.setZero(n, 3);
-  m.offset.assign(to.size(), 0.0f);
-  for (Eigen::Index v = 0; v < n; ++v) {
-    const int32_t t = inc.items[inc.offsets[to[v]]];
-    m.source_triangle[v] = t;
-    for (int k = 0; k < 3; ++k) m.bary(v, k) = source.F(t, k) == to[v] ? 1.0f : 0.0f;
-  }
-  return m;
-}
-
 TEST(TearFill, TakesTheTornVerticesAndFillsThemHarmonically) {
   const int n = 15;  // big enough that every edge of the centre tears (> 4x the median ratio, 1)
   const Mesh g = grid(n);
@@ -62,7 +43,7 @@ TEST(TearFill, TakesTheTornVerticesAndFillsThemHarmonically) {
   for (int v = 0; v < n * n; ++v) to[v] = v;
   const int bad = 7 * n + 7;  // the centre lands on a corner of the source
   to[bad] = 0;
-  Mapping m = vertex_mapping(g, to);
+  Mapping m = testing::vertex_mapping(g, to);
   const int pinned = 7 * n + 9;  // two to the right: a landmark vertex, never filled
   m.landmark_target_vertex = {pinned};
   m.landmark_index = {30};
@@ -92,7 +73,7 @@ TEST(TearFill, TakesTheTornVerticesAndFillsThemHarmonically) {
     if (!want.count(v)) {
       ASSERT_EQ(f[0].row(v), linear.row(v)) << "vertex " << v << " is not torn and must not change";
     }
-  EXPECT_TRUE(transfer::torn_vertices(vertex_mapping(g, [&] {
+  EXPECT_TRUE(transfer::torn_vertices(testing::vertex_mapping(g, [&] {
                                         std::vector<int32_t> id(n * n);
                                         for (int v = 0; v < n * n; ++v) id[v] = v;
                                         return id;

@@ -3,9 +3,11 @@
 #pragma once
 
 #include <Eigen/Geometry>
+#include <vector>
 
 #include "host/mapping/mapping.h"
 #include "host/mesh/adjacency.h"
+#include "host/mesh/mesh.h"
 
 namespace facexfer::testing {
 
@@ -41,6 +43,27 @@ inline Mapping copy_mapping(const Mesh& mesh, const Landmarks& landmarks, const 
       m.landmark_index.push_back(i);
     }
   m.source_landmarks = landmarks;
+  return m;
+}
+
+// Target vertex v on source vertex to[v]: the first triangle incident to to[v], with the
+// barycentrics of that corner (1 there, 0 elsewhere); one region, no maps, no landmarks.
+inline Mapping vertex_mapping(const Mesh& source, const std::vector<int32_t>& to) {
+  const Csr inc = vertex_faces(source.F, source.num_vertices());
+  Mapping m;
+  const auto n = static_cast<Eigen::Index>(to.size());
+  m.num_source_vertices = source.num_vertices();
+  m.num_source_triangles = source.num_faces();
+  m.num_target_vertices = n;
+  m.region.assign(to.size(), 0);
+  m.source_triangle.resize(to.size());
+  m.bary.setZero(n, 3);
+  m.offset.assign(to.size(), 0.0f);
+  for (Eigen::Index v = 0; v < n; ++v) {
+    const int32_t t = inc.items[inc.offsets[to[size_t(v)]]];
+    m.source_triangle[size_t(v)] = t;
+    for (int k = 0; k < 3; ++k) m.bary(v, k) = source.F(t, k) == to[size_t(v)] ? 1.0f : 0.0f;
+  }
   return m;
 }
 
