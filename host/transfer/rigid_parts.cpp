@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <limits>
 #include <string>
 
 #include "host/mapping/build_mapping.h"
@@ -137,24 +138,89 @@ Result<RigidParts> find_rigid_parts(const Mesh& source, const Landmarks& source_
       if (mapping.bary(v, j) > mapping.bary(v, k)) k = j;
     return of[size_t(source.F(t, k))];
   };
-  // The part's group under `of` (at least `share` of its vertices on it, and `margin` times as
-  // many as on any other group), or -1 for no verdict.
-  auto verdict = [&](const std::vector<int32_t>& verts, const std::vector<int32_t>& of, double share) {
+  // The votes of a part's vertices under `of`: the two groups with the most.
+  struct Count {
+    int32_t best = -1, second = -1;
+    int64_t best_votes = 0, second_votes = 0;
+  };
+  auto count = [&](const std::vector<int32_t>& verts, const std::vector<int32_t>& of) {
     std::vector<int64_t> votes(group_motion.size(), 0);
     for (int32_t v : verts)
       if (const int32_t g = group_of(v, of); g >= 0) ++votes[size_t(g)];
-    const auto best = std::max_element(votes.begin(), votes.end());
-    if (double(*best) < share * double(verts.size())) return -1;
-    int64_t second = 0;
-    for (auto it = votes.begin(); it != votes.end(); ++it)
-      if (it != best) second = std::max(second, *it);
-    if (double(*best) < options.margin * double(second)) return -1;
-    return static_cast<int32_t>(best - votes.begin());
+    Count c;
+    for (size_t g = 0; g < votes.size(); ++g) {
+      if (votes[g] > c.best_votes) {
+        c.second = c.best;
+        c.second_votes = c.best_votes;
+        c.best = static_cast<int32_t>(g);
+        c.best_votes = votes[g];
+      } else if (votes[g] > c.second_votes) {
+        c.second = static_cast<int32_t>(g);
+        c.second_votes = votes[g];
+      }
+    }
+    return c;
+  };
+  // The count's group (at least `share` of the n vertices on it, and `margin` times as many as on
+  // any other group), or -1 for no verdict.
+  auto verdict = [&](const Count& c, size_t n, double share) {
+    if (c.best < 0 || double(c.best_votes) < share * double(n)) return -1;
+    return double(c.best_votes) >= options.margin * double(c.second_votes) ? c.best : -1;
+  };
+  // A near tie between two groups that together hold nearly all of the part (soft_majority): the
+  // face around the part decides. Its nearest face vertices (to up to 256 of the part's) land on the source skin;
+  // the group whose rigid motion better matches the skin's own motion there, over all shapes,
+  // wins. The Jeeliz fox's lower teeth (190 / 176 on the still and the turning teeth) sit by skin
+  // that moves with the jaw (mean misfit over four jaw shapes 1.14 against 1.94 for standing
+  // still): they turn with the jaw, as its artist's morph6 turns them; its upper teeth, 0.28
+  // against 1.33.
+  std::vector<int32_t> face;
+  for (int32_t v = 0; v < target.num_vertices(); ++v)
+    if (tp[size_t(v)] < 0 && mapping.source_triangle[size_t(v)] >= 0 &&
+        mapping.source_triangle[size_t(v)] < source.num_faces())
+      face.push_back(v);
+  auto by_the_face = [&](const std::vector<int32_t>& verts, const Count& c) {
+    if (face.empty() || c.second < 0 ||
+        double(c.best_votes + c.second_votes) < options.soft_majority * double(verts.size()))
+      return -1;
+    std::vector<int32_t> skin;
+    const size_t stride = std::max<size_t>(1, verts.size() / 256);
+    for (size_t i = 0; i < verts.size(); i += stride) {
+      const Eigen::Vector3f x = target.V.row(verts[i]).transpose();
+      int32_t nearest = face[0];
+      float best = std::numeric_limits<float>::infinity();
+      for (int32_t f : face)
+        if (const float d = (target.V.row(f).transpose() - x).squaredNorm(); d < best) {
+          best = d;
+          nearest = f;
+        }
+      skin.push_back(nearest);
+    }
+    std::sort(skin.begin(), skin.end());
+    skin.erase(std::unique(skin.begin(), skin.end()), skin.end());
+    double misfit_of[2] = {0, 0};
+    for (int32_t f : skin) {
+      const int32_t t = mapping.source_triangle[size_t(f)];
+      Eigen::Vector3d p = Eigen::Vector3d::Zero();
+      for (int j = 0; j < 3; ++j) p += double(mapping.bary(f, j)) * source.V.row(source.F(t, j)).transpose().cast<double>();
+      for (size_t k = 0; k < source_deltas.size(); ++k) {
+        Eigen::Vector3d d = Eigen::Vector3d::Zero();
+        for (int j = 0; j < 3; ++j)
+          d += double(mapping.bary(f, j)) * source_deltas[k].row(source.F(t, j)).transpose().cast<double>();
+        for (int w = 0; w < 2; ++w) {
+          const Motion& m = group_motion[size_t(w == 0 ? c.best : c.second)][k];
+          misfit_of[w] += (m.R * p + m.t - p - d).norm();
+        }
+      }
+    }
+    return misfit_of[1] < misfit_of[0] ? c.second : c.best;
   };
   for (std::vector<int32_t>& verts : target_part) {
     const std::vector<int32_t>* of = &part_group;
-    int32_t g = verdict(verts, *of, options.majority);
-    if (g < 0) g = verdict(verts, *(of = &vertex_group), options.soft_majority);
+    const Count first = count(verts, *of);
+    int32_t g = verdict(first, verts.size(), options.majority);
+    if (g < 0) g = by_the_face(verts, first);
+    if (g < 0) g = verdict(count(verts, *(of = &vertex_group)), verts.size(), options.soft_majority);
     if (g < 0) continue;
     RigidParts::Part part;
     for (int32_t v : verts)

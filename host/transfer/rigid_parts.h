@@ -8,7 +8,8 @@
 // jawOpen turns with the jaw, and partly on its gums; jawOpen then tore the row apart: 310 of the
 // boy's 331 flipped triangles in that shape were in its teeth and gums rows. A tooth does not
 // bend, so the row takes the rigid motion of the vertices that landed on the part it lands on most.
-// With rigid parts the boy's jawOpen flips 71 triangles (source: 54), jawLeft 21 (source: 39).
+// With rigid parts the boy's jawOpen flips 71 triangles (source: 54), jawLeft 21 (source: 39);
+// the Jeeliz fox's jawOpen 7, where it flipped 408.
 #pragma once
 
 #include <cstdint>
@@ -30,11 +31,13 @@ struct RigidPartsOptions {
   // source parts that move together (the others may land on soft parts or on another group);
   // counted first on the rigid source parts only (then see soft_majority).
   double majority = 0.5;
-  // ... and at least this many times as many as on any other group: a near tie is no verdict,
-  // and the part keeps its motion vertex by vertex. The Jeeliz fox's lower teeth land 190 to 176
-  // on ICT FaceKit's upper and lower teeth (left alone), the Jeeliz boy's upper teeth 861 to 688
-  // (made rigid: they stay still in jawOpen, where they tore; the next part, its lower teeth,
-  // lands 1,117 to 135 on the lower teeth). Chosen between those two: 1.08 and 1.25.
+  // ... and at least this many times as many as on any other group. A near tie is no verdict
+  // from the votes: where the two groups hold nearly all of the part (soft_majority), the face
+  // beside the part decides (rigid_parts.cpp); elsewhere the part keeps its motion vertex by
+  // vertex. The Jeeliz fox's lower teeth land 190 to 176 on ICT FaceKit's upper and lower teeth
+  // (a tie: the face turns them with the jaw), the Jeeliz boy's upper teeth 861 to 688 (a
+  // verdict: they stay still in jawOpen, where they tore; its lower teeth land 1,117 to 135 on
+  // the lower teeth). Chosen between those two: 1.08 and 1.25.
   double margin = 1.2;
   // The second count, with the vertices of soft source parts that move as a group does in every
   // shape (ICT FaceKit's upper gums stand still with its upper teeth, its lower gums turn with

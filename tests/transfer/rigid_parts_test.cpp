@@ -57,7 +57,8 @@ TEST(RigidParts, APartTornBetweenTwoRigidGroupsFollowsTheOneItLandsOnMost) {
   }
   for (int v = 12; v < 16; ++v) d(v, 0) = 0.5f * (source.V(v, 0) - 6.0f);
   // Target: three squares. T0 lands 3 corners on A and 1 on C (torn between two groups): it
-  // follows A and B's group, which stands still. T1 lands 2 and 2 on B and C: a tie, left alone.
+  // follows A and B's group, which stands still. T1 lands 2 and 2 on B and C: a tie, left alone
+  // (no face beside it to decide).
   // T2 lands wholly on C: it moves with C already and is left alone.
   const Mesh target = squares(3);
   const Mapping m = testing::vertex_mapping(source, {0, 1, 2, 10, 4, 5, 9, 10, 8, 9, 10, 11});
@@ -148,6 +149,39 @@ TEST(RigidParts, TheJeelizBoysTeethRowsMoveRigidlyAndStopTearingInJawOpen) {
   }
   EXPECT_TRUE(still);
   EXPECT_EQ(opens, 2);
+}
+
+TEST(RigidParts, TheJeelizFoxsLowerTeethTurnWithTheJawAsTheFaceAroundThemDoes) {
+  // Its lower teeth land 190 / 176 on ICT FaceKit's still and turning teeth: a near tie, which
+  // the skin beside them decides (it moves with the jaw). Its artist's morph6 turns them too.
+  const Rig& ict = testing::shared_rig("ict-facekit");
+  const Rig fox = testing::rig_with_sidecar("jeeliz-fox", "jeeliz-fox.landmarks.json");
+  ASSERT_FALSE(fox.landmarks.empty());
+  transfer::TransferOptions on;
+  on.shapes = {"jawOpen"};
+  transfer::TransferOptions off = on;
+  off.rigid_parts = false;
+  auto a = transfer::transfer_rig(ict, fox, on, nullptr);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  auto b = transfer::transfer_rig(ict, fox, off, nullptr, &a->mapping);
+  ASSERT_TRUE(b.ok()) << b.status().message();
+  const MatrixX3f& jaw = a->rig.deltas[0];
+  const double largest = jaw.rowwise().norm().maxCoeff();
+  int still = 0, opens = 0;
+  for (const auto& p : a->rigid.parts) {
+    if (p.vertices.size() < 300) continue;  // the teeth rows: 376 and 367 vertices
+    EXPECT_LT(rigid_misfit(fox.neutral.V, jaw, p.vertices), 1e-4 * largest);
+    double m = 0;
+    for (int32_t v : p.vertices) m = std::max(m, double(jaw.row(v).norm()));
+    still += m == 0 ? 1 : 0;
+    opens += m > 0.5 * largest ? 1 : 0;
+  }
+  EXPECT_EQ(still, 1);
+  EXPECT_EQ(opens, 1);
+  std::printf("Jeeliz fox jawOpen: %lld triangles flipped with rigid parts, %lld without (source: %lld)\n",
+              (long long)a->quality[0].flipped_triangles, (long long)b->quality[0].flipped_triangles,
+              (long long)a->quality[0].source_flipped);
+  EXPECT_LT(a->quality[0].flipped_triangles, b->quality[0].flipped_triangles / 2);  // measured 7 and 408
 }
 
 TEST(RigidParts, OntoItsOwnNeutralTheRigComesBackWithinATenthOfAMillimetre) {
