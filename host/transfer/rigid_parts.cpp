@@ -200,13 +200,12 @@ Result<RigidParts> find_rigid_parts(const Mesh& source, const Landmarks& source_
     skin.erase(std::unique(skin.begin(), skin.end()), skin.end());
     double misfit_of[2] = {0, 0};
     for (int32_t f : skin) {
-      const int32_t t = mapping.source_triangle[size_t(f)];
-      Eigen::Vector3d p = Eigen::Vector3d::Zero();
-      for (int j = 0; j < 3; ++j) p += double(mapping.bary(f, j)) * source.V.row(source.F(t, j)).transpose().cast<double>();
+      SurfacePoint foot;
+      foot.triangle = mapping.source_triangle[size_t(f)];
+      foot.bary = mapping.bary.row(f).transpose();
+      const Eigen::Vector3d p = value_at(source.V, source.F, foot).cast<double>();
       for (size_t k = 0; k < source_deltas.size(); ++k) {
-        Eigen::Vector3d d = Eigen::Vector3d::Zero();
-        for (int j = 0; j < 3; ++j)
-          d += double(mapping.bary(f, j)) * source_deltas[k].row(source.F(t, j)).transpose().cast<double>();
+        const Eigen::Vector3d d = value_at(source_deltas[k], source.F, foot).cast<double>();
         for (int w = 0; w < 2; ++w) {
           const Motion& m = group_motion[size_t(w == 0 ? c.best : c.second)][k];
           misfit_of[w] += (m.R * p + m.t - p - d).norm();
