@@ -168,9 +168,9 @@ Result<RigidParts> find_rigid_parts(const Mesh& source, const Landmarks& source_
     return double(c.best_votes) >= options.margin * double(c.second_votes) ? c.best : -1;
   };
   // A near tie between two groups that together hold nearly all of the part (soft_majority): the
-  // face around the part decides. Its nearest face vertices (to up to 256 of the part's) land on the source skin;
-  // the group whose rigid motion better matches the skin's own motion there, over all shapes,
-  // wins. The Jeeliz fox's lower teeth (190 / 176 on the still and the turning teeth) sit by skin
+  // face around the part decides. Its nearest face vertices (to up to 256 of the part's) land on
+  // the source skin; the group whose rigid motion better matches the skin's own motion there, over
+  // all shapes, wins. The Jeeliz fox's lower teeth (190 / 176 on the still and the turning teeth) sit by skin
   // that moves with the jaw (mean misfit over four jaw shapes 1.14 against 1.94 for standing
   // still): they turn with the jaw, as its artist's morph6 turns them; its upper teeth, 0.28
   // against 1.33.
