@@ -248,6 +248,29 @@ TEST(TransferCli, SaysWhichLipLandmarksLieOnOneLip) {
   EXPECT_EQ(r.output.find("lie on one lip"), std::string::npos) << r.output;
 }
 
+// The rigid parts are on by default and say so; --no-rigid-parts leaves the parts to bend, and
+// the Jeeliz boy's jawOpen then tears its teeth rows: more than twice the flipped triangles in
+// the summary table (measured 71 and 331; rigid_parts_test has the figures).
+TEST(TransferCli, SaysWhichPartsMovedRigidlyAndNoRigidPartsTurnsThemOff) {
+  const fs::path dir = testing::temp_dir("rigid-parts");
+  const std::string boy = testing::data_path("jeeliz-boy").string();
+  const std::string sidecar = (testing::source_dir() / "tests/data/landmarks/jeeliz-boy.landmarks.json").string();
+  auto flips = [](const std::string& output) {  // jawOpen's row of the summary table
+    const size_t at = output.find("\njawOpen ");
+    return at == std::string::npos ? -1L : std::stol(output.substr(at + 9));
+  };
+  const CliRun rigid = run("--source " + ict() + " --target " + boy + " --target-landmarks " + sidecar +
+                           " --shapes jawOpen -o " + (dir / "rigid.glb").string());
+  ASSERT_EQ(rigid.code, 0) << rigid.output;
+  EXPECT_NE(rigid.output.find("[transfer] rigid parts: "), std::string::npos) << rigid.output;
+  const CliRun bent = run("--source " + ict() + " --target " + boy + " --target-landmarks " + sidecar +
+                          " --shapes jawOpen --no-rigid-parts -o " + (dir / "bent.glb").string());
+  ASSERT_EQ(bent.code, 0) << bent.output;
+  EXPECT_EQ(bent.output.find("rigid parts:"), std::string::npos) << bent.output;
+  ASSERT_GE(flips(rigid.output), 0) << rigid.output;
+  EXPECT_GT(flips(bent.output), 2 * flips(rigid.output)) << bent.output;
+}
+
 TEST(TransferCli, UnknownShapeIsNamed) {
   const fs::path out = testing::temp_dir("unknown-shape") / "out.glb";
   const CliRun r = run("--source " + ict() + " --target " + ict_neutral() + " --shapes jawOpen,smirkOfDoom -o " +
