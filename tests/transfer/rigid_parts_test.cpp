@@ -7,6 +7,9 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cstdio>
+#include <vector>
+#include <utility>
+#include <string>
 
 #include "host/mesh/adjacency.h"
 #include "host/transfer/quality.h"
@@ -44,6 +47,20 @@ double rigid_misfit(const MatrixX3f& X, const MatrixX3f& D, const std::vector<in
   }
   const Eigen::Matrix4d u = Eigen::umeyama(a, b, false);
   return ((u.topLeftCorner<3, 3>() * a).colwise() + u.topRightCorner<3, 1>() - b).colwise().norm().maxCoeff();
+}
+
+// `shapes` of ICT FaceKit onto `target` with rigid parts (first) and, through the same mapping,
+// without (second).
+std::pair<Result<transfer::TransferResult>, Result<transfer::TransferResult>> with_and_without(
+    const Rig& ict, const Rig& target, const std::vector<std::string>& shapes) {
+  transfer::TransferOptions on;
+  on.shapes = shapes;
+  transfer::TransferOptions off = on;
+  off.rigid_parts = false;
+  auto a = transfer::transfer_rig(ict, target, on, nullptr);
+  if (!a.ok()) return {std::move(a), error("not run")};
+  auto b = transfer::transfer_rig(ict, target, off, nullptr, &a->mapping);
+  return {std::move(a), std::move(b)};
 }
 
 TEST(RigidParts, APartTornBetweenTwoRigidGroupsFollowsTheOneItLandsOnMost) {
@@ -108,28 +125,24 @@ TEST(RigidParts, TheJeelizBoysTeethRowsMoveRigidlyAndStopTearingInJawOpen) {
   const Rig& ict = testing::shared_rig("ict-facekit");
   const Rig boy = testing::rig_with_sidecar("jeeliz-boy", "jeeliz-boy.landmarks.json");
   ASSERT_FALSE(boy.landmarks.empty());
-  transfer::TransferOptions on;
-  on.shapes = {"jawOpen", "jawLeft"};
-  transfer::TransferOptions off = on;
-  off.rigid_parts = false;
-  auto a = transfer::transfer_rig(ict, boy, on, nullptr);
+  const std::vector<std::string> shapes = {"jawOpen", "jawLeft"};
+  auto [a, b] = with_and_without(ict, boy, shapes);
   ASSERT_TRUE(a.ok()) << a.status().message();
-  auto b = transfer::transfer_rig(ict, boy, off, nullptr, &a->mapping);
   ASSERT_TRUE(b.ok()) << b.status().message();
   EXPECT_TRUE(b->rigid.empty());
   ASSERT_FALSE(a->rigid.empty());
   size_t vertices = 0;
   for (const auto& p : a->rigid.parts) vertices += p.vertices.size();
   std::printf("Jeeliz boy: %zu rigid parts, %zu vertices\n", a->rigid.parts.size(), vertices);
-  for (size_t s = 0; s < on.shapes.size(); ++s) {
+  for (size_t s = 0; s < shapes.size(); ++s) {
     const MatrixX3f& d = a->rig.deltas[s];
     const double largest = d.rowwise().norm().maxCoeff();
     for (const auto& p : a->rigid.parts) EXPECT_LT(rigid_misfit(boy.neutral.V, d, p.vertices), 1e-4 * largest);
     const int64_t with = a->quality[s].flipped_triangles, without = b->quality[s].flipped_triangles;
-    std::printf("%s: %lld triangles flipped with rigid parts, %lld without (source: %lld)\n", on.shapes[s].c_str(),
+    std::printf("%s: %lld triangles flipped with rigid parts, %lld without (source: %lld)\n", shapes[s].c_str(),
                 (long long)with, (long long)without, (long long)a->quality[s].source_flipped);
     // Measured: jawOpen 331 -> 71 (source 54), jawLeft 105 -> 21 (source 39).
-    EXPECT_LT(with, without / 2) << on.shapes[s];
+    EXPECT_LT(with, without / 2) << shapes[s];
   }
   // The upper teeth row lands mostly on ICT FaceKit's upper teeth, which jawOpen leaves still:
   // some rigid part of over 500 vertices stands exactly still in jawOpen, and two open with the
@@ -157,13 +170,8 @@ TEST(RigidParts, TheJeelizFoxsLowerTeethTurnWithTheJawAsTheFaceAroundThemDoes) {
   const Rig& ict = testing::shared_rig("ict-facekit");
   const Rig fox = testing::rig_with_sidecar("jeeliz-fox", "jeeliz-fox.landmarks.json");
   ASSERT_FALSE(fox.landmarks.empty());
-  transfer::TransferOptions on;
-  on.shapes = {"jawOpen"};
-  transfer::TransferOptions off = on;
-  off.rigid_parts = false;
-  auto a = transfer::transfer_rig(ict, fox, on, nullptr);
+  auto [a, b] = with_and_without(ict, fox, {"jawOpen"});
   ASSERT_TRUE(a.ok()) << a.status().message();
-  auto b = transfer::transfer_rig(ict, fox, off, nullptr, &a->mapping);
   ASSERT_TRUE(b.ok()) << b.status().message();
   const MatrixX3f& jaw = a->rig.deltas[0];
   const double largest = jaw.rowwise().norm().maxCoeff();
