@@ -66,6 +66,7 @@ int run_evaluate(const Args& args) {
   o.transfer.fit_lids = !args.flag("no-fit-lids");
   o.transfer.fill_tears = !args.flag("no-fill-tears");
   o.transfer.rigid_parts = !args.flag("no-rigid-parts");
+  o.transfer.lids_in_front = !args.flag("no-lids-in-front");
   auto choice = parse_mapping_choice(args);
   if (!choice.ok()) return usage_error(self, choice.status().message());
   o.transfer.mapping.carry = choice->carry;
@@ -168,9 +169,10 @@ const Register reg(
          "  --no-fit-lids         carry the lids' motion as it is (as `transfer --no-fit-lids`)\n"
          "  --no-fill-tears       leave the mapping's tears unfilled (as `transfer --no-fill-tears`)\n"
          "  --no-rigid-parts      bend separate parts vertex by vertex (as `transfer --no-rigid-parts`)\n"
+         "  --no-lids-in-front    leave lids behind eyeballs (as `transfer --no-lids-in-front`)\n"
          "mapping (as for `facexfer map`; each protocol runs with them):\n") +
          kMappingChoiceHelp + kDeviceHelp,
-     {"cpu", "quick", "smooth", "fit-lids", "no-fit-lids", "no-fill-tears", "no-rigid-parts"},
+     {"cpu", "quick", "smooth", "fit-lids", "no-fit-lids", "no-fill-tears", "no-rigid-parts", "no-lids-in-front"},
      {"protocol", "source", "data", "landmarks-dir", "person-weights", "targets", "peer", "export", "json", "markdown",
       "device", "carry", "displacement-map", "displacement-scale"},
      run_evaluate});

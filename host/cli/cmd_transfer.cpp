@@ -102,6 +102,7 @@ int run_transfer(const Args& args) {
   options.fit_lids = !args.flag("no-fit-lids");
   options.fill_tears = !args.flag("no-fill-tears");
   options.rigid_parts = !args.flag("no-rigid-parts");
+  options.lids_in_front = !args.flag("no-lids-in-front");
   auto disp = parse_mapping_choice(args);
   if (!disp.ok()) return usage_error(self, disp.status().message());
   options.mapping.displacement_map =
@@ -218,6 +219,8 @@ int run_transfer(const Args& args) {
       transfer::TransferOptions frame_options = options;
       frame_options.lid_fit = r->lid_fit;  // the rig's lid fit: frames close the lids as its shapes do
       frame_options.rigid = r->rigid;      // and its rigid parts
+      frame_options.source_eyes = r->source_eyes;  // and its eyes
+      frame_options.target_eyes = r->target_eyes;
       auto fr = transfer::transfer_fields(source->neutral, source->landmarks, r->rig.neutral, r->mapping, fields,
                                           frame_options, device);
       if (!fr.ok()) return fail("transfer", fr.status().with_context("--frames"));
@@ -256,6 +259,11 @@ int run_transfer(const Args& args) {
     }
     std::cerr << line << "\n";
   }
+  if (r->lid_vertices_moved > 0)
+    // Which shapes had a lid brought back in front of an eyeball, so a user can look at them.
+    std::cerr << "[transfer] lids in front of the eyes: " << r->lid_vertices_moved << " lid vertex moves in "
+              << r->lid_shapes_moved << " shape" << (r->lid_shapes_moved == 1 ? "" : "s")
+              << " that took a lid behind an eyeball deeper than the source's (--no-lids-in-front: as carried)\n";
   if (!r->rigid.empty()) {
     // Which separate parts moved as rigid bodies, so a user who wanted them to bend knows.
     size_t vertices = 0, anchors = 0;
@@ -327,6 +335,10 @@ const Register reg(
                  "                             landing far apart on the source, away from the lids and\n"
                  "                             lips); by default they are filled in from the vertices\n"
                  "                             around\n"
+                 "  --no-lids-in-front         leave a lid that a shape takes behind an eyeball there; by\n"
+                 "                             default, where it goes deeper behind the target's eyeball\n"
+                 "                             than the source's lid behind the source's, it moves out\n"
+                 "                             in front of it\n"
                  "  --no-rigid-parts           bend separate parts (teeth, eyeballs) vertex by vertex; by\n"
                  "                             default a part that lands mostly on source parts moving as\n"
                  "                             one rigid body (ICT FaceKit's upper or lower teeth) moves\n"
@@ -352,7 +364,7 @@ const Register reg(
                  "  --sequence-obj DIR         also write the target's performance as OBJ frames (mesh frames are\n"
                  "                             transferred frame by frame, CSV frames mixed from the morphs)\n") +
          kDeviceHelp,
-     {"cpu", "smooth", "no-smooth", "fit-lids", "no-fit-lids", "no-fill-tears", "no-rigid-parts", "no-find-landmarks",
+     {"cpu", "smooth", "no-smooth", "fit-lids", "no-fit-lids", "no-fill-tears", "no-rigid-parts", "no-lids-in-front", "no-find-landmarks",
       "cut-mouth"},
      {"source", "target", "output", "mapping", "shapes", "source-landmarks", "target-landmarks", "report",
       "smooth-levels", "smooth-sigma", "smooth-lambda", "smooth-iterations", "frames", "fps", "sequence-obj", "device",

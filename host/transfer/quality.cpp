@@ -7,6 +7,7 @@
 
 #include "host/mapping/build_mapping.h"
 #include "host/mesh/adjacency.h"
+#include "host/transfer/eye_parts.h"
 #include "host/transfer/lid_fit.h"
 #include "host/transfer/rigid_parts.h"
 
@@ -172,6 +173,27 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
     std::snprintf(buf, sizeof buf, "largest displacement %.3g x the source's (scaled)", q.displacement_ratio);
     q.warnings.push_back(buf);
   }
+  if (in.target_eyes)
+    for (const EyeParts::Eye& eye : in.target_eyes->eyes) {
+      LidBehindEye b;
+      b.eye = eye.name;
+      const LidDepth t = lid_depth(eye, T, td);
+      b.vertices = t.vertices;
+      b.depth = t.depth;
+      bool compared = false;
+      if (in.source_eyes)
+        for (const EyeParts::Eye& se : in.source_eyes->eyes)
+          if (std::string(se.name) == eye.name) {
+            b.source_depth = lid_depth(se, S, sd).depth;
+            compared = true;
+          }
+      if (compared && b.vertices > 0 && b.depth > b.source_depth + 0.05) {
+        std::snprintf(buf, sizeof buf, "%s: the lid passes %.2g eye widths behind the eyeball at %lld vertices (source: %.2g)",
+                      eye.name, b.depth, (long long)b.vertices, b.source_depth);
+        q.warnings.push_back(buf);
+      }
+      q.lids_behind.push_back(b);
+    }
   const bool have = in.source_landmarks && !in.source_landmarks->empty() && in.target_landmarks &&
                     !in.target_landmarks->empty();
   if (!have) return q;
@@ -321,6 +343,10 @@ std::string quality_json(const std::vector<ShapeQuality>& report) {
                       {"crossed", g.crossed},
                       {"crossed_in_source", g.crossed_in_source}});
     s["gaps"] = gaps;
+    nlohmann::ordered_json lids = nlohmann::ordered_json::array();
+    for (const LidBehindEye& b : q.lids_behind)
+      lids.push_back({{"eye", b.eye}, {"vertices", b.vertices}, {"depth", b.depth}, {"source_depth", b.source_depth}});
+    s["lids_behind_eyes"] = lids;
     s["warnings"] = q.warnings;
     s["notes"] = q.notes;
     shapes.push_back(s);

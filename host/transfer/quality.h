@@ -11,6 +11,7 @@
 
 namespace facexfer::transfer {
 
+struct EyeParts;    // eye_parts.h
 struct LidFit;      // lid_fit.h
 struct RigidParts;  // rigid_parts.h
 
@@ -50,6 +51,16 @@ struct GapQuality {
 inline constexpr const char* kOnOneTriangle = "landmarks on one triangle";
 inline constexpr const char* kOnOneLip = "landmarks on one lip";
 
+// An eye whose lid the shape takes behind the parts under it (eye_parts.h), beside what the
+// source's shape does to its own (0 where the source has no parts under that eye: then there is
+// nothing to compare with, and no warning).
+struct LidBehindEye {
+  std::string eye;            // "right eye", "left eye"
+  int64_t vertices = 0;       // lid vertices more than 1 % of the eye's width behind
+  double depth = 0;           // the deepest, in eye widths
+  double source_depth = 0;    // the same on the source's shape
+};
+
 struct ShapeQuality {
   std::string name;
   int64_t flipped_triangles = 0;   // target triangles whose normal turns > 90 deg from the neutral's
@@ -62,6 +73,7 @@ struct ShapeQuality {
   double source_reached_max_displacement = 0;
   double displacement_ratio = 0;   // max_displacement / (source_reached_max * scale * factor there); 1 = in proportion
   std::vector<GapQuality> gaps;    // one per kGapPairs entry; empty without landmarks on both sides
+  std::vector<LidBehindEye> lids_behind;  // per target eye with parts under it (QualityInputs::target_eyes)
   std::vector<std::string> warnings;  // why the shape needs a look; empty = looks fine
   std::vector<std::string> notes;     // what the user should know but cannot fix (no look needed)
 };
@@ -94,6 +106,11 @@ struct QualityInputs {
   // eyeLookIn_R flips 14, all under 4 % of the median triangle's area, moving at most 0.037 units
   // (under 6 % of the mouth's width). 0: every flip counts.
   double small_triangle_area = 0;
+  // The eyes' parts of each face (find_eye_parts; null: not checked). A lid the shape takes more
+  // than 0.05 eye widths deeper behind the target's eyeball than the source's shape takes the
+  // source's is a warning: in a render the eyeball shows through it.
+  const EyeParts* source_eyes = nullptr;
+  const EyeParts* target_eyes = nullptr;
 };
 
 // A tenth of the median area of the mesh's non-degenerate triangles (0 without any).

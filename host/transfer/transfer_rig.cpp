@@ -164,6 +164,14 @@ Result<FieldsResult> transfer_fields(const Mesh& source, const Landmarks& source
     fill_torn(r.fields, torn, neighbors, options.tear_fill.iterations);
     r.torn_vertices = static_cast<int64_t>(torn.size());
   }
+  if (options.lids_in_front && !options.target_eyes.empty())
+    for (size_t s = 0; s < r.fields.size(); ++s)
+      if (const int64_t n = keep_lids_in_front(options.target_eyes, target, options.source_eyes, source, fields[s],
+                                               r.fields[s]);
+          n > 0) {
+        r.lid_vertices_moved += n;
+        ++r.lid_shapes_moved;
+      }
   r.transfer_ms = ms_since(t0);
   if (progress) progress("transfer", fields.size(), fields.size());
   if (options.keep_unsmoothed) r.unsmoothed = r.fields;
@@ -202,12 +210,22 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
     FX_ASSIGN_OR_RETURN(topt.rigid, find_rigid_parts(source.neutral, source_landmarks, source.deltas, target.neutral,
                                                      target_landmarks, mapping));
   }
+  // The eyes, for the lids (when kept in front) and the quality report. The source's matter only
+  // beside the target's (a scan has no eyeballs to hide behind).
+  if ((options.lids_in_front || options.quality) && options.target_eyes.empty()) {
+    topt.target_eyes = find_eye_parts(target.neutral, target_landmarks);
+    topt.source_eyes = topt.target_eyes.empty() ? EyeParts{} : find_eye_parts(source.neutral, source_landmarks);
+  }
   FX_ASSIGN_OR_RETURN(FieldsResult f, transfer_fields(source.neutral, source.landmarks, target.neutral, mapping, deltas,
                                                       topt, device, progress));
   TransferResult r;
   r.lid_fit = topt.lid_fit;
   r.rigid = topt.rigid;
+  r.source_eyes = topt.source_eyes;
+  r.target_eyes = topt.target_eyes;
   r.torn_vertices = f.torn_vertices;
+  r.lid_vertices_moved = f.lid_vertices_moved;
+  r.lid_shapes_moved = f.lid_shapes_moved;
   r.device = device ? device->info().name : "CPU reference";
   r.timings.pack_ms = f.pack_ms;
   r.timings.transfer_ms = f.transfer_ms;
@@ -232,6 +250,8 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
     const std::array<bool, 3> one_lip = lip_pairs_on_one_lip(r.rig.neutral, r.rig.landmarks);
     in.lips_on_one_lip = &one_lip;
     in.small_triangle_area = small_triangle_area(r.rig.neutral);
+    in.source_eyes = &topt.source_eyes;
+    in.target_eyes = &topt.target_eyes;
     // Shapes on the CPU reference's threads, each on its own (compute_quality only reads).
     r.quality.resize(picked.size());
     ref::parallel_for(static_cast<int64_t>(picked.size()), 1, [&](int64_t first, int64_t last) {

@@ -14,6 +14,7 @@
 #include "host/mesh/mesh.h"
 #include "host/transfer/lid_fit.h"
 #include "host/transfer/quality.h"
+#include "host/transfer/eye_parts.h"
 #include "host/transfer/rigid_parts.h"
 #include "host/transfer/tear_fill.h"
 
@@ -58,6 +59,17 @@ struct TransferOptions {
   // any smoothing. On by default.
   bool rigid_parts = true;
   RigidParts rigid;
+  // Lids in front of the eyes (eye_parts.h): where a shape takes a lid deeper behind the
+  // target's eyeball than the source's shape takes the source's (by more than 0.05 eye widths),
+  // the lid vertices behind it move out to 0.05 eye widths in front. transfer_rig* finds both
+  // faces' eyes unless `target_eyes` is already given; transfer_fields applies them as given
+  // (none: nothing moves), last, after the tear fill. On by default. Only faces with separate
+  // eyeballs change: the Jeeliz fox, whose lid went up to 0.2 eye widths behind its eye caps in
+  // its blinks, squints and eyeLookDown (the cap showed through the closed lid), and the Jeeliz
+  // boy's PupilDilate_R; ICT FaceKit onto itself, Lee Perry-Smith, MediaPipe and the persons
+  // are untouched.
+  bool lids_in_front = true;
+  EyeParts source_eyes, target_eyes;
 };
 
 struct TransferTimings {  // wall-clock milliseconds of each stage (uploads and downloads included)
@@ -72,6 +84,9 @@ struct TransferResult {
   std::vector<ShapeQuality> quality;  // per shape, when options.quality
   LidFit lid_fit;                     // the lid fit applied (empty: none), for later frames
   RigidParts rigid;                   // the rigid parts applied (empty: none), for later frames
+  EyeParts source_eyes, target_eyes;  // the faces' eyes (TransferOptions::lids_in_front), for later frames
+  int64_t lid_vertices_moved = 0;     // lid vertex moves out in front of the eyes, summed over the shapes
+  int64_t lid_shapes_moved = 0;       // shapes with any
   int64_t torn_vertices = 0;          // target vertices the tear fill filled
   TransferTimings timings;
   std::string device;  // what ran the kernels: the Vulkan device's name or "CPU reference"
@@ -100,6 +115,7 @@ struct FieldsResult {
   std::vector<double> energy_before, energy_after;
   double pack_ms = 0, transfer_ms = 0, smooth_ms = 0;
   int64_t torn_vertices = 0;  // target vertices the tear fill filled (0: none, or off)
+  int64_t lid_vertices_moved = 0, lid_shapes_moved = 0;  // TransferOptions::lids_in_front
 };
 Result<FieldsResult> transfer_fields(const Mesh& source, const Landmarks& source_landmarks, const Mesh& target,
                                      const Mapping& mapping, const std::vector<MatrixX3f>& fields,
