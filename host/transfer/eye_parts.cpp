@@ -189,19 +189,22 @@ EyeParts find_eye_parts(const Mesh& mesh, const Landmarks& landmarks) {
     eye.neutral_front = std::make_shared<const FrontSurface>(front_surface(eye, mesh, nullptr));
     const FrontSurface& front = *eye.neutral_front;
     const float W = eye.width;
+    std::vector<char> in_box(size_t(mesh.num_vertices()), 0);  // the face's vertices around the eye
     for (Eigen::Index v = 0; v < mesh.V.rows(); ++v) {
       if (part[size_t(v)] >= 0 || !on_triangle[size_t(v)]) continue;  // the face's vertices only
       const Eigen::Vector3f q = eye.axes * (mesh.V.row(v).transpose() - eye.centre);
       if (std::abs(q.x()) > W || q.y() < -W || q.y() > 2 * W || std::abs(q.z()) > W) continue;
+      in_box[size_t(v)] = 1;
       float z = 0;
       if (front.at(q.x(), q.y(), &z) && q.z() >= z - 1e-3f * W) eye.lid.push_back(int32_t(v));
     }
     if (eye.lid.empty()) continue;
-    std::vector<char> in_lid(size_t(mesh.num_vertices()), 0);
-    for (int32_t v : eye.lid) in_lid[size_t(v)] = 1;
     for (Eigen::Index t = 0; t < mesh.F.rows(); ++t)
-      if (in_lid[size_t(mesh.F(t, 0))] || in_lid[size_t(mesh.F(t, 1))] || in_lid[size_t(mesh.F(t, 2))])
-        eye.skin_triangles.push_back(int32_t(t));
+      for (int k = 0; k < 3; ++k)
+        if (const int32_t v = mesh.F(t, k); in_box[size_t(v)]) {
+          eye.skin_triangles.push_back(int32_t(t));
+          break;
+        }
     out.eyes.push_back(std::move(eye));
   }
   return out;
@@ -283,6 +286,11 @@ int64_t keep_lids_in_front(const EyeParts& target_eyes, const Mesh& target, cons
     if (t.vertices == 0 || !(t.depth > lid_depth(*se, source, source_delta).depth + 0.05)) continue;
     const Eigen::Vector3f out = eye.axes.row(2).transpose();
     for (const auto& [v, z] : behind) {
+      // The lid landmarks' corners move too, though the lid fit aimed them at the other lid:
+      // moving the Jeeliz fox's upper lid out over its eye cap opens its outer lid pairs' gap from
+      // 1.05 to 1.46-1.61 mm in depth (`facexfer evaluate --protocol openings`; the source's
+      // closed gap 0.98 mm), with the upper lid in front of the lower. Left in place, they
+      // notched the closed lid where the cap showed through (cheekSquint_R, eyeLookDown_R).
       const float qz = out.dot((target.V.row(v) + target_delta.row(v)).transpose() - eye.centre);
       target_delta.row(v) += ((z + float(clearance) * eye.width - qz) * out).transpose();
       ++moved;

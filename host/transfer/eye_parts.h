@@ -1,14 +1,14 @@
-// Lids and the eyes behind them: the separate parts under each eye (an eyeball, a cornea shell:
-// parts that hold no landmark, centred on the eye) and the face's vertices in front of them, so
-// that the quality report can tell a shape whose lid stays in front of the eyeball from one that
-// drives it behind (in a render the eyeball then shows through a closed lid).
+// Lids and the eyes behind them: the eyeball under each eye (a separate part that holds no
+// landmark, centred on the eye) and the face's vertices in front of it, so that the quality
+// report can tell a shape whose lid stays in front of the eyeball from one that drives it behind
+// (in a render the eyeball then shows through the lid), and the transfer can bring it back.
 //
 // Why: the transfer carries the source's lid motion, and the lid fit closes a target's lid by a
 // move of its upper lid (lid_fit.h), neither of which knows the target's eyeballs. On the Jeeliz
 // fox, whose eyes are large caps under holes in the skin, eyeBlink_R closes the lid's landmarks
-// but drives 28 lid vertices up to 0.20 eye widths behind the cap, and the eye looks open; its
-// artist's blink (morph8) keeps the lid in front. ICT FaceKit's own lids dip up to 0.05 eye
-// widths into its eyeball in eyeLookDown, so the report compares each shape with the source's.
+// but takes 15 lid vertices up to 0.20 eye widths behind the cap, and the closed eye shows the
+// cap; its artist's blink (morph8) keeps the lid in front. The source's own shapes are the
+// measure: a lid is brought back only where it goes deeper than the source's goes behind its own.
 #pragma once
 
 #include <Eigen/Core>
@@ -20,60 +20,67 @@
 
 namespace facexfer::transfer {
 
-class FrontSurface;  // eye_parts.cpp: the parts' outermost surface, gridded for lookups
+class FrontSurface;  // eye_parts.cpp: the eyeball's outermost surface, gridded for lookups
 
 struct EyeParts {
   struct Eye {
     const char* name = "";          // "right eye" (landmarks 36-41) or "left eye" (42-47)
     Eigen::Vector3f centre = Eigen::Vector3f::Zero();  // the mean of the eye's six landmarks
     // Rows: across (outer corner to inner), up (lower lid to upper), out of the face (away from
-    // the parts). Orthonormal.
+    // the eyeball). Orthonormal.
     Eigen::Matrix3f axes = Eigen::Matrix3f::Identity();
     float width = 0;                // corner to corner (mesh units)
-    std::vector<int32_t> triangles; // the parts' triangles (ascending)
+    std::vector<int32_t> triangles; // the eyeball's triangles (ascending)
     std::vector<int32_t> vertices;  // their corners (ascending)
-    // The parts' front surface in the neutral, kept for the shapes that leave them still (most:
+    // The eyeball's front surface in the neutral, kept for the shapes that leave it still (most:
     // building it per shape tripled the quality report's time).
     std::shared_ptr<const FrontSurface> neutral_front;
     std::vector<int32_t> lid;       // face vertices in front of the eyeball (ascending)
-    std::vector<int32_t> skin_triangles;  // the face's triangles with a corner in `lid` (ascending)
+    // The face's triangles with a corner in the lid's box (below; ascending): what may cover the
+    // eyeball in front of a lid vertex behind it.
+    std::vector<int32_t> skin_triangles;
   };
-  std::vector<Eye> eyes;            // those eyes that have parts behind them: 0, 1 or 2
+  std::vector<Eye> eyes;            // those eyes that have an eyeball: 0, 1 or 2
   bool empty() const { return eyes.empty(); }
 };
 
-// Per eye, the landmark-free parts (mapping::landmark_free_parts) whose centroid lies, in the
+// Per eye, of the landmark-free parts (mapping::landmark_free_parts) whose centroid lies, in the
 // eye's frame, within half a width of its centre across, 0.3 widths up or down (not the Jeeliz
 // boy's lashes, centred 0.4-0.5 widths above) and 1.5 widths in depth, and that span less than 4
-// widths across (not the head's inside of a cartoon); ICT FaceKit: its eyeball, cornea and
-// caruncle, the Jeeliz boy: its eye and pupil, the Jeeliz fox: its eye cap. The lid: vertices of the
-// face (parts with a landmark) within 1 width across and in depth and from 1 width below to 2
-// above the centre, over the parts' footprint (seen along the out axis) and in front of their
-// front surface there. Without 68 landmarks, or with eyes of no width: no eyes.
+// widths across (not the head's inside of a cartoon), the one with the most vertices: ICT
+// FaceKit's eyeball (not its cornea shell or caruncle), the Jeeliz boy's eye, the Jeeliz fox's
+// eye cap. The lid: vertices of the face (parts with a landmark) within 1 width across and in
+// depth and from 1 width below to 2 above the centre (the lid's box), over the eyeball's
+// footprint (seen along the out axis) and in front of it there. Without 68 landmarks, or with
+// eyes of no width: no eyes.
 EyeParts find_eye_parts(const Mesh& mesh, const Landmarks& landmarks);
 
-// How far a displacement field takes an eye's lid behind its parts.
+// How far a displacement field takes an eye's lid behind its eyeball, where it shows.
 struct LidDepth {
-  int64_t vertices = 0;  // lid vertices more than 1 % of the eye's width behind
-  double depth = 0;      // the deepest, in eye widths (0: none behind)
+  int64_t vertices = 0;  // lid vertices more than 1 % of the eye's width behind it, uncovered
+  double depth = 0;      // the deepest of them, in eye widths (0: none)
 };
 
-// Both the lid vertices and the parts move by `delta` (#V x 3, a field of the mesh the eye was
-// found on); the front surface is the parts' outermost along the neutral's out axis, at each lid
-// vertex's moved position across and up. A lid vertex off the moved parts' footprint is in front.
+// Both the lid vertices and the eyeball move by `delta` (#V x 3, a field of the mesh the eye was
+// found on); the eyeball's front is its outermost surface along the neutral's out axis, at each
+// lid vertex's moved position across and up (off its footprint: in front). A lid vertex behind it
+// counts only where no other face triangle (skin_triangles, moved) lies in front of the eyeball
+// there: a lid with thickness hides its own lining, which ICT FaceKit's cheekRaiser_L takes 0.096
+// eye widths behind its eyeball.
 LidDepth lid_depth(const EyeParts::Eye& eye, const Mesh& mesh, const MatrixX3f& delta);
 
-// Brings the lid back in front of the eye's parts where a shape takes it deeper behind them than
-// the source's shape takes the source's (the quality report's warning, QualityInputs): every lid
-// vertex behind the moved parts' front surface moves out along the eye's out axis to `clearance`
-// eye widths in front of it (0.05: at 0.02 the fox's cap still showed between the moved vertices'
-// triangles in a render of its blink). `source_eyes` / `source_delta`: the source's eyes and the
-// shape's field there. An eye the source has no parts under is left alone: nothing says how deep
-// its lid may go (ICT FaceKit's own blink takes its lid 0.08 eye widths behind its cornea, which
-// the lid hides; carried back from a scan, whose eyes are holes, it must stay so). Returns how
-// many vertices moved.
+// Brings the lid back in front of the eyeball where a shape takes it more than 0.05 eye widths
+// deeper behind it than the source's shape takes the source's (the quality report's warning):
+// every lid vertex that shows the moved eyeball (lid_depth's) moves out along the eye's out axis
+// to `clearance` eye widths in front of it (at 0.02 no cap shows in renders of the fox's blinks;
+// its lid landmarks' corners move too: eye_parts.cpp says what that costs). `source_eyes` /
+// `source_delta`: the
+// source's eyes and the shape's field there. An eye the source has no eyeball under is left
+// alone: nothing says how deep its lid may go (carried back from a scan, whose eyes are holes,
+// onto ICT FaceKit, its lids must stay as the transfer leaves them). Returns how many vertices
+// moved.
 int64_t keep_lids_in_front(const EyeParts& target_eyes, const Mesh& target, const EyeParts& source_eyes,
                            const Mesh& source, const MatrixX3f& source_delta, MatrixX3f& target_delta,
-                           double clearance = 0.05);
+                           double clearance = 0.02);
 
 }  // namespace facexfer::transfer

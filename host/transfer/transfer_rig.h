@@ -61,13 +61,15 @@ struct TransferOptions {
   RigidParts rigid;
   // Lids in front of the eyes (eye_parts.h): where a shape takes a lid deeper behind the
   // target's eyeball than the source's shape takes the source's (by more than 0.05 eye widths),
-  // the lid vertices behind it move out to 0.05 eye widths in front. transfer_rig* finds both
-  // faces' eyes unless `target_eyes` is already given; transfer_fields applies them as given
-  // (none: nothing moves), last, after the tear fill. On by default. Only faces with separate
-  // eyeballs change: the Jeeliz fox, whose lid went up to 0.2 eye widths behind its eye caps in
-  // its blinks, squints and eyeLookDown (the cap showed through the closed lid), and the Jeeliz
-  // boy's PupilDilate_R; ICT FaceKit onto itself, Lee Perry-Smith, MediaPipe and the persons
-  // are untouched.
+  // the lid vertices that show the eyeball move out to 0.02 eye widths in front of it.
+  // transfer_rig* finds both faces' eyes unless `target_eyes` is already given; transfer_fields
+  // applies them as given (none: nothing moves), last, after the tear fill. On by default. Only
+  // faces with separate eyeballs change: the Jeeliz fox (16 shapes; as carried its blinks took
+  // the lid 0.20 eye widths behind its eye caps, which showed through the closed lid) and the
+  // Jeeliz boy (PupilDilate_L/R). ICT FaceKit onto itself, Lee Perry-Smith, MediaPipe and the
+  // persons are untouched. Cost: the fox's outer lid pairs close to 1.46 / 1.61 mm for the
+  // source's 0.98 (1.05 as carried), the upper lid now in front of the lower: 34 of 36 lid gaps
+  // within 0.5 mm in `facexfer evaluate --protocol openings` (35 with --no-lids-in-front).
   bool lids_in_front = true;
   EyeParts source_eyes, target_eyes;
 };
