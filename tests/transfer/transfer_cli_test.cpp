@@ -5,6 +5,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include "host/core/instance.h"
@@ -269,6 +270,32 @@ TEST(TransferCli, SaysWhichPartsMovedRigidlyAndNoRigidPartsTurnsThemOff) {
   EXPECT_EQ(bent.output.find("rigid parts:"), std::string::npos) << bent.output;
   ASSERT_GE(flips(rigid.output), 0) << rigid.output;
   EXPECT_GT(flips(bent.output), 2 * flips(rigid.output)) << bent.output;
+}
+
+TEST(TransferCli, SaysWhereLidsWereBroughtInFrontOfTheEyesAndNoLidsInFrontLeavesThem) {
+  // The Jeeliz fox's blink takes its lid behind its eye cap as carried (eye_parts.h).
+  const fs::path dir = testing::temp_dir("lids-in-front");
+  const std::string fox = testing::data_path("jeeliz-fox").string();
+  const std::string sidecar = (testing::source_dir() / "tests/data/landmarks/jeeliz-fox.landmarks.json").string();
+  auto report = [](const fs::path& p) {
+    std::ifstream in(p);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  const CliRun in_front = run("--source " + ict() + " --target " + fox + " --target-landmarks " + sidecar +
+                              " --shapes eyeBlink_R --report " + (dir / "a.json").string() + " -o " +
+                              (dir / "a.glb").string());
+  ASSERT_EQ(in_front.code, 0) << in_front.output;
+  EXPECT_NE(in_front.output.find("[transfer] lids in front of the eyes: "), std::string::npos) << in_front.output;
+  EXPECT_NE(report(dir / "a.json").find("\"lids_behind_eyes\""), std::string::npos);
+  EXPECT_EQ(report(dir / "a.json").find("behind the eyeball"), std::string::npos);
+  const CliRun behind = run("--source " + ict() + " --target " + fox + " --target-landmarks " + sidecar +
+                            " --shapes eyeBlink_R --no-lids-in-front --report " + (dir / "b.json").string() +
+                            " -o " + (dir / "b.glb").string());
+  ASSERT_EQ(behind.code, 0) << behind.output;
+  EXPECT_EQ(behind.output.find("lids in front of the eyes"), std::string::npos) << behind.output;
+  EXPECT_NE(report(dir / "b.json").find("right eye: the lid passes 0.2 eye widths behind the eyeball"),
+            std::string::npos)
+      << report(dir / "b.json");
 }
 
 TEST(TransferCli, UnknownShapeIsNamed) {
