@@ -296,7 +296,8 @@ transfer::TransferOptions transfer_options(const EvalOptions& o) {
 }
 
 // The transfer options with the lid fit of ICT FaceKit onto a target (as transfer_rig makes it:
-// the source's most closed lids over all its shapes), when lids are fitted, its rigid parts and both faces' eyes.
+// the source's most closed lids over all its shapes), when lids are fitted, its rigid parts and
+// both faces' eyes.
 Result<transfer::TransferOptions> forward_options(const EvalOptions& o, const Rig& src, const Mesh& target,
                                                   const Landmarks& target_lm, const Mapping& m) {
   transfer::TransferOptions t = transfer_options(o);
@@ -306,10 +307,8 @@ Result<transfer::TransferOptions> forward_options(const EvalOptions& o, const Ri
   if (t.rigid_parts) {
     FX_ASSIGN_OR_RETURN(t.rigid, transfer::find_rigid_parts(src.neutral, src.landmarks, src.deltas, target, target_lm, m));
   }
-  if (t.lids_in_front) {
-    t.target_eyes = transfer::find_eye_parts(target, target_lm);
-    if (!t.target_eyes.empty()) t.source_eyes = transfer::find_eye_parts(src.neutral, src.landmarks);
-  }
+  if (t.lids_in_front)
+    transfer::find_eye_parts_of_both(src.neutral, src.landmarks, target, target_lm, &t.source_eyes, &t.target_eyes);
   return t;
 }
 
@@ -351,11 +350,9 @@ Result<std::vector<MatrixX3f>> carry_back(const EvalOptions& o, const Rig& src, 
     FX_ASSIGN_OR_RETURN(back_opt.rigid, transfer::find_rigid_parts(target.rig.neutral, target.rig.landmarks, there,
                                                                    src.neutral, src.landmarks, backward));
   }
-  if (back_opt.lids_in_front) {
-    back_opt.target_eyes = transfer::find_eye_parts(src.neutral, src.landmarks);
-    if (!back_opt.target_eyes.empty())
-      back_opt.source_eyes = transfer::find_eye_parts(target.rig.neutral, target.rig.landmarks);
-  }
+  if (back_opt.lids_in_front)
+    transfer::find_eye_parts_of_both(target.rig.neutral, target.rig.landmarks, src.neutral, src.landmarks,
+                                     &back_opt.source_eyes, &back_opt.target_eyes);
   FX_ASSIGN_OR_RETURN(transfer::FieldsResult back, transfer::transfer_fields(target.rig.neutral, target.rig.landmarks,
                                                                              src.neutral, backward, fields, back_opt,
                                                                              o.device));

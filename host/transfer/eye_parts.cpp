@@ -98,11 +98,13 @@ class FrontSurface {
 
 namespace {
 
-// The eye's parts' front surface with every corner moved by `delta` (null: the neutral).
-FrontSurface front_surface(const EyeParts::Eye& eye, const Mesh& mesh, const MatrixX3f* delta) {
+// The outermost of `triangles` (of `mesh`, in the eye's frame), every corner moved by `delta`
+// (null: the neutral).
+FrontSurface front_surface(const EyeParts::Eye& eye, const std::vector<int32_t>& triangles, const Mesh& mesh,
+                           const MatrixX3f* delta) {
   std::vector<Eigen::Vector3f> corners;
-  corners.reserve(3 * eye.triangles.size());
-  for (int32_t t : eye.triangles)
+  corners.reserve(3 * triangles.size());
+  for (int32_t t : triangles)
     for (int k = 0; k < 3; ++k) {
       const int32_t v = mesh.F(t, k);
       Eigen::Vector3f p = mesh.V.row(v).transpose();
@@ -186,7 +188,7 @@ EyeParts find_eye_parts(const Mesh& mesh, const Landmarks& landmarks) {
         for (int k = 0; k < 3; ++k) corners.insert(mesh.F(t, k));
       eye.vertices.assign(corners.begin(), corners.end());
     }
-    eye.neutral_front = std::make_shared<const FrontSurface>(front_surface(eye, mesh, nullptr));
+    eye.neutral_front = std::make_shared<const FrontSurface>(front_surface(eye, eye.triangles, mesh, nullptr));
     const FrontSurface& front = *eye.neutral_front;
     const float W = eye.width;
     std::vector<char> in_box(size_t(mesh.num_vertices()), 0);  // the face's vertices around the eye
@@ -231,7 +233,7 @@ LidDepth visible_behind(const EyeParts::Eye& eye, const Mesh& mesh, const Matrix
     if (parts_move || moves(v)) lid.push_back(v);
   if (lid.empty()) return d;
   std::unique_ptr<FrontSurface> moved;
-  if (parts_move || !eye.neutral_front) moved = std::make_unique<FrontSurface>(front_surface(eye, mesh, &delta));
+  if (parts_move || !eye.neutral_front) moved = std::make_unique<FrontSurface>(front_surface(eye, eye.triangles, mesh, &delta));
   const FrontSurface& front = moved ? *moved : *eye.neutral_front;
   struct Behind {
     int32_t v;
@@ -248,14 +250,7 @@ LidDepth visible_behind(const EyeParts::Eye& eye, const Mesh& mesh, const Matrix
   // The face's own front over the eye, moved: where a lid has thickness (ICT FaceKit's), its
   // lining dips behind the eyeball under the outer skin, which hides it (ICT's own shapes take
   // the lining up to 0.12 eye widths behind its eyeball).
-  std::vector<Eigen::Vector3f> corners;
-  corners.reserve(3 * eye.skin_triangles.size());
-  for (int32_t t : eye.skin_triangles)
-    for (int k = 0; k < 3; ++k) {
-      const int32_t v = mesh.F(t, k);
-      corners.push_back(eye.axes * ((mesh.V.row(v) + delta.row(v)).transpose() - eye.centre));
-    }
-  const FrontSurface skin(std::move(corners));
+  const FrontSurface skin = front_surface(eye, eye.skin_triangles, mesh, &delta);
   for (const Behind& b : behind) {
     float s = 0;
     if (skin.at(b.q.x(), b.q.y(), &s) && s > b.z + 0.01f * eye.width) continue;  // skin in front of the eyeball
@@ -272,18 +267,28 @@ LidDepth lid_depth(const EyeParts::Eye& eye, const Mesh& mesh, const MatrixX3f& 
   return visible_behind(eye, mesh, delta, nullptr);
 }
 
+void find_eye_parts_of_both(const Mesh& source, const Landmarks& source_landmarks, const Mesh& target,
+                            const Landmarks& target_landmarks, EyeParts* source_eyes, EyeParts* target_eyes) {
+  *target_eyes = find_eye_parts(target, target_landmarks);
+  *source_eyes = target_eyes->empty() ? EyeParts{} : find_eye_parts(source, source_landmarks);
+}
+
+const EyeParts::Eye* find_eye(const EyeParts& eyes, const std::string& name) {
+  for (const EyeParts::Eye& e : eyes.eyes)
+    if (name == e.name) return &e;
+  return nullptr;
+}
+
 int64_t keep_lids_in_front(const EyeParts& target_eyes, const Mesh& target, const EyeParts& source_eyes,
                            const Mesh& source, const MatrixX3f& source_delta, MatrixX3f& target_delta,
                            double clearance) {
   int64_t moved = 0;
   for (const EyeParts::Eye& eye : target_eyes.eyes) {
-    const EyeParts::Eye* se = nullptr;
-    for (const EyeParts::Eye& e : source_eyes.eyes)
-      if (std::string(e.name) == eye.name) se = &e;
+    const EyeParts::Eye* se = find_eye(source_eyes, eye.name);
     if (!se) continue;  // no eyeball in the source to say how deep its lid may go
     std::vector<std::pair<int32_t, float>> behind;
     const LidDepth t = visible_behind(eye, target, target_delta, &behind);
-    if (t.vertices == 0 || !(t.depth > lid_depth(*se, source, source_delta).depth + 0.05)) continue;
+    if (t.vertices == 0 || !(t.depth > lid_depth(*se, source, source_delta).depth + kLidDepthMargin)) continue;
     const Eigen::Vector3f out = eye.axes.row(2).transpose();
     for (const auto& [v, z] : behind) {
       // The lid landmarks' corners move too, though the lid fit aimed them at the other lid:

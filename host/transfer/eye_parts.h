@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "host/mesh/mesh.h"
@@ -54,6 +55,19 @@ struct EyeParts {
 // footprint (seen along the out axis) and in front of it there. Without 68 landmarks, or with
 // eyes of no width: no eyes.
 EyeParts find_eye_parts(const Mesh& mesh, const Landmarks& landmarks);
+
+// Both faces' eyes for keep_lids_in_front and the quality report: the target's, and the source's
+// only where the target has any (a scan has no eyeballs to hide behind, and the search reads
+// every vertex of the source).
+void find_eye_parts_of_both(const Mesh& source, const Landmarks& source_landmarks, const Mesh& target,
+                            const Landmarks& target_landmarks, EyeParts* source_eyes, EyeParts* target_eyes);
+
+// The eye of that name in `eyes` (null: none).
+const EyeParts::Eye* find_eye(const EyeParts& eyes, const std::string& name);
+
+// How much deeper than the source's shape takes the source's lid behind its eyeball a target's
+// shape may take the target's (eye widths) before the report warns and keep_lids_in_front acts.
+inline constexpr double kLidDepthMargin = 0.05;
 
 // How far a displacement field takes an eye's lid behind its eyeball, where it shows.
 struct LidDepth {

@@ -180,14 +180,9 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
       const LidDepth t = lid_depth(eye, T, td);
       b.vertices = t.vertices;
       b.depth = t.depth;
-      bool compared = false;
-      if (in.source_eyes)
-        for (const EyeParts::Eye& se : in.source_eyes->eyes)
-          if (std::string(se.name) == eye.name) {
-            b.source_depth = lid_depth(se, S, sd).depth;
-            compared = true;
-          }
-      if (compared && b.vertices > 0 && b.depth > b.source_depth + 0.05) {
+      const EyeParts::Eye* se = in.source_eyes ? find_eye(*in.source_eyes, eye.name) : nullptr;
+      if (se) b.source_depth = lid_depth(*se, S, sd).depth;
+      if (se && b.vertices > 0 && b.depth > b.source_depth + kLidDepthMargin) {
         std::snprintf(buf, sizeof buf, "%s: the lid passes %.2g eye widths behind the eyeball at %lld vertices (source: %.2g)",
                       eye.name, b.depth, (long long)b.vertices, b.source_depth);
         q.warnings.push_back(buf);

@@ -210,12 +210,10 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
     FX_ASSIGN_OR_RETURN(topt.rigid, find_rigid_parts(source.neutral, source_landmarks, source.deltas, target.neutral,
                                                      target_landmarks, mapping));
   }
-  // The eyes, for the lids (when kept in front) and the quality report. The source's matter only
-  // beside the target's (a scan has no eyeballs to hide behind).
-  if ((options.lids_in_front || options.quality) && options.target_eyes.empty()) {
-    topt.target_eyes = find_eye_parts(target.neutral, target_landmarks);
-    topt.source_eyes = topt.target_eyes.empty() ? EyeParts{} : find_eye_parts(source.neutral, source_landmarks);
-  }
+  // The eyes, for the lids (when kept in front) and the quality report.
+  if ((options.lids_in_front || options.quality) && options.target_eyes.empty())
+    find_eye_parts_of_both(source.neutral, source_landmarks, target.neutral, target_landmarks, &topt.source_eyes,
+                           &topt.target_eyes);
   FX_ASSIGN_OR_RETURN(FieldsResult f, transfer_fields(source.neutral, source.landmarks, target.neutral, mapping, deltas,
                                                       topt, device, progress));
   TransferResult r;
