@@ -36,9 +36,10 @@ struct TransferOptions {
   // among all the source's shapes) unless `lid_fit` is already given. transfer_fields, which sees
   // fields rather than rigs, applies `lid_fit` as given (empty: none). On by default: with it a
   // lid the source closes closes on every shared mesh and on the persons (35 of 36 lid gaps
-  // within 0.5 mm of the source's in `facexfer evaluate --protocol openings`, 5 without; the
-  // miss is person-5k-face's left inner pair, 8.1 mm for 1.3, whose landmark's triangle spans
-  // from the eye's corner to 10 mm above it, past what the move may reach). The ground-truth
+  // within 0.5 mm of the source's in `facexfer evaluate --protocol openings --no-lids-in-front`,
+  // 5 without the fit; 34 with the lids kept in front, below; the miss is person-5k-face's left
+  // inner pair, 8.1 mm for 1.3, whose landmark's triangle spans from the eye's corner to 10 mm
+  // above it, past what the move may reach). The ground-truth
   // persons' own blink (ICT's delta on a wider eye) does not close their lids, so there it costs
   // mean e_disp 10.3 -> 11.7 / 16.7 -> 20.3 / 10.2 -> 10.6 / 11.3 -> 11.5 % (5k face, 5k uniform,
   // 40k face, 40k uniform), and the double transfer 0.3-2 points (Lee Perry-Smith 5.89 -> 6.56 %).
