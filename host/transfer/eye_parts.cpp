@@ -159,10 +159,11 @@ EyeParts find_eye_parts(const Mesh& mesh, const Landmarks& landmarks) {
       hi[size_t(p)] = std::max(hi[size_t(p)], d.dot(across));
     }
     // Of the parts centred on the eye, the one with the most vertices: the eyeball. Not all of
-    // them: a rig's other eye parts can be meant to lie under the lid (ICT FaceKit's lid passes
-    // 0.08 eye widths behind its transparent cornea shell in its own blink, and carried back from
-    // the Jeeliz boy it was moved out in front of it, which raised the boy's double transfer
-    // 12.80 -> 13.19 %).
+    // them: a rig's other eye parts can be meant to lie under the lid. ICT FaceKit's lid passes
+    // 0.08 eye widths behind its transparent cornea shell in its own blink; with the shell
+    // counted, the way back of the Jeeliz boy's double transfer moved ICT's lids out in front of
+    // it (12.80 -> 13.19 %; 12.93 % with the eyeball alone, 12.80 once the skin's cover counted:
+    // visible_behind).
     int32_t chosen = -1;
     Eigen::Vector3f behind = Eigen::Vector3f::Zero();
     for (int32_t p = 0; p < num_parts; ++p) {
