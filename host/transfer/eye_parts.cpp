@@ -217,7 +217,7 @@ namespace {
 
 // The lid vertices `delta` takes behind the eye's moved eyeball where nothing else of the face
 // lies in front of it (those are what a render shows as the eyeball through the lid), each with
-// the eyeball's front there (eye coordinates); and the LidDepth of them.
+// how far behind it it is (mesh units, along the out axis); and the LidDepth of them.
 LidDepth visible_behind(const EyeParts::Eye& eye, const Mesh& mesh, const MatrixX3f& delta,
                         std::vector<std::pair<int32_t, float>>* out) {
   LidDepth d;
@@ -257,7 +257,7 @@ LidDepth visible_behind(const EyeParts::Eye& eye, const Mesh& mesh, const Matrix
     if (skin.at(b.q.x(), b.q.y(), &s) && s > b.z + 0.01f * eye.width) continue;  // skin in front of the eyeball
     ++d.vertices;
     d.depth = std::max(d.depth, double(b.z - b.q.z()) / double(eye.width));
-    if (out) out->push_back({b.v, b.z});
+    if (out) out->push_back({b.v, b.z - b.q.z()});
   }
   return d;
 }
@@ -291,14 +291,13 @@ int64_t keep_lids_in_front(const EyeParts& target_eyes, const Mesh& target, cons
     const LidDepth t = visible_behind(eye, target, target_delta, &behind);
     if (t.vertices == 0 || !(t.depth > lid_depth(*se, source, source_delta).depth + kLidDepthMargin)) continue;
     const Eigen::Vector3f out = eye.axes.row(2).transpose();
-    for (const auto& [v, z] : behind) {
+    for (const auto& [v, depth] : behind) {
       // The lid landmarks' corners move too, though the lid fit aimed them at the other lid:
       // moving the Jeeliz fox's upper lid out over its eye cap opens its outer lid pairs' gap from
       // 1.05 to 1.46-1.61 mm in depth (`facexfer evaluate --protocol openings`; the source's
       // closed gap 0.98 mm), with the upper lid in front of the lower. Left in place, they
       // notched the closed lid where the cap showed through (cheekSquint_R, eyeLookDown_R).
-      const float qz = out.dot((target.V.row(v) + target_delta.row(v)).transpose() - eye.centre);
-      target_delta.row(v) += ((z + float(clearance) * eye.width - qz) * out).transpose();
+      target_delta.row(v) += ((depth + float(clearance) * eye.width) * out).transpose();
       ++moved;
     }
   }
