@@ -136,7 +136,9 @@ Result<RigFolder> scan_rig_folder(const fs::path& folder) {
 
   r.source = RigSource::kObjFolder;
   std::string neutral;
-  if (objs.count("neutral")) {
+  if (objs.size() == 1) {
+    neutral = objs.begin()->first;  // a mesh alone in its folder (a scan, a sculpt): no expressions
+  } else if (objs.count("neutral")) {
     neutral = "neutral";
   } else if (objs.count("base")) {
     neutral = "base";

@@ -41,8 +41,9 @@ struct RigFolder {
 //     identityNNN.obj, named by file stem, sorted by name; landmarks from vertex_indices.json.
 //   Jeeliz (base.obj, and every other OBJ is morph_N.obj or morphN.obj): expressions in N order,
 //     named by kJeelizMorphNames (N > 10 by stem).
-//   Otherwise the neutral is neutral.obj, else base.obj, else the one OBJ whose stem contains
-//     "neutral" (any case); every other OBJ is an expression named by stem, sorted by name.
+//   Otherwise the neutral is the folder's only OBJ, else neutral.obj, else base.obj, else the one
+//     OBJ whose stem contains "neutral" (any case); every other OBJ is an expression named by
+//     stem, sorted by name.
 // Errors: not a folder, no OBJ, no neutral to be found (the message lists what was looked for),
 // two files for one Jeeliz morph.
 Result<RigFolder> scan_rig_folder(const std::filesystem::path& folder);

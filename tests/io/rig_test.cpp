@@ -144,6 +144,22 @@ TEST(ioRigFolder, SingleObjIsARigWithoutShapes) {
   EXPECT_EQ(rig->num_shapes(), 0u);
 }
 
+// A folder holding one OBJ (a scan delivered with its texture) is that mesh, whatever its name.
+TEST(ioRigFolder, AFolderWithOneObjIsThatMeshWithoutShapes) {
+  const auto dir = testing::temp_dir("rig_one_obj");
+  write_text(dir / "Scan_0042.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  write_text(dir / "Scan_0042.jpg", "not an image");
+  io::RigSource source;
+  auto rig = io::load_rig(dir, {}, &source);
+  ASSERT_TRUE(rig.ok()) << rig.status().message();
+  EXPECT_EQ(source, io::RigSource::kObjFolder);
+  EXPECT_EQ(rig->neutral.num_vertices(), 3);
+  EXPECT_EQ(rig->num_shapes(), 0u);
+  // A second OBJ that names no neutral makes the folder ambiguous again.
+  write_text(dir / "Scan_0043.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  EXPECT_TRUE(testing::error_mentions(io::load_rig(dir).status(), {"rig_one_obj", "neutral", "none found"}));
+}
+
 Mesh small_mesh() {
   auto m = io::parse_obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 4 3\n", "small.obj");
   EXPECT_TRUE(m.ok());
