@@ -921,6 +921,11 @@ Result<OpeningsResult> run_openings(EvalInputs& in) {
     for (size_t k = 0; k < probes.size(); ++k) {
       const transfer::ShapeQuality q = transfer::compute_quality(qi, probes[k].e.name, fields[k], out[k]);
       if (q.gaps.size() != std::size(transfer::kGapPairs)) return error("openings: no gaps measured on " + t->name);
+      std::vector<transfer::GapQuality> truth_gaps;
+      if (t->has_truth)
+        truth_gaps = transfer::compute_quality(qi, probes[k].e.name, fields[k],
+                                               sample_field(src->neutral, fields[k], t->true_triangle, t->true_bary))
+                         .gaps;
       for (int pi : probes[k].pairs) {
         const transfer::GapQuality& g = q.gaps[size_t(pi)];
         OpeningRow row;
@@ -932,6 +937,7 @@ Result<OpeningsResult> run_openings(EvalInputs& in) {
         row.gap_mm = g.gap * t->scale_to_mm;
         row.expected_mm = g.expected_gap * t->scale_to_mm;
         row.neutral_gap_mm = g.neutral_gap * t->scale_to_mm;
+        if (size_t(pi) < truth_gaps.size()) row.truth_gap_mm = truth_gaps[size_t(pi)].gap * t->scale_to_mm;
         row.closes = std::abs(row.gap_mm - row.expected_mm) <= 0.5;
         row.crossed = g.crossed;
         row.unmeasurable = g.unmeasurable;
@@ -1083,12 +1089,16 @@ std::string to_markdown(const OpeningsResult& r) {
        "scaled as the mapping scales displacements (1 for faces in the same units). Target: lids within 0.5 mm "
        "of the source's. Device: " + r.device + ".\n\n";
   s += "| target | expression | pair | source mm | target neutral mm | target (units) | target mm | expected mm | "
-       "within 0.5 mm | crossed |\n|---|---|---|---|---|---|---|---|---|---|\n";
+       "within 0.5 mm | crossed | truth mm |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const OpeningRow& w : r.rows)
     s += "| " + w.target + " | " + w.expression + " | " + w.pair + " | " + num(w.source_gap_mm) + " | " +
          num(w.neutral_gap_mm) + " | " + num(w.gap, "%.4g") + " | " + num(w.gap_mm) + " | " + num(w.expected_mm) +
          " | " + (w.closes ? "yes" : "**no**") + (w.measurable() ? "" : " (" + w.unmeasurable + ")") + " | " +
-         (w.crossed ? "**yes**" : "no") + " |\n";
+         (w.crossed ? "**yes**" : "no") + " | " + num(w.truth_gap_mm) + " |\n";
+  s += "\ntruth mm (remeshed persons): the gap the true expression leaves on that mesh (the source's deltas at "
+       "each vertex's true place, unscaled, as the ground truth has them; n/a without a truth). The generic "
+       "head's blink leaves a smaller face's lids open, so where the lids close as the target asks, the ground "
+       "truth's blinks count the difference as error.\n";
   s += "\nLids within 0.5 mm: " + std::to_string(r.lid_closing) + " of " + std::to_string(r.lid_rows) +
        " lid measurements";
   if (r.lid_unmeasurable > 0)
@@ -1181,7 +1191,8 @@ std::string to_json(const OpeningsResult& r) {
     rows.push_back({{"target", w.target}, {"expression", w.expression}, {"pair", w.pair},
                     {"source_gap_mm", w.source_gap_mm}, {"gap", w.gap}, {"gap_mm", w.gap_mm},
                     {"expected_mm", w.expected_mm}, {"neutral_gap_mm", w.neutral_gap_mm}, {"closes", w.closes},
-                    {"crossed", w.crossed}, {"measurable", w.measurable()}, {"unmeasurable", w.unmeasurable}});
+                    {"crossed", w.crossed}, {"measurable", w.measurable()}, {"unmeasurable", w.unmeasurable},
+                    {"truth_gap_mm", jnum(w.truth_gap_mm)}});
   j["rows"] = rows;
   return j.dump(1);
 }

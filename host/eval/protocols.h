@@ -191,6 +191,11 @@ struct OpeningRow {
   double gap_mm = 0;          // the same in mm (target units x scale_to_mm)
   double expected_mm = 0;     // the source's gap scaled by the face-size ratio
   double neutral_gap_mm = 0;  // the target's neutral gap
+  // The gap the true expression leaves on this mesh (remeshed persons: the source's deltas at each
+  // vertex's true place, unscaled, as the ground truth has them); NaN without a truth. The
+  // generic head's blink does not close a smaller face's lids (3-13 mm open on the persons), so
+  // the lid fit, which closes them, parts from the ground truth there by design.
+  double truth_gap_mm = std::numeric_limits<double>::quiet_NaN();
   bool closes = false;        // within 0.5 mm of the expected gap (lids: the target)
   bool crossed = false;       // upper landmark ends below the lower one
   std::string unmeasurable;   // transfer::GapQuality::unmeasurable (empty: measured)

@@ -160,6 +160,30 @@ TEST_F(ProtocolsTest, DoubleTransferThroughTheTruthOnAPerson) {
   EXPECT_NE(e.status().message().find("ict-facekit"), std::string::npos) << e.status().message();
 }
 
+// On a remeshed person the openings show the gap the true expression leaves beside ours: the
+// truth's blink moves the lids (its gap below the neutral's) without closing them, as the generic
+// head's deltas on a smaller face do, while the lid fit closes them to the source's gap.
+TEST_F(ProtocolsTest, OpeningsOnAPersonShowTheTruthsGapBeside) {
+  eval::EvalOptions o = options();
+  o.targets = {"person-5k-face"};
+  eval::EvalInputs in(o);
+  auto r = eval::run_openings(in);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  std::printf("%s", eval::to_markdown(*r).c_str());
+  ASSERT_FALSE(r->rows.empty());
+  for (const eval::OpeningRow& w : r->rows) {
+    ASSERT_TRUE(std::isfinite(w.truth_gap_mm)) << w.expression << " " << w.pair;
+    EXPECT_GE(w.truth_gap_mm, 0.0) << w.pair;
+    if (w.expression == "eyeBlink_L") {
+      EXPECT_LT(w.truth_gap_mm, w.neutral_gap_mm - 0.5) << w.pair;  // the truth's blink moves the lid
+      EXPECT_GT(w.truth_gap_mm, w.expected_mm + 0.5) << w.pair;     // and leaves it open
+    }
+  }
+  EXPECT_NE(eval::to_markdown(*r).find("truth mm"), std::string::npos);
+  const auto j = nlohmann::json::parse(eval::to_json(*r));
+  EXPECT_TRUE(j["rows"][0]["truth_gap_mm"].is_number());
+}
+
 // The nearest-vertex baseline on the same mesh copies each field exactly.
 TEST(NearestVertexCopy, OnItselfIsTheIdentity) {
   auto rig = io::load_rig(data_path("ict-facekit"));
@@ -189,6 +213,8 @@ TEST_F(ProtocolsTest, OpeningsOntoItselfFollowTheSource) {
     EXPECT_NEAR(w.gap_mm, w.expected_mm, 0.5) << w.expression << " " << w.pair;
   }
   EXPECT_EQ(r->lid_rows, 2);
+  for (const eval::OpeningRow& w : r->rows) EXPECT_TRUE(std::isnan(w.truth_gap_mm)) << w.pair;  // no truth here
+  EXPECT_TRUE(nlohmann::json::parse(eval::to_json(*r))["rows"][0]["truth_gap_mm"].is_null());
   // eyeBlink_L closes the left lids in the source: the pairs chosen are the ones it moves.
   for (const eval::OpeningRow& w : r->rows)
     if (w.expression == "eyeBlink_L") {
