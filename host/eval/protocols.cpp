@@ -59,7 +59,7 @@ struct SharedMesh {
 constexpr SharedMesh kSharedMeshes[] = {{"jeeliz-boy", "jeeliz-boy"},  // a folder rig: base.obj + its 11 morphs
                                         {"mediapipe", "mediapipe/canonical_face_model.obj"},
                                         {"lee-perry-smith", "lee-perry-smith/LeePerrySmith.obj"},
-                                        {"jeeliz-fox", "jeeliz-fox/base.obj"}};
+                                        {"jeeliz-fox", "jeeliz-fox"}};  // likewise (its morphs: the openings' reference)
 
 Result<mapping::Remeshed> remesh_to(const Mesh& mesh, const std::vector<char>& keep, int vertices, uint32_t seed) {
   // A probe grid measures which fraction of the rays hits the kept part, then the grid is sized
@@ -174,24 +174,25 @@ Result<const std::vector<EvalTarget>*> EvalInputs::shared_targets() {
   self.rig.neutral = src->neutral;
   self.rig.landmarks = src->landmarks;
   out.push_back(std::move(self));
-  if (!options_.quick) {
-    const double ict_span = eye_span(src->neutral, src->landmarks);
-    for (const SharedMesh& m : kSharedMeshes) {
-      const fs::path sidecar = options_.landmarks_dir / (std::string(m.folder) + ".landmarks.json");
-      if (!fs::exists(sidecar)) {
-        say(options_, std::string("[evaluate] ") + m.folder + ": no landmarks (" + sidecar.string() + "), left out");
-        continue;
-      }
-      io::LoadRigOptions lo;
-      lo.landmarks = sidecar;
-      FX_ASSIGN_OR_RETURN(Rig r, io::load_rig(options_.data_dir / m.file, lo));
-      EvalTarget t;
-      t.name = m.folder;
-      t.rig = std::move(r);
-      // Unknown units: brought to mm through the face size of ICT FaceKit (cm).
-      t.scale_to_mm = 10 * ict_span / eye_span(t.rig.neutral, t.rig.landmarks);
-      out.push_back(std::move(t));
+  // Quick mode loads only the meshes --targets names (a quick run asks for one target).
+  const std::vector<std::string>& named = options_.targets;
+  const double ict_span = eye_span(src->neutral, src->landmarks);
+  for (const SharedMesh& m : kSharedMeshes) {
+    if (options_.quick && std::find(named.begin(), named.end(), m.folder) == named.end()) continue;
+    const fs::path sidecar = options_.landmarks_dir / (std::string(m.folder) + ".landmarks.json");
+    if (!fs::exists(sidecar)) {
+      say(options_, std::string("[evaluate] ") + m.folder + ": no landmarks (" + sidecar.string() + "), left out");
+      continue;
     }
+    io::LoadRigOptions lo;
+    lo.landmarks = sidecar;
+    FX_ASSIGN_OR_RETURN(Rig r, io::load_rig(options_.data_dir / m.file, lo));
+    EvalTarget t;
+    t.name = m.folder;
+    t.rig = std::move(r);
+    // Unknown units: brought to mm through the face size of ICT FaceKit (cm).
+    t.scale_to_mm = 10 * ict_span / eye_span(t.rig.neutral, t.rig.landmarks);
+    out.push_back(std::move(t));
   }
   shared_ = std::move(out);
   return &*shared_;
@@ -921,11 +922,26 @@ Result<OpeningsResult> run_openings(EvalInputs& in) {
     for (size_t k = 0; k < probes.size(); ++k) {
       const transfer::ShapeQuality q = transfer::compute_quality(qi, probes[k].e.name, fields[k], out[k]);
       if (q.gaps.size() != std::size(transfer::kGapPairs)) return error("openings: no gaps measured on " + t->name);
-      std::vector<transfer::GapQuality> truth_gaps;
-      if (t->has_truth)
-        truth_gaps = transfer::compute_quality(qi, probes[k].e.name, fields[k],
-                                               sample_field(src->neutral, fields[k], t->true_triangle, t->true_bary))
-                         .gaps;
+      // The reference: the truth, else the rig's own morph that the Jeeliz comparison pairs with
+      // exactly this expression.
+      std::vector<transfer::GapQuality> reference_gaps;
+      std::string reference;
+      if (t->has_truth) {
+        reference = "truth";
+        reference_gaps = transfer::compute_quality(qi, probes[k].e.name, fields[k],
+                                                   sample_field(src->neutral, fields[k], t->true_triangle, t->true_bary))
+                             .gaps;
+      } else {
+        for (const JeelizPair& p : jeeliz_pairs()) {
+          const auto it = std::find(t->rig.names.begin(), t->rig.names.end(), p.morph);
+          if (p.ict != probes[k].e.weights || it == t->rig.names.end()) continue;
+          reference = std::string("artist's ") + p.morph;
+          reference_gaps =
+              transfer::compute_quality(qi, probes[k].e.name, fields[k], t->rig.deltas[size_t(it - t->rig.names.begin())])
+                  .gaps;
+          break;
+        }
+      }
       for (int pi : probes[k].pairs) {
         const transfer::GapQuality& g = q.gaps[size_t(pi)];
         OpeningRow row;
@@ -937,7 +953,11 @@ Result<OpeningsResult> run_openings(EvalInputs& in) {
         row.gap_mm = g.gap * t->scale_to_mm;
         row.expected_mm = g.expected_gap * t->scale_to_mm;
         row.neutral_gap_mm = g.neutral_gap * t->scale_to_mm;
-        if (size_t(pi) < truth_gaps.size()) row.truth_gap_mm = truth_gaps[size_t(pi)].gap * t->scale_to_mm;
+        if (size_t(pi) < reference_gaps.size()) {
+          row.reference_gap_mm = reference_gaps[size_t(pi)].gap * t->scale_to_mm;
+          row.reference = reference;
+          row.reference_crossed = reference_gaps[size_t(pi)].crossed;
+        }
         row.closes = std::abs(row.gap_mm - row.expected_mm) <= 0.5;
         row.crossed = g.crossed;
         row.unmeasurable = g.unmeasurable;
@@ -1089,16 +1109,20 @@ std::string to_markdown(const OpeningsResult& r) {
        "scaled as the mapping scales displacements (1 for faces in the same units). Target: lids within 0.5 mm "
        "of the source's. Device: " + r.device + ".\n\n";
   s += "| target | expression | pair | source mm | target neutral mm | target (units) | target mm | expected mm | "
-       "within 0.5 mm | crossed | truth mm |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+       "within 0.5 mm | crossed | reference mm |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const OpeningRow& w : r.rows)
     s += "| " + w.target + " | " + w.expression + " | " + w.pair + " | " + num(w.source_gap_mm) + " | " +
          num(w.neutral_gap_mm) + " | " + num(w.gap, "%.4g") + " | " + num(w.gap_mm) + " | " + num(w.expected_mm) +
          " | " + (w.closes ? "yes" : "**no**") + (w.measurable() ? "" : " (" + w.unmeasurable + ")") + " | " +
-         (w.crossed ? "**yes**" : "no") + " | " + num(w.truth_gap_mm) + " |\n";
-  s += "\ntruth mm (remeshed persons): the gap the true expression leaves on that mesh (the source's deltas at "
-       "each vertex's true place, unscaled, as the ground truth has them; n/a without a truth). The generic "
-       "head's blink leaves a smaller face's lids open, so where the lids close as the target asks, the ground "
-       "truth's blinks count the difference as error.\n";
+         (w.crossed ? "**yes**" : "no") + " | " + num(w.reference_gap_mm) +
+         (w.reference.empty() ? "" : " (" + w.reference + (w.reference_crossed ? ", crossed" : "") + ")") + " |\n";
+  s += "\nreference mm: the gap a reference of the same expression leaves on that mesh: on the remeshed persons "
+       "the ground truth (the source's deltas at each vertex's true place, unscaled), on a Jeeliz rig its artist's "
+       "own morph (n/a: none). Neither closes to the source's gap: the generic head's blink leaves a smaller face's "
+       "lids open (where the lids close as the target asks, the ground truth counts the difference as error), and "
+       "an artist closes a cartoon eye in its own way: the fox's upper lid ends in front of the lower one, and the "
+       "boy's blinks carry both lid landmarks 10-14 units down and out with the lid pieces, so that its gap there "
+       "says little of the closure. crossed: the reference's upper landmark ends below the lower one.\n";
   s += "\nLids within 0.5 mm: " + std::to_string(r.lid_closing) + " of " + std::to_string(r.lid_rows) +
        " lid measurements";
   if (r.lid_unmeasurable > 0)
@@ -1192,7 +1216,8 @@ std::string to_json(const OpeningsResult& r) {
                     {"source_gap_mm", w.source_gap_mm}, {"gap", w.gap}, {"gap_mm", w.gap_mm},
                     {"expected_mm", w.expected_mm}, {"neutral_gap_mm", w.neutral_gap_mm}, {"closes", w.closes},
                     {"crossed", w.crossed}, {"measurable", w.measurable()}, {"unmeasurable", w.unmeasurable},
-                    {"truth_gap_mm", jnum(w.truth_gap_mm)}});
+                    {"reference_gap_mm", jnum(w.reference_gap_mm)}, {"reference", w.reference},
+                    {"reference_crossed", w.reference_crossed}});
   j["rows"] = rows;
   return j.dump(1);
 }

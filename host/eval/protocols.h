@@ -191,11 +191,14 @@ struct OpeningRow {
   double gap_mm = 0;          // the same in mm (target units x scale_to_mm)
   double expected_mm = 0;     // the source's gap scaled by the face-size ratio
   double neutral_gap_mm = 0;  // the target's neutral gap
-  // The gap the true expression leaves on this mesh (remeshed persons: the source's deltas at each
-  // vertex's true place, unscaled, as the ground truth has them); NaN without a truth. The
-  // generic head's blink does not close a smaller face's lids (3-13 mm open on the persons), so
-  // the lid fit, which closes them, parts from the ground truth there by design.
-  double truth_gap_mm = std::numeric_limits<double>::quiet_NaN();
+  // The gap a reference of the same expression leaves on this mesh: on the remeshed persons the
+  // ground truth (the source's deltas at each vertex's true place, unscaled), on a Jeeliz rig its
+  // artist's own morph for the expression (eyeLeftClose for eyeBlink_L, ...); NaN without one.
+  // Neither closes to the source's gap: the generic head's blink leaves a smaller face's lids
+  // 3-13 mm open, and the fox's artist closes its lids with the upper in front of the lower.
+  double reference_gap_mm = std::numeric_limits<double>::quiet_NaN();
+  std::string reference;  // "truth", "artist's eyeLeftClose", ...; empty without one
+  bool reference_crossed = false;  // the reference's upper landmark ends below the lower one
   bool closes = false;        // within 0.5 mm of the expected gap (lids: the target)
   bool crossed = false;       // upper landmark ends below the lower one
   std::string unmeasurable;   // transfer::GapQuality::unmeasurable (empty: measured)

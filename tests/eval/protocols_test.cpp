@@ -160,28 +160,45 @@ TEST_F(ProtocolsTest, DoubleTransferThroughTheTruthOnAPerson) {
   EXPECT_NE(e.status().message().find("ict-facekit"), std::string::npos) << e.status().message();
 }
 
-// On a remeshed person the openings show the gap the true expression leaves beside ours: the
-// truth's blink moves the lids (its gap below the neutral's) without closing them, as the generic
-// head's deltas on a smaller face do, while the lid fit closes them to the source's gap.
-TEST_F(ProtocolsTest, OpeningsOnAPersonShowTheTruthsGapBeside) {
+// The openings show the gap a reference leaves beside ours. On a remeshed person, the truth's:
+// its blink moves the lids (its gap below the neutral's) without closing them, as the generic
+// head's deltas on a smaller face do, while the lid fit closes them to the source's gap. On the
+// Jeeliz fox, its artist's blink of the same eye (eyeLeftClose), which closes that eye: the
+// other eye's morph would leave these lids open.
+TEST_F(ProtocolsTest, OpeningsShowAReferencesGapBeside) {
   eval::EvalOptions o = options();
-  o.targets = {"person-5k-face"};
+  o.targets = {"person-5k-face", "jeeliz-fox"};
   eval::EvalInputs in(o);
   auto r = eval::run_openings(in);
   ASSERT_TRUE(r.ok()) << r.status().message();
   std::printf("%s", eval::to_markdown(*r).c_str());
-  ASSERT_FALSE(r->rows.empty());
+  int person_blinks = 0, fox_blinks = 0;
   for (const eval::OpeningRow& w : r->rows) {
-    ASSERT_TRUE(std::isfinite(w.truth_gap_mm)) << w.expression << " " << w.pair;
-    EXPECT_GE(w.truth_gap_mm, 0.0) << w.pair;
+    const bool person = w.target == "person-5k-face";
+    if (!person && w.expression != "eyeBlink_L") {  // the fox's lips: no artist morph for these
+      EXPECT_TRUE(std::isnan(w.reference_gap_mm)) << w.expression << " " << w.pair;
+      EXPECT_EQ(w.reference, "") << w.expression;
+      continue;
+    }
+    ASSERT_TRUE(std::isfinite(w.reference_gap_mm)) << w.target << " " << w.expression << " " << w.pair;
+    EXPECT_GE(w.reference_gap_mm, 0.0) << w.pair;
+    EXPECT_EQ(w.reference, person ? "truth" : "artist's eyeLeftClose") << w.target;
     if (w.expression == "eyeBlink_L") {
-      EXPECT_LT(w.truth_gap_mm, w.neutral_gap_mm - 0.5) << w.pair;  // the truth's blink moves the lid
-      EXPECT_GT(w.truth_gap_mm, w.expected_mm + 0.5) << w.pair;     // and leaves it open
+      EXPECT_LT(w.reference_gap_mm, w.neutral_gap_mm - 0.5) << w.target << " " << w.pair;  // the reference blinks
+      if (person) {
+        EXPECT_GT(w.reference_gap_mm, w.expected_mm + 0.5) << w.pair;  // and leaves the lid open
+      } else {
+        EXPECT_LT(w.reference_gap_mm, w.neutral_gap_mm / 4) << w.pair;  // the artist closes it
+      }
+      ++(person ? person_blinks : fox_blinks);
     }
   }
-  EXPECT_NE(eval::to_markdown(*r).find("truth mm"), std::string::npos);
+  EXPECT_EQ(person_blinks, 2);
+  EXPECT_EQ(fox_blinks, 2);
+  EXPECT_NE(eval::to_markdown(*r).find("reference mm"), std::string::npos);
   const auto j = nlohmann::json::parse(eval::to_json(*r));
-  EXPECT_TRUE(j["rows"][0]["truth_gap_mm"].is_number());
+  EXPECT_TRUE(j["rows"][0]["reference_gap_mm"].is_number());
+  EXPECT_EQ(j["rows"][0]["reference"], "truth");
 }
 
 // The nearest-vertex baseline on the same mesh copies each field exactly.
@@ -213,8 +230,8 @@ TEST_F(ProtocolsTest, OpeningsOntoItselfFollowTheSource) {
     EXPECT_NEAR(w.gap_mm, w.expected_mm, 0.5) << w.expression << " " << w.pair;
   }
   EXPECT_EQ(r->lid_rows, 2);
-  for (const eval::OpeningRow& w : r->rows) EXPECT_TRUE(std::isnan(w.truth_gap_mm)) << w.pair;  // no truth here
-  EXPECT_TRUE(nlohmann::json::parse(eval::to_json(*r))["rows"][0]["truth_gap_mm"].is_null());
+  for (const eval::OpeningRow& w : r->rows) EXPECT_TRUE(std::isnan(w.reference_gap_mm)) << w.pair;  // none here
+  EXPECT_TRUE(nlohmann::json::parse(eval::to_json(*r))["rows"][0]["reference_gap_mm"].is_null());
   // eyeBlink_L closes the left lids in the source: the pairs chosen are the ones it moves.
   for (const eval::OpeningRow& w : r->rows)
     if (w.expression == "eyeBlink_L") {
