@@ -45,10 +45,12 @@ struct Performance {
   Eigen::MatrixXf weights;                 // #frames x #transferred shapes
   std::vector<MatrixX3f> source_frames;    // mesh frames only: positions, for the direct OBJ path
   std::string summary;
+  std::vector<std::string> notes;  // what reading it read off or left out
 };
 
+// fps: --fps when given (mesh frames and rows without times default to 30 a second).
 Result<Performance> load_performance(const fs::path& path, const Rig& source, const std::vector<size_t>& picked,
-                                     double fps) {
+                                     std::optional<double> fps) {
   Performance p;
   std::vector<std::string> names;
   for (size_t k : picked) names.push_back(source.names[k]);
@@ -58,7 +60,7 @@ Result<Performance> load_performance(const fs::path& path, const Rig& source, co
     for (size_t k : picked) deltas.push_back(source.deltas[k]);
     std::vector<double> residual;
     p.weights = transfer::solve_frame_weights(source.neutral.V, deltas, p.source_frames, &residual);
-    for (size_t f = 0; f < p.source_frames.size(); ++f) p.times.push_back(static_cast<float>(f / fps));
+    for (size_t f = 0; f < p.source_frames.size(); ++f) p.times.push_back(static_cast<float>(f / fps.value_or(30.0)));
     double worst = 0;
     for (double r : residual) worst = std::max(worst, r);
     char buf[200];
@@ -78,7 +80,8 @@ Result<Performance> load_performance(const fs::path& path, const Rig& source, co
   } else {
     FX_ASSIGN_OR_RETURN(w, transfer::read_weights_csv(path, fps));
   }
-  FX_ASSIGN_OR_RETURN(p.weights, transfer::weights_for(w, names, path.string()));
+  p.notes = w.notes;
+  FX_ASSIGN_OR_RETURN(p.weights, transfer::weights_for(w, names, path.string(), &p.notes));
   p.times = w.times;
   p.summary = std::to_string(w.times.size()) + (gltf ? " keys" : " frames") + " of " +
               std::to_string(w.names.size()) + " weights from " + path.filename().string();
@@ -187,10 +190,12 @@ int run_transfer(const Args& args) {
   }
   std::optional<Performance> perf;
   if (auto frames = args.get("frames")) {
-    auto p = load_performance(*frames, *source, *picked, *fps);
+    auto p = load_performance(*frames, *source, *picked,
+                              args.get("fps") ? std::optional<double>(*fps) : std::nullopt);
     if (!p.ok()) return fail("transfer", p.status().with_context("--frames"));
     perf = std::move(p).value();
     std::cerr << "[transfer] performance: " << perf->summary << "\n";
+    for (const std::string& n : perf->notes) std::cerr << "[transfer] performance: " << n << "\n";
   }
 
   auto ctx = open_device(args);
@@ -355,12 +360,17 @@ const Register reg(
                  "  --smooth-iterations N      iterations (default 20)\n"
                  "  --frames FILE|DIR          a source performance: a CSV of weights (header of shape names,\n"
                  "                             ARKit-style names match ICT's: eyeBlinkLeft = eyeBlink_L; optional\n"
-                 "                             first column time [s] or frame), a .glb/.gltf with an animation of\n"
+                 "                             first column time [s], frame or Timecode: Live Link Face's CSV\n"
+                 "                             reads as it is; an ARKit shape the rig has as two halves, such as\n"
+                 "                             browInnerUp, drives both; one it lacks, such as tongueOut, is left\n"
+                 "                             out with a note; any other unknown name is an error), a .glb/.gltf\n"
+                 "                             with an animation of\n"
                  "                             morph weights (its mesh's extras.targetNames name them, as Blender\n"
                  "                             and facexfer write them; one frame per key), or a folder of OBJ\n"
                  "                             meshes of RIG's topology (weights fitted by least squares); OUT.glb\n"
                  "                             then carries it as an animation of the morph weights\n"
-                 "  --fps F                    frame rate of --frames without times (default 30)\n"
+                 "  --fps F                    frame rate of --frames without times (default 30), or of a\n"
+                 "                             Live Link Face CSV's Timecode (default: read off it)\n"
                  "  --sequence-obj DIR         also write the target's performance as OBJ frames (mesh frames are\n"
                  "                             transferred frame by frame, CSV frames mixed from the morphs)\n") +
          kDeviceHelp,

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <functional>
+#include <iterator>
 
 #include "host/core/file_util.h"
 #include "host/io/obj.h"
@@ -46,9 +48,61 @@ std::vector<std::string> split(const std::string& line, char sep) {
 }
 }  // namespace
 
-Result<WeightFrames> read_weights_csv(const fs::path& path, double fps) {
+const std::vector<std::string> kArkitShapeNames = {
+    "eyeBlinkLeft",     "eyeLookDownLeft",   "eyeLookInLeft",     "eyeLookOutLeft",    "eyeLookUpLeft",
+    "eyeSquintLeft",    "eyeWideLeft",       "eyeBlinkRight",     "eyeLookDownRight",  "eyeLookInRight",
+    "eyeLookOutRight",  "eyeLookUpRight",    "eyeSquintRight",    "eyeWideRight",      "jawForward",
+    "jawRight",         "jawLeft",           "jawOpen",           "mouthClose",        "mouthFunnel",
+    "mouthPucker",      "mouthRight",        "mouthLeft",         "mouthSmileLeft",    "mouthSmileRight",
+    "mouthFrownLeft",   "mouthFrownRight",   "mouthDimpleLeft",   "mouthDimpleRight",  "mouthStretchLeft",
+    "mouthStretchRight", "mouthRollLower",   "mouthRollUpper",    "mouthShrugLower",   "mouthShrugUpper",
+    "mouthPressLeft",   "mouthPressRight",   "mouthLowerDownLeft", "mouthLowerDownRight", "mouthUpperUpLeft",
+    "mouthUpperUpRight", "browDownLeft",     "browDownRight",     "browInnerUp",       "browOuterUpLeft",
+    "browOuterUpRight", "cheekPuff",         "cheekSquintLeft",   "cheekSquintRight",  "noseSneerLeft",
+    "noseSneerRight",   "tongueOut"};
+
+namespace {
+
+// Live Link Face columns that are not shape weights (by shape_key).
+bool is_not_a_shape_column(const std::string& key) {
+  static const char* const kKeys[] = {"blendshapecount", "headyaw",     "headpitch",    "headroll",
+                                      "lefteyeyaw",      "lefteyepitch", "lefteyeroll",  "righteyeyaw",
+                                      "righteyepitch",   "righteyeroll"};
+  return std::find(std::begin(kKeys), std::end(kKeys), key) != std::end(kKeys);
+}
+
+// "HH:MM:SS:FF" or "HH:MM:SS:FF.fff": whole seconds and (fractional) frames; false if malformed.
+bool parse_timecode(const std::string& s, double& seconds, double& frames) {
+  int h = 0, m = 0, sec = 0, used = 0;
+  if (std::sscanf(s.c_str(), "%d:%d:%d:%n", &h, &m, &sec, &used) != 3 || used == 0) return false;
+  if (h < 0 || m < 0 || m > 59 || sec < 0 || sec > 59) return false;
+  const char* f = s.c_str() + used;
+  if (!std::isdigit(static_cast<unsigned char>(*f))) return false;
+  char* end = nullptr;
+  errno = 0;
+  frames = std::strtod(f, &end);
+  if (errno || *end || !(frames >= 0)) return false;
+  seconds = 3600.0 * h + 60.0 * m + sec;
+  return true;
+}
+
+std::string fmt_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+std::string joined(const std::vector<std::string>& v) {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
+  return s;
+}
+
+}  // namespace
+
+Result<WeightFrames> read_weights_csv(const fs::path& path, std::optional<double> fps) {
   const std::string what = path.string();
-  if (!(fps > 0)) return error(what + ": frames per second must be > 0");
+  if (fps && !(*fps > 0)) return error(what + ": frames per second must be > 0");
   FX_ASSIGN_OR_RETURN(std::string text, io::read_file(path));
   std::vector<std::string> lines;
   size_t start = 0;
@@ -67,19 +121,28 @@ Result<WeightFrames> read_weights_csv(const fs::path& path, double fps) {
                    : header_line.find('\t') != std::string::npos ? '\t'
                                                                  : ',';
   std::vector<std::string> header = split(header_line, sep);
-  int time_col = -1;
-  bool frame_col = false;
+  enum class TimeColumn { kNone, kSeconds, kFrame, kTimecode } time = TimeColumn::kNone;
   const std::string h0 = shape_key(header[0]);
-  if (h0 == "time" || h0 == "timestamp" || h0 == "t") time_col = 0;
-  if (h0 == "frame") frame_col = true;
+  if (h0 == "time" || h0 == "timestamp" || h0 == "t") time = TimeColumn::kSeconds;
+  if (h0 == "frame") time = TimeColumn::kFrame;
+  if (h0 == "timecode") time = TimeColumn::kTimecode;
+  const size_t off = time == TimeColumn::kNone ? 0 : 1;
   WeightFrames w;
-  for (size_t c = (time_col >= 0 || frame_col) ? 1 : 0; c < header.size(); ++c) {
+  std::vector<size_t> columns;  // the header's columns that hold weights
+  std::vector<std::string> skipped;
+  for (size_t c = off; c < header.size(); ++c) {
     if (header[c].empty())
       return error(what + ":" + std::to_string(first + 1) + ": column " + std::to_string(c + 1) + " has no name");
+    if (is_not_a_shape_column(shape_key(header[c]))) {
+      skipped.push_back(header[c]);
+      continue;
+    }
     w.names.push_back(header[c]);
+    columns.push_back(c);
   }
   if (w.names.empty()) return error(what + ": the header names no shapes");
   std::vector<std::vector<float>> rows;
+  std::vector<double> stamp_seconds, stamp_frames;  // a timecode's two parts, per row
   for (size_t i = first + 1; i < lines.size(); ++i) {
     if (lines[i].find_first_not_of(" \t\r") == std::string::npos) continue;
     const auto fields = split(lines[i], sep);
@@ -87,23 +150,77 @@ Result<WeightFrames> read_weights_csv(const fs::path& path, double fps) {
     if (fields.size() != header.size())
       return error(where + ": " + std::to_string(fields.size()) + " fields, the header has " +
                    std::to_string(header.size()));
-    std::vector<float> row;
-    for (size_t c = 0; c < fields.size(); ++c) {
+    auto number = [&](size_t c, double& v) -> Status {
       char* end = nullptr;
       errno = 0;
-      const double v = std::strtod(fields[c].c_str(), &end);
+      v = std::strtod(fields[c].c_str(), &end);
       if (fields[c].empty() || errno || *end || !std::isfinite(v))
         return error(where + ": '" + fields[c] + "' (column " + header[c] + ") is not a number");
+      return ok_status();
+    };
+    std::vector<float> row;
+    double v = 0;
+    if (time == TimeColumn::kTimecode) {
+      double sec = 0, fr = 0;
+      if (!parse_timecode(fields[0], sec, fr))
+        return error(where + ": '" + fields[0] + "' (column " + header[0] +
+                     ") is not a timecode HH:MM:SS:FF or HH:MM:SS:FF.fff");
+      stamp_seconds.push_back(sec);
+      stamp_frames.push_back(fr);
+      row.push_back(0);
+    } else if (off) {
+      FX_RETURN_IF_ERROR(number(0, v));
+      row.push_back(static_cast<float>(v));
+    }
+    for (size_t c : columns) {
+      FX_RETURN_IF_ERROR(number(c, v));
       row.push_back(static_cast<float>(v));
     }
     rows.push_back(std::move(row));
   }
   if (rows.empty()) return error(what + ": no frames after the header");
-  const size_t off = (time_col >= 0 || frame_col) ? 1 : 0;
+
+  double rate = fps.value_or(30.0);
+  if (time == TimeColumn::kTimecode && !fps) {
+    // The take's rate: the smallest common rate above its largest frame number. Without a
+    // second boundary in the take that is only a lower bound, and the note says so.
+    const double top = std::floor(*std::max_element(stamp_frames.begin(), stamp_frames.end()));
+    static const double kRates[] = {24, 25, 30, 48, 50, 60, 100, 120};
+    const double* r = std::find_if(std::begin(kRates), std::end(kRates), [&](double x) { return x > top; });
+    if (r == std::end(kRates))
+      return error(what + ": frame number " + std::to_string(int64_t(top)) + " in a timecode: give the frame rate (--fps)");
+    rate = *r;
+    const bool wrapped = std::adjacent_find(stamp_seconds.begin(), stamp_seconds.end(), std::not_equal_to<>()) !=
+                         stamp_seconds.end();
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "times from the %s column at %g fps, read off its frame numbers (up to %d)%s",
+                  header[0].c_str(), rate, int(top),
+                  wrapped ? "; --fps sets another rate" : ", a guess for a take under a second: --fps sets the rate");
+    w.notes.push_back(buf);
+  } else if (time == TimeColumn::kTimecode) {
+    const double top = std::floor(*std::max_element(stamp_frames.begin(), stamp_frames.end()));
+    if (!(top < rate))
+      return error(what + ": the " + header[0] + " column counts frames up to " + std::to_string(int64_t(top)) +
+                   ", more than a second holds at " + fmt_number(rate) + " fps (--fps)");
+    char buf[120];
+    std::snprintf(buf, sizeof buf, "times from the %s column at %g fps (--fps)", header[0].c_str(), rate);
+    w.notes.push_back(buf);
+  }
+  if (!skipped.empty())
+    w.notes.push_back("left out " + std::to_string(skipped.size()) + " column" + (skipped.size() == 1 ? "" : "s") +
+                      " that hold no shape weights: " + joined(skipped));
   w.weights.resize(rows.size(), w.names.size());
   for (size_t f = 0; f < rows.size(); ++f) {
     for (size_t c = 0; c < w.names.size(); ++c) w.weights(f, c) = rows[f][c + off];
-    const float t = time_col >= 0 ? rows[f][0] : static_cast<float>((frame_col ? rows[f][0] : double(f)) / fps);
+    float t = 0;
+    switch (time) {
+      case TimeColumn::kSeconds: t = rows[f][0]; break;
+      case TimeColumn::kFrame: t = static_cast<float>(rows[f][0] / rate); break;
+      case TimeColumn::kTimecode:
+        t = static_cast<float>((stamp_seconds[f] - stamp_seconds[0]) + (stamp_frames[f] - stamp_frames[0]) / rate);
+        break;
+      case TimeColumn::kNone: t = static_cast<float>(double(f) / rate); break;
+    }
     if (f && !(t > w.times.back()))
       return error(what + ": frame times must increase (row " + std::to_string(f + 1) + ")");
     w.times.push_back(t);
@@ -112,17 +229,38 @@ Result<WeightFrames> read_weights_csv(const fs::path& path, double fps) {
 }
 
 Result<Eigen::MatrixXf> weights_for(const WeightFrames& frames, const std::vector<std::string>& rig_names,
-                                    const std::string& file) {
+                                    const std::string& file, std::vector<std::string>* notes) {
   Eigen::MatrixXf out = Eigen::MatrixXf::Zero(frames.weights.rows(), rig_names.size());
+  auto find = [&](const std::string& key) {
+    return std::find_if(rig_names.begin(), rig_names.end(), [&](const std::string& n) { return shape_key(n) == key; });
+  };
+  std::vector<std::string> halves, left_out;
   for (size_t c = 0; c < frames.names.size(); ++c) {
     const std::string key = shape_key(frames.names[c]);
-    auto it = std::find_if(rig_names.begin(), rig_names.end(), [&](const std::string& n) { return shape_key(n) == key; });
-    if (it == rig_names.end()) {
-      std::string list;
-      for (const auto& n : rig_names) list += (list.empty() ? "" : ", ") + n;
-      return error(file + ": column '" + frames.names[c] + "' matches no transferred shape (" + list + ")");
+    if (auto it = find(key); it != rig_names.end()) {
+      out.col(it - rig_names.begin()) += frames.weights.col(c);
+      continue;
     }
-    out.col(it - rig_names.begin()) += frames.weights.col(c);
+    const auto l = find(key + "l"), r = find(key + "r");
+    if (l != rig_names.end() && r != rig_names.end()) {
+      out.col(l - rig_names.begin()) += frames.weights.col(c);
+      out.col(r - rig_names.begin()) += frames.weights.col(c);
+      halves.push_back(frames.names[c] + " -> " + *l + " + " + *r);
+      continue;
+    }
+    const bool arkit = std::any_of(kArkitShapeNames.begin(), kArkitShapeNames.end(),
+                                   [&](const std::string& n) { return shape_key(n) == key; });
+    if (!arkit)
+      return error(file + ": column '" + frames.names[c] + "' matches no transferred shape (" + joined(rig_names) + ")");
+    char buf[32];
+    std::snprintf(buf, sizeof buf, " (largest weight %.3g)",
+                  frames.weights.rows() ? double(frames.weights.col(c).cwiseAbs().maxCoeff()) : 0.0);
+    left_out.push_back(frames.names[c] + buf);
+  }
+  if (notes) {
+    if (!halves.empty()) notes->push_back("both halves driven by one column: " + joined(halves));
+    if (!left_out.empty())
+      notes->push_back("left out ARKit shapes that no transferred shape matches: " + joined(left_out));
   }
   return out;
 }

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,24 +18,42 @@ struct WeightFrames {
   std::vector<std::string> names;  // one per column of weights
   std::vector<float> times;        // seconds, #frames, increasing
   Eigen::MatrixXf weights;         // #frames x #names
+  std::vector<std::string> notes;  // what the reader read off or left out, for the user (one line each)
 };
+
+// ARKit's 52 blendshape names (ARFaceAnchor.BlendShapeLocation), in the order Live Link Face
+// writes them.
+extern const std::vector<std::string> kArkitShapeNames;
 
 // The key names are matched by: lower case, '_' '-' ' ' '.' dropped, a trailing "left"/"right"
 // read as "l"/"r". So ARKit's "eyeBlinkLeft" matches ICT FaceKit's "eyeBlink_L".
 std::string shape_key(const std::string& name);
 
 // A CSV of weights: a header row of shape names, one row per frame, comma separated (a
-// semicolon or tab separator is also accepted). An optional first column named "time",
-// "timestamp" or "t" (seconds) gives the frame times; "frame" (or none) gives frame / fps.
+// semicolon or tab separator is also accepted). An optional first column gives the frame times:
+//  - "time", "timestamp" or "t": seconds;
+//  - "frame": frame numbers, time = frame / fps;
+//  - "timecode" (Epic's Live Link Face app, the usual recorder of ARKit captures):
+//    HH:MM:SS:FF or HH:MM:SS:FF.fff, FF (and its fraction) frames at the take's rate: `fps` when
+//    given, else read off the largest frame number (the smallest of 24, 25, 30, 48, 50, 60, 100,
+//    120 above it). Times start at 0 at the first row (a take's timecode is the time of day).
+// Without one, row r is at r / fps. `fps` not given: 30, except for a timecode as above.
+// Columns that carry no shape weights are left out with a note: Live Link Face's
+// BlendShapeCount and its head and eye rotations (HeadYaw ... RightEyeRoll).
 // Errors name the file and the line: a row with another number of fields, a field that is not a
-// number, an empty header name, times not increasing, no rows.
-Result<WeightFrames> read_weights_csv(const std::filesystem::path& path, double fps = 30.0);
+// number or timecode, an empty header name, times not increasing, no rows, fps <= 0, a timecode
+// frame number that a second at `fps` does not hold.
+Result<WeightFrames> read_weights_csv(const std::filesystem::path& path, std::optional<double> fps = std::nullopt);
 
 // The weights rearranged to `rig_names` (#frames x #rig_names), matched by shape_key; shapes
-// the file does not name get weight 0. A column that matches no rig shape is an error naming
-// it, the file and the rig's shapes (a silent drop would lose part of the performance).
+// the file does not name get weight 0. A column the rig names only as a left and a right half
+// (ARKit's browInnerUp and cheekPuff; ICT FaceKit has browInnerUp_L/_R, cheekPuff_L/_R) drives
+// both halves. A column of ARKit's 52 that matches no rig shape (tongueOut on ICT FaceKit, or a
+// shape --shapes left out) is left out, with a note in `notes` giving its largest weight. Any
+// other column that matches nothing is an error naming it, the file and the rig's shapes: a
+// misspelt name would otherwise drop part of the performance unseen.
 Result<Eigen::MatrixXf> weights_for(const WeightFrames& frames, const std::vector<std::string>& rig_names,
-                                    const std::string& file);
+                                    const std::string& file, std::vector<std::string>* notes = nullptr);
 
 // Every *.obj in `folder`, sorted by file name, as positions (#V x 3, io::read_obj_positions);
 // each must have `num_vertices` rows (an error names the file and both counts).

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <tiny_gltf.h>
 
+#include <cstdio>
 #include <fstream>
 
 #include "host/io/gltf.h"
@@ -57,6 +58,92 @@ TEST(Sequence, BadCsvsNameTheFileAndLine) {
   EXPECT_NE(c.status().message().find("increase"), std::string::npos) << c.status().message();
   auto d = transfer::read_weights_csv(write("f.csv", "time,jawOpen\n"));
   EXPECT_FALSE(d.ok());
+}
+
+// A take as Epic's Live Link Face app writes it (the usual recorder of ARKit captures): a
+// Timecode column (time of day, HH:MM:SS:FF.fff at the take's rate), a BlendShapeCount column,
+// ARKit's 52 shapes in PascalCase, then the head's and eyes' rotations.
+std::string live_link_face_csv(int frames, int first_frame) {
+  std::string csv =
+      "Timecode,BlendShapeCount,EyeBlinkLeft,EyeLookDownLeft,EyeLookInLeft,EyeLookOutLeft,EyeLookUpLeft,"
+      "EyeSquintLeft,EyeWideLeft,EyeBlinkRight,EyeLookDownRight,EyeLookInRight,EyeLookOutRight,EyeLookUpRight,"
+      "EyeSquintRight,EyeWideRight,JawForward,JawRight,JawLeft,JawOpen,MouthClose,MouthFunnel,MouthPucker,"
+      "MouthRight,MouthLeft,MouthSmileLeft,MouthSmileRight,MouthFrownLeft,MouthFrownRight,MouthDimpleLeft,"
+      "MouthDimpleRight,MouthStretchLeft,MouthStretchRight,MouthRollLower,MouthRollUpper,MouthShrugLower,"
+      "MouthShrugUpper,MouthPressLeft,MouthPressRight,MouthLowerDownLeft,MouthLowerDownRight,MouthUpperUpLeft,"
+      "MouthUpperUpRight,BrowDownLeft,BrowDownRight,BrowInnerUp,BrowOuterUpLeft,BrowOuterUpRight,CheekPuff,"
+      "CheekSquintLeft,CheekSquintRight,NoseSneerLeft,NoseSneerRight,TongueOut,HeadYaw,HeadPitch,HeadRoll,"
+      "LeftEyeYaw,LeftEyePitch,LeftEyeRoll,RightEyeYaw,RightEyePitch,RightEyeRoll\n";
+  for (int f = 0; f < frames; ++f) {
+    const int n = first_frame + f;  // frames since 17:35:24:00 at 60 fps
+    char tc[32];
+    std::snprintf(tc, sizeof tc, "17:35:%02d:%02d.%03d", 24 + n / 60, n % 60, 0);
+    csv += std::string(tc) + ",61";
+    for (int c = 0; c < 52; ++c) {
+      // EyeBlinkLeft (column 0) = f / 100, BrowInnerUp (43) = 0.5, TongueOut (51) = 0.01, others 0.
+      const double v = c == 0 ? f / 100.0 : c == 43 ? 0.5 : c == 51 ? 0.01 : 0.0;
+      csv += "," + std::to_string(v);
+    }
+    for (int c = 0; c < 9; ++c) csv += ",0.1";  // rotations (radians), not shape weights
+    csv += "\n";
+  }
+  return csv;
+}
+
+TEST(Sequence, LiveLinkFaceCsvReadsAsItIs) {
+  ASSERT_EQ(transfer::kArkitShapeNames.size(), 52u);
+  // From 17:35:24:58: across a second boundary, so the rate is read off the frame numbers.
+  const fs::path take = write("take.csv", live_link_face_csv(70, 58));
+  auto w = transfer::read_weights_csv(take);
+  ASSERT_TRUE(w.ok()) << w.status().message();
+  ASSERT_EQ(w->names.size(), 52u);  // BlendShapeCount and the 9 rotations left out
+  ASSERT_EQ(w->times.size(), 70u);
+  for (size_t f = 0; f < w->times.size(); ++f) EXPECT_NEAR(w->times[f], f / 60.0, 1e-5) << f;  // from 0
+  std::string notes;
+  for (const auto& n : w->notes) notes += n + "\n";
+  EXPECT_NE(notes.find("60 fps"), std::string::npos) << notes;
+  EXPECT_NE(notes.find("10 columns"), std::string::npos) << notes;
+  EXPECT_NE(notes.find("RightEyeRoll"), std::string::npos) << notes;
+
+  // ICT FaceKit's names: BrowInnerUp drives both halves, TongueOut is left out with a note.
+  const std::vector<std::string> ict = {"eyeBlink_L", "browInnerUp_L", "browInnerUp_R", "jawOpen"};
+  std::vector<std::string> mapped;
+  auto m = transfer::weights_for(*w, ict, "take.csv", &mapped);
+  ASSERT_TRUE(m.ok()) << m.status().message();
+  for (Eigen::Index f = 0; f < m->rows(); ++f) {
+    EXPECT_FLOAT_EQ((*m)(f, 0), f / 100.0f);
+    EXPECT_FLOAT_EQ((*m)(f, 1), 0.5f);
+    EXPECT_FLOAT_EQ((*m)(f, 2), 0.5f);
+    EXPECT_FLOAT_EQ((*m)(f, 3), 0.0f);
+  }
+  std::string m_notes;
+  for (const auto& n : mapped) m_notes += n + "\n";
+  EXPECT_NE(m_notes.find("BrowInnerUp -> browInnerUp_L + browInnerUp_R"), std::string::npos) << m_notes;
+  EXPECT_NE(m_notes.find("TongueOut (largest weight 0.01)"), std::string::npos) << m_notes;
+
+  // --fps overrides the rate read off the timecodes; one whose second cannot hold them is an error.
+  auto at120 = transfer::read_weights_csv(take, 120.0);
+  ASSERT_TRUE(at120.ok()) << at120.status().message();
+  EXPECT_NEAR(at120->times[1], 1 / 120.0, 1e-5);
+  EXPECT_NEAR(at120->times[2], 1.0 - 58 / 120.0, 1e-5);  // 17:35:25:00 after 17:35:24:58
+  auto at30 = transfer::read_weights_csv(take, 30.0);
+  ASSERT_FALSE(at30.ok());
+  EXPECT_NE(at30.status().message().find("up to 59"), std::string::npos) << at30.status().message();
+  // A take under a second says its rate is a guess.
+  auto short_take = transfer::read_weights_csv(write("short.csv", live_link_face_csv(5, 0)));
+  ASSERT_TRUE(short_take.ok()) << short_take.status().message();
+  EXPECT_NE(short_take->notes[0].find("guess"), std::string::npos) << short_take->notes[0];
+
+  // A malformed timecode names the file and line; a name that is no ARKit shape is still an error.
+  auto bad = transfer::read_weights_csv(write("bad_tc.csv", "Timecode,JawOpen\n17:35:24:00.000,0\n17:35:24,1\n"));
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("bad_tc.csv:3"), std::string::npos) << bad.status().message();
+  EXPECT_NE(bad.status().message().find("timecode"), std::string::npos) << bad.status().message();
+  auto typo = transfer::read_weights_csv(write("typo.csv", "time,jawOpn\n0,1\n"));
+  ASSERT_TRUE(typo.ok()) << typo.status().message();
+  auto e = transfer::weights_for(*typo, ict, "typo.csv");
+  ASSERT_FALSE(e.ok());
+  EXPECT_NE(e.status().message().find("'jawOpn'"), std::string::npos) << e.status().message();
 }
 
 TEST(Sequence, LeastSquaresRecoversTheWeightsOfMeshFrames) {

@@ -322,11 +322,12 @@ TEST(TransferCli, MappingOfAnotherMeshIsRefused) {
 
 TEST(TransferCli, BadFramesFileNamesTheColumn) {
   const fs::path dir = testing::temp_dir("bad-frames");
-  std::ofstream(dir / "perf.csv") << "time,jawOpen,tongueOut\n0,0.5,1\n";
+  // mouthOpen: no ICT FaceKit shape and no ARKit one (those the rig lacks are left out with a note).
+  std::ofstream(dir / "perf.csv") << "time,jawOpen,mouthOpen\n0,0.5,1\n";
   const CliRun r = run("--source " + ict() + " --target " + ict_neutral() + " --shapes jawOpen --frames " +
                     (dir / "perf.csv").string() + " -o " + (dir / "out.glb").string());
   EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_NE(r.output.find("tongueOut"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("'mouthOpen'"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("perf.csv"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir / "out.glb"));
 }
@@ -395,15 +396,26 @@ TEST(TransferCli, GltfAnimationFramesBecomeTheTargetsAnimation) {
   EXPECT_EQ(back->weights.col(0), w.col(1));  // jawOpen
   EXPECT_EQ(back->weights.col(1), w.col(0));  // eyeBlink_L
 
-  perf.names = {"eyeBlinkLeft", "tongueOut"};  // a shape ICT FaceKit lacks
+  // An ARKit shape ICT FaceKit lacks is left out, and the output says so.
+  perf.names = {"eyeBlinkLeft", "tongueOut"};
   ASSERT_TRUE(transfer::write_gltf_animation(perf, {0, 0.4f, 0.8f}, w, dir / "tongue.glb").ok());
   const CliRun t = run("--cpu --source " + ict() + " --target " + ict_neutral() + " --mapping " + map.string() +
                        " --shapes jawOpen,eyeBlink_L --frames " + (dir / "tongue.glb").string() + " -o " +
                        (dir / "tongue_out.glb").string());
-  EXPECT_EQ(t.code, 1) << t.output;
-  EXPECT_NE(t.output.find("tongueOut"), std::string::npos) << t.output;
-  EXPECT_NE(t.output.find("tongue.glb"), std::string::npos) << t.output;
-  EXPECT_FALSE(fs::exists(dir / "tongue_out.glb"));
+  EXPECT_EQ(t.code, 0) << t.output;
+  EXPECT_NE(t.output.find("left out ARKit shapes that no transferred shape matches: tongueOut (largest weight 1)"),
+            std::string::npos)
+      << t.output;
+  // A name that is no ARKit shape and matches nothing is an error naming it and the file.
+  perf.names = {"eyeBlinkLeft", "jawOpn"};
+  ASSERT_TRUE(transfer::write_gltf_animation(perf, {0, 0.4f, 0.8f}, w, dir / "typo.glb").ok());
+  const CliRun e = run("--cpu --source " + ict() + " --target " + ict_neutral() + " --mapping " + map.string() +
+                       " --shapes jawOpen,eyeBlink_L --frames " + (dir / "typo.glb").string() + " -o " +
+                       (dir / "typo_out.glb").string());
+  EXPECT_EQ(e.code, 1) << e.output;
+  EXPECT_NE(e.output.find("'jawOpn'"), std::string::npos) << e.output;
+  EXPECT_NE(e.output.find("typo.glb"), std::string::npos) << e.output;
+  EXPECT_FALSE(fs::exists(dir / "typo_out.glb"));
 }
 
 // The default device: a GPU when there is one; on a machine whose only Vulkan device is a CPU
