@@ -8,6 +8,7 @@
 #include "host/io/gltf.h"
 #include "host/io/obj.h"
 #include "host/io/rig.h"
+#include "host/transfer/arkit.h"
 
 namespace facexfer::cli {
 namespace {
@@ -39,6 +40,11 @@ int run_convert(const Args& args) {
   auto rig = io::load_rig(in, options, &source);
   if (!rig.ok()) return fail(kName, rig.status());
   const double t_read = seconds_since(t0);
+  if (args.flag("arkit-names")) {
+    const transfer::ArkitNames plan = transfer::arkit_names(rig->names);
+    transfer::apply_arkit_names(plan, *rig);
+    std::cerr << "facexfer convert: ARKit names: " << transfer::describe(plan) << "\n";
+  }
 
   const auto t1 = std::chrono::steady_clock::now();
   std::string written;
@@ -64,14 +70,15 @@ int run_convert(const Args& args) {
 }
 
 const Register reg({kName, "convert a rig (OBJ folder, OBJ, glTF) to GLB/glTF with named morph targets, or OBJ",
-                    "usage: facexfer convert IN -o OUT [--landmarks FILE]\n\n"
+                    "usage: facexfer convert IN -o OUT [--landmarks FILE] [--arkit-names]\n\n"
                     "Reads a mesh or rig and writes it again. IN is one of:\n"
                     "  face.glb / face.gltf   the first mesh's first primitive and its morph targets\n"
                     "  face.obj               a mesh without morph targets\n"
                     "  FOLDER                 OBJs of one topology: ICT FaceKit (generic_neutral_mesh.obj,\n"
                     "                         expressions named by file, landmarks from vertex_indices.json),\n"
                     "                         Jeeliz (base.obj + morph_N.obj, named smileRight...), or\n"
-                    "                         neutral.obj / base.obj + expression OBJs named by file\n"
+                    "                         neutral.obj / base.obj + expression OBJs named by file,\n"
+                    "                         or a lone OBJ (that mesh)\n"
                     "OUT by extension:\n"
                     "  .glb    binary glTF: positions, normals, UVs, colours, one morph target per\n"
                     "          expression (named in mesh.extras.targetNames), the landmarks in extras\n"
@@ -81,9 +88,12 @@ const Register reg({kName, "convert a rig (OBJ folder, OBJ, glTF) to GLB/glTF wi
                     "A one-line summary with timings goes to stderr.\n\n"
                     "  -o, --output OUT   the file to write\n"
                     "  --landmarks FILE   the 68 landmarks (JSON, see io/landmarks_json.h); default: a\n"
-                    "                     sidecar next to IN, else those in IN\n\n"
+                    "                     sidecar next to IN, else those in IN\n"
+                    "  --arkit-names      name the morph targets as ARKit does (eyeBlink_L: eyeBlinkLeft),\n"
+                    "                     adding browInnerUp and cheekPuff as the sums of left and right\n"
+                    "                     halves; shapes ARKit lacks keep their names\n\n"
                     "example: facexfer convert ../shared/data/ict-facekit -o ict.glb\n",
-                    {}, {"output", "landmarks"}, run_convert});
+                    {"arkit-names"}, {"output", "landmarks"}, run_convert});
 
 }  // namespace
 }  // namespace facexfer::cli

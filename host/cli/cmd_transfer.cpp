@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <tuple>
 
 #include "host/cli/cli.h"
@@ -13,6 +14,7 @@
 #include "host/core/file_util.h"
 #include "host/io/rig.h"
 #include "host/mapping/mapping_io.h"
+#include "host/transfer/arkit.h"
 #include "host/transfer/gltf_animation.h"
 #include "host/transfer/mouth_cut.h"
 #include "host/transfer/quality.h"
@@ -207,13 +209,31 @@ int run_transfer(const Args& args) {
   auto r = transfer::transfer_rig(*source, *target, options, device, given ? &*given : nullptr, progress);
   if (!r.ok()) return fail("transfer", r.status());
 
-  // Outputs.
+  // Outputs. With --arkit-names the GLB's morph targets take ARKit's names (and its sums of
+  // halves, after the rig's own shapes, weight 0 in an animation: the halves carry it); the
+  // report, the OBJ sequence and the printed table keep the source's names.
   const auto t_write = std::chrono::steady_clock::now();
-  Status written = perf ? transfer::write_gltf_animation(r->rig, perf->times, perf->weights, *out)
-                        : io::save_rig(r->rig, *out);
+  const Rig* written_rig = &r->rig;
+  Rig arkit_rig;
+  Eigen::MatrixXf arkit_weights;
+  std::optional<transfer::ArkitNames> arkit;
+  if (args.flag("arkit-names")) {
+    arkit = transfer::arkit_names(r->rig.names);
+    arkit_rig = r->rig;
+    transfer::apply_arkit_names(*arkit, arkit_rig);
+    written_rig = &arkit_rig;
+    if (perf) {
+      arkit_weights = Eigen::MatrixXf::Zero(perf->weights.rows(), Eigen::Index(arkit_rig.num_shapes()));
+      arkit_weights.leftCols(perf->weights.cols()) = perf->weights;
+    }
+  }
+  Status written = perf ? transfer::write_gltf_animation(*written_rig, perf->times,
+                                                         arkit ? arkit_weights : perf->weights, *out)
+                        : io::save_rig(*written_rig, *out);
   const double write_ms = 1000 * seconds_since(t_write);
   if (!written.ok()) return fail("transfer", written.with_context("-o"));
-  std::cerr << "[transfer] wrote " << *out << " (" << r->rig.num_shapes() << " morph targets"
+  if (arkit) std::cerr << "[transfer] ARKit names: " << transfer::describe(*arkit) << "\n";
+  std::cerr << "[transfer] wrote " << *out << " (" << written_rig->num_shapes() << " morph targets"
             << (r->rig.landmarks.empty() ? "" : ", 68 landmarks") << (perf ? ", 1 animation" : "") << ")\n";
   if (auto dir = args.get("sequence-obj")) {
     std::vector<MatrixX3f> frame_deltas;
@@ -325,6 +345,9 @@ const Register reg(
                  "  -o, --output OUT.glb       the rig to write (.glb or .gltf)\n"
                  "  --mapping FILE             reuse a mapping written by `facexfer map` (checked against both meshes)\n"
                  "  --shapes a,b,c             transfer only these shapes\n"
+                 "  --arkit-names              name the morph targets as ARKit does (eyeBlink_L: eyeBlinkLeft),\n"
+                 "                             adding ARKit's browInnerUp and cheekPuff as the sums of a rig's\n"
+                 "                             left and right halves; shapes ARKit lacks keep their names\n"
                  "  --source-landmarks FILE    landmark JSON for RIG;  --target-landmarks FILE  for MESH\n"
                  "  --no-find-landmarks        fail on a face without landmarks instead of finding them\n"
                  "  --report FILE.json         write the quality report as JSON\n"
@@ -375,7 +398,7 @@ const Register reg(
                  "                             transferred frame by frame, CSV frames mixed from the morphs)\n") +
          kDeviceHelp,
      {"cpu", "smooth", "no-smooth", "fit-lids", "no-fit-lids", "no-fill-tears", "no-rigid-parts", "no-lids-in-front", "no-find-landmarks",
-      "cut-mouth"},
+      "cut-mouth", "arkit-names"},
      {"source", "target", "output", "mapping", "shapes", "source-landmarks", "target-landmarks", "report",
       "smooth-levels", "smooth-sigma", "smooth-lambda", "smooth-iterations", "frames", "fps", "sequence-obj", "device",
       "carry", "displacement-map", "displacement-scale"},

@@ -12,6 +12,7 @@
 
 #include "host/core/file_util.h"
 #include "host/io/obj.h"
+#include "host/transfer/arkit.h"
 
 namespace facexfer::transfer {
 
@@ -47,19 +48,6 @@ std::vector<std::string> split(const std::string& line, char sep) {
   return out;
 }
 }  // namespace
-
-const std::vector<std::string> kArkitShapeNames = {
-    "eyeBlinkLeft",     "eyeLookDownLeft",   "eyeLookInLeft",     "eyeLookOutLeft",    "eyeLookUpLeft",
-    "eyeSquintLeft",    "eyeWideLeft",       "eyeBlinkRight",     "eyeLookDownRight",  "eyeLookInRight",
-    "eyeLookOutRight",  "eyeLookUpRight",    "eyeSquintRight",    "eyeWideRight",      "jawForward",
-    "jawRight",         "jawLeft",           "jawOpen",           "mouthClose",        "mouthFunnel",
-    "mouthPucker",      "mouthRight",        "mouthLeft",         "mouthSmileLeft",    "mouthSmileRight",
-    "mouthFrownLeft",   "mouthFrownRight",   "mouthDimpleLeft",   "mouthDimpleRight",  "mouthStretchLeft",
-    "mouthStretchRight", "mouthRollLower",   "mouthRollUpper",    "mouthShrugLower",   "mouthShrugUpper",
-    "mouthPressLeft",   "mouthPressRight",   "mouthLowerDownLeft", "mouthLowerDownRight", "mouthUpperUpLeft",
-    "mouthUpperUpRight", "browDownLeft",     "browDownRight",     "browInnerUp",       "browOuterUpLeft",
-    "browOuterUpRight", "cheekPuff",         "cheekSquintLeft",   "cheekSquintRight",  "noseSneerLeft",
-    "noseSneerRight",   "tongueOut"};
 
 namespace {
 

@@ -21,9 +21,6 @@ struct WeightFrames {
   std::vector<std::string> notes;  // what the reader read off or left out, for the user (one line each)
 };
 
-// ARKit's 52 blendshape names (ARFaceAnchor.BlendShapeLocation), in the order Live Link Face
-// writes them.
-extern const std::vector<std::string> kArkitShapeNames;
 
 // The key names are matched by: lower case, '_' '-' ' ' '.' dropped, a trailing "left"/"right"
 // read as "l"/"r". So ARKit's "eyeBlinkLeft" matches ICT FaceKit's "eyeBlink_L".

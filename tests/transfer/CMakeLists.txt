@@ -40,3 +40,4 @@ facexfer_add_test(tear_fill_test SOURCES tear_fill_test.cpp LIBS facexfer_transf
 facexfer_add_test(mouth_cut_test SOURCES mouth_cut_test.cpp LIBS facexfer_transfer facexfer_eval facexfer_io TIMEOUT 300)
 facexfer_add_test(rigid_parts_test SOURCES rigid_parts_test.cpp LIBS facexfer_transfer facexfer_io TIMEOUT 300)
 facexfer_add_test(eye_parts_test SOURCES eye_parts_test.cpp LIBS facexfer_transfer facexfer_io TIMEOUT 300)
+facexfer_add_test(arkit_test SOURCES arkit_test.cpp LIBS facexfer_transfer facexfer_io TIMEOUT 120)

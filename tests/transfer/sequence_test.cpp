@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "host/io/gltf.h"
+#include "host/transfer/arkit.h"
 #include "host/transfer/gltf_animation.h"
 #include "host/transfer/sequence.h"
 #include "tests/transfer/assets.h"

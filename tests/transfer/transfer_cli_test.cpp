@@ -31,10 +31,11 @@ struct CliRun {
   std::string output;  // stdout and stderr
 };
 
-CliRun run(const std::string& arguments) {
+// `facexfer COMMAND ...`; run() is `facexfer transfer ...`.
+CliRun run_command(const std::string& arguments) {
   static int counter = 0;
   const fs::path log = testing::temp_dir("cli-log-" + std::to_string(counter++)) / "out.txt";
-  const std::string cmd = (testing::binary_dir() / "facexfer").string() + " transfer " + arguments + " > " +
+  const std::string cmd = (testing::binary_dir() / "facexfer").string() + " " + arguments + " > " +
                           log.string() + " 2>&1";
   const int status = std::system(cmd.c_str());
   CliRun r;
@@ -45,6 +46,7 @@ CliRun run(const std::string& arguments) {
   r.output = ss.str();
   return r;
 }
+CliRun run(const std::string& arguments) { return run_command("transfer " + arguments); }
 
 std::string ict() { return data_path("ict-facekit").string(); }
 std::string ict_neutral() {
@@ -416,6 +418,38 @@ TEST(TransferCli, GltfAnimationFramesBecomeTheTargetsAnimation) {
   EXPECT_NE(e.output.find("'jawOpn'"), std::string::npos) << e.output;
   EXPECT_NE(e.output.find("typo.glb"), std::string::npos) << e.output;
   EXPECT_FALSE(fs::exists(dir / "typo_out.glb"));
+}
+
+// --arkit-names: the GLB's morph targets take ARKit's names, browInnerUp is added as the sum of
+// ICT FaceKit's halves, a shape ARKit lacks keeps its name; convert does the same.
+TEST(TransferCli, ArkitNamesNameTheMorphTargetsAsArkitDoes) {
+  const Rig& ict_rig = testing::shared_rig("ict-facekit");
+  const fs::path dir = testing::temp_dir("arkit-names");
+  const fs::path map = write_copy_mapping(ict_rig.neutral, ict_rig.landmarks, "ict-arkit");
+  const CliRun r = run("--cpu --source " + ict() + " --target " + ict_neutral() + " --mapping " + map.string() +
+                       " --shapes eyeBlink_L,browInnerUp_L,browInnerUp_R,cheekRaiser_L --arkit-names -o " +
+                       (dir / "out.glb").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("ARKit names: 2 of ARKit's 52 shapes; added as the sum of their halves: browInnerUp = "
+                          "browInnerUp_L + browInnerUp_R"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("kept under their own names: cheekRaiser_L"), std::string::npos) << r.output;
+  auto back = io::load_rig(dir / "out.glb");
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back->names,
+            (std::vector<std::string>{"eyeBlinkLeft", "browInnerUp_L", "browInnerUp_R", "cheekRaiser_L", "browInnerUp"}));
+  ASSERT_EQ(back->num_shapes(), 5u);
+  EXPECT_GT(back->deltas[1].norm(), 0.0f);
+  EXPECT_TRUE(back->deltas[4].isApprox(back->deltas[1] + back->deltas[2], 1e-6f));
+
+  const CliRun c = run_command("convert " + ict() + " -o " + (dir / "ict.glb").string() + " --arkit-names");
+  ASSERT_EQ(c.code, 0) << c.output;
+  EXPECT_NE(c.output.find("51 of ARKit's 52 shapes"), std::string::npos) << c.output;
+  auto converted = io::load_rig(dir / "ict.glb");
+  ASSERT_TRUE(converted.ok()) << converted.status().message();
+  EXPECT_EQ(converted->num_shapes(), 59u);
+  EXPECT_NE(std::find(converted->names.begin(), converted->names.end(), "mouthSmileLeft"), converted->names.end());
 }
 
 // The default device: a GPU when there is one; on a machine whose only Vulkan device is a CPU
