@@ -577,27 +577,12 @@ Status parse_model(std::string_view bytes, const std::string& name, const std::f
 }
 }  // namespace
 
-Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const std::filesystem::path& base_dir) {
-  tinygltf::Model model;
-  FX_RETURN_IF_ERROR(parse_model(bytes, name, base_dir, model));
-  if (model.meshes.empty()) return error(name + ": the file contains no mesh");
-  const tinygltf::Mesh& gm = model.meshes[0];
-  if (gm.primitives.empty()) return error(name + ": mesh 0 has no primitives");
-  const tinygltf::Primitive& prim = gm.primitives[0];
-  const std::string where = name + ": mesh 0, primitive 0";
+namespace {
 
-  auto attr = [&](const char* key) {
-    auto it = prim.attributes.find(key);
-    return it == prim.attributes.end() ? -1 : it->second;
-  };
-  if (attr("POSITION") < 0) return error(where + " has no POSITION attribute");
-  std::vector<double> P;
-  FX_RETURN_IF_ERROR(read_accessor(model, attr("POSITION"), 3, false, P, where + " POSITION"));
-  const size_t ng = P.size() / 3;
-  if (ng == 0) return error(where + ": empty mesh (no vertices)");
-  if (ng > static_cast<size_t>(std::numeric_limits<int32_t>::max())) return error(where + ": too many vertices");
-
-  // Indices, then triangles by mode (glTF §3.7.2.1).
+// Triangles (indices into the primitive's own vertices) of a primitive by its mode (glTF
+// §3.7.2.1); `ng` vertices; `where` names the primitive in messages.
+Status primitive_triangles(const tinygltf::Model& model, const tinygltf::Primitive& prim, size_t ng,
+                           const std::string& where, std::vector<int32_t>& tri) {
   std::vector<uint32_t> idx;
   if (prim.indices >= 0) {
     if (static_cast<size_t>(prim.indices) >= model.accessors.size() ||
@@ -614,7 +599,7 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
     if (idx[i] >= ng)
       return error(where + ": index " + std::to_string(i) + " refers to vertex " + std::to_string(idx[i]) +
                    ", out of range [0, " + std::to_string(ng) + ")");
-  std::vector<int32_t> tri;
+  tri.clear();
   const int mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
   if (mode == TINYGLTF_MODE_TRIANGLES) {
     if (idx.size() % 3) return error(where + ": " + std::to_string(idx.size()) + " indices is not a whole number of triangles");
@@ -630,29 +615,120 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
   } else {
     return error(where + " has mode " + std::to_string(mode) + " (points or lines), not triangles");
   }
+  return ok_status();
+}
+
+}  // namespace
+
+Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const std::filesystem::path& base_dir) {
+  tinygltf::Model model;
+  FX_RETURN_IF_ERROR(parse_model(bytes, name, base_dir, model));
+  if (model.meshes.empty()) return error(name + ": the file contains no mesh");
+  const tinygltf::Mesh& gm = model.meshes[0];
+  if (gm.primitives.empty()) return error(name + ": mesh 0 has no primitives");
+
+  // Every primitive of the mesh, one after the other: an exporter writes one per material
+  // (Blender does), so a face with a second material for its lips or eyes is several primitives.
+  // Primitives that share a POSITION accessor share their vertices (one block); each block's
+  // glTF vertices follow the previous blocks' ("global" glTF vertex ids below), and so do its
+  // mesh vertices (after our seam map, when the block has one).
+  const size_t num_targets = gm.primitives[0].targets.size();
+  std::vector<double> P, T, C;           // per global glTF vertex: position, TEXCOORD_0, COLOR_0
+  std::vector<std::vector<double>> D_all(num_targets);  // per target, per global glTF vertex
+  std::vector<int32_t> src;              // global glTF vertex -> mesh vertex
+  std::vector<int32_t> tri;              // global glTF vertex ids, 3 per triangle
+  std::vector<std::pair<std::string, std::vector<int32_t>>> prim_triangles;  // for the groups
+  bool any_uv = false, any_colour = false;
+  std::map<int, std::pair<size_t, size_t>> blocks;  // POSITION accessor -> (first glTF vertex, count)
+  int32_t nv = 0;
+  for (size_t pi = 0; pi < gm.primitives.size(); ++pi) {
+    const tinygltf::Primitive& prim = gm.primitives[pi];
+    const std::string where = name + ": mesh 0, primitive " + std::to_string(pi);
+    auto attr = [&](const char* key) {
+      auto it = prim.attributes.find(key);
+      return it == prim.attributes.end() ? -1 : it->second;
+    };
+    if (attr("POSITION") < 0) return error(where + " has no POSITION attribute");
+    if (prim.targets.size() != num_targets)
+      return error(where + " has " + std::to_string(prim.targets.size()) + " morph targets, primitive 0 has " +
+                   std::to_string(num_targets) + " (glTF: every primitive of a mesh has the same targets)");
+    auto block = blocks.find(attr("POSITION"));
+    if (block == blocks.end()) {
+      std::vector<double> Pb;
+      FX_RETURN_IF_ERROR(read_accessor(model, attr("POSITION"), 3, false, Pb, where + " POSITION"));
+      const size_t ng = Pb.size() / 3, g0 = P.size() / 3;
+      if (ng == 0) return error(where + ": empty mesh (no vertices)");
+      if (g0 + ng > static_cast<size_t>(std::numeric_limits<int32_t>::max())) return error(where + ": too many vertices");
+      P.insert(P.end(), Pb.begin(), Pb.end());
+      // Our seam map (glTF vertex -> mesh vertex); without it every glTF vertex is a mesh vertex.
+      int32_t nb = static_cast<int32_t>(ng);
+      if (attr(kVertexAttribute) >= 0) {
+        std::vector<double> tmp;
+        FX_RETURN_IF_ERROR(read_accessor(model, attr(kVertexAttribute), 1, false, tmp, where + " " + kVertexAttribute));
+        if (tmp.size() != ng) return error(where + ": " + kVertexAttribute + " does not have one entry per vertex");
+        std::vector<char> seen(ng, 0);
+        nb = 0;
+        for (size_t i = 0; i < ng; ++i) {
+          if (!(tmp[i] >= 0 && tmp[i] < static_cast<double>(ng)) || tmp[i] != std::floor(tmp[i]))
+            return error(where + ": " + kVertexAttribute + "[" + std::to_string(i) + "] is out of range");
+          const auto v = static_cast<int32_t>(tmp[i]);
+          src.push_back(nv + v);
+          seen[static_cast<size_t>(v)] = 1;
+          nb = std::max(nb, v + 1);
+        }
+        for (int32_t v = 0; v < nb; ++v)
+          if (!seen[static_cast<size_t>(v)])
+            return error(where + ": " + kVertexAttribute + " never names vertex " + std::to_string(v));
+      } else {
+        for (size_t i = 0; i < ng; ++i) src.push_back(nv + static_cast<int32_t>(i));
+      }
+      nv += nb;
+      if (attr("TEXCOORD_0") >= 0) {
+        std::vector<double> Tb;
+        FX_RETURN_IF_ERROR(read_accessor(model, attr("TEXCOORD_0"), 2, false, Tb, where + " TEXCOORD_0"));
+        if (Tb.size() != 2 * ng) return error(where + ": TEXCOORD_0 does not have one entry per vertex");
+        T.insert(T.end(), Tb.begin(), Tb.end());
+        any_uv = true;
+      } else {
+        T.insert(T.end(), 2 * ng, 0.0);  // a primitive without UVs among others with them: (0, 0)
+      }
+      if (attr("COLOR_0") >= 0) {
+        std::vector<double> Cb;
+        FX_RETURN_IF_ERROR(read_accessor(model, attr("COLOR_0"), 3, true, Cb, where + " COLOR_0"));
+        if (Cb.size() != 3 * ng) return error(where + ": COLOR_0 does not have one entry per vertex");
+        C.insert(C.end(), Cb.begin(), Cb.end());
+        any_colour = true;
+      } else {
+        C.insert(C.end(), 3 * ng, 1.0);  // glTF's default vertex colour: white
+      }
+      for (size_t k = 0; k < num_targets; ++k) {
+        auto it = prim.targets[k].find("POSITION");
+        if (it == prim.targets[k].end()) {
+          D_all[k].insert(D_all[k].end(), 3 * ng, 0.0);  // a target without POSITION: all-zero deltas
+          continue;
+        }
+        std::vector<double> X;
+        FX_RETURN_IF_ERROR(read_accessor(model, it->second, 3, false, X, where + " target " + std::to_string(k)));
+        if (X.size() != 3 * ng)
+          return error(where + ": morph target " + std::to_string(k) + " has " + std::to_string(X.size() / 3) +
+                       " vertices, the mesh has " + std::to_string(ng));
+        D_all[k].insert(D_all[k].end(), X.begin(), X.end());
+      }
+      block = blocks.emplace(attr("POSITION"), std::make_pair(g0, ng)).first;
+    }
+    std::vector<int32_t> local;
+    FX_RETURN_IF_ERROR(primitive_triangles(model, prim, block->second.second, where, local));
+    for (int32_t& v : local) v += static_cast<int32_t>(block->second.first);
+    std::string group = prim.material >= 0 && static_cast<size_t>(prim.material) < model.materials.size()
+                            ? model.materials[static_cast<size_t>(prim.material)].name
+                            : std::string();
+    if (group.empty()) group = "primitive " + std::to_string(pi);
+    prim_triangles.emplace_back(group, local);
+    tri.insert(tri.end(), local.begin(), local.end());
+  }
+  const size_t ng = P.size() / 3;
   const auto nf = static_cast<Eigen::Index>(tri.size() / 3);
 
-  // Our seam map: glTF vertex -> mesh vertex. Without it every glTF vertex is a mesh vertex.
-  std::vector<int32_t> src(ng);
-  std::iota(src.begin(), src.end(), 0);
-  int32_t nv = static_cast<int32_t>(ng);
-  if (attr(kVertexAttribute) >= 0) {
-    std::vector<double> tmp;
-    FX_RETURN_IF_ERROR(read_accessor(model, attr(kVertexAttribute), 1, false, tmp, where + " " + kVertexAttribute));
-    if (tmp.size() != ng) return error(where + ": " + kVertexAttribute + " does not have one entry per vertex");
-    std::vector<char> seen(ng, 0);
-    nv = 0;
-    for (size_t i = 0; i < ng; ++i) {
-      if (!(tmp[i] >= 0 && tmp[i] < static_cast<double>(ng)) || tmp[i] != std::floor(tmp[i]))
-        return error(where + ": " + kVertexAttribute + "[" + std::to_string(i) + "] is out of range");
-      src[i] = static_cast<int32_t>(tmp[i]);
-      seen[static_cast<size_t>(src[i])] = 1;
-      nv = std::max(nv, src[i] + 1);
-    }
-    for (int32_t v = 0; v < nv; ++v)
-      if (!seen[static_cast<size_t>(v)])
-        return error(where + ": " + kVertexAttribute + " never names vertex " + std::to_string(v));
-  }
   // First glTF vertex of each mesh vertex (seam copies carry the same position and deltas).
   std::vector<int32_t> first(static_cast<size_t>(nv), -1);
   for (size_t i = 0; i < ng; ++i)
@@ -670,10 +746,7 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
   m.F.resize(nf, 3);
   for (Eigen::Index t = 0; t < nf; ++t)
     for (int c = 0; c < 3; ++c) m.F(t, c) = src[static_cast<size_t>(tri[static_cast<size_t>(3 * t + c)])];
-  if (attr("TEXCOORD_0") >= 0 && nf > 0) {
-    std::vector<double> T;
-    FX_RETURN_IF_ERROR(read_accessor(model, attr("TEXCOORD_0"), 2, false, T, where + " TEXCOORD_0"));
-    if (T.size() != 2 * ng) return error(where + ": TEXCOORD_0 does not have one entry per vertex");
+  if (any_uv && nf > 0) {
     m.UV.resize(static_cast<Eigen::Index>(ng), 2);
     for (size_t i = 0; i < ng; ++i) {
       m.UV(static_cast<Eigen::Index>(i), 0) = static_cast<float>(T[2 * i]);
@@ -681,16 +754,21 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
     }
     m.FUV = Eigen::Map<const MatrixX3i>(tri.data(), nf, 3);
   }
-  if (attr("COLOR_0") >= 0) {
-    std::vector<double> C;
-    FX_RETURN_IF_ERROR(read_accessor(model, attr("COLOR_0"), 3, true, C, where + " COLOR_0"));
-    if (C.size() != 3 * ng) return error(where + ": COLOR_0 does not have one entry per vertex");
-    m.C = merge3(C);
-  }
+  if (any_colour) m.C = merge3(C);
+  // Several primitives: each is a group of the vertices its triangles use, named by its
+  // material (else "primitive N"), so that `info` shows the parts.
+  if (prim_triangles.size() > 1)
+    for (auto& [group, local] : prim_triangles) {
+      std::vector<int32_t> verts;
+      for (int32_t g : local) verts.push_back(src[static_cast<size_t>(g)]);
+      std::sort(verts.begin(), verts.end());
+      verts.erase(std::unique(verts.begin(), verts.end()), verts.end());
+      m.groups.push_back({group, std::move(verts)});
+    }
 
   // Extras: ours, and the targetNames convention.
   nlohmann::json extras = from_value(gm.extras);
-  nlohmann::json prim_extras = from_value(prim.extras);
+  const std::string where = name + ": mesh 0";
   const nlohmann::json* ours = extras.is_object() && extras.contains("facexfer") ? &extras["facexfer"] : nullptr;
 
   m.polygon_sizes.assign(static_cast<size_t>(nf), 3);
@@ -720,19 +798,10 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
 
   // Morph targets.
   const std::vector<std::string> names = gltf_target_names(gm);
-  const bool names_ok = !names.empty() && names.size() == prim.targets.size();
+  const bool names_ok = !names.empty() && names.size() == num_targets;
   std::set<std::string> used;
-  for (size_t k = 0; k < prim.targets.size(); ++k) {
-    MatrixX3f D = MatrixX3f::Zero(nv, 3);
-    auto it = prim.targets[k].find("POSITION");
-    if (it != prim.targets[k].end()) {
-      std::vector<double> X;
-      FX_RETURN_IF_ERROR(read_accessor(model, it->second, 3, false, X, where + " target " + std::to_string(k)));
-      if (X.size() != 3 * ng)
-        return error(where + ": morph target " + std::to_string(k) + " has " + std::to_string(X.size() / 3) +
-                     " vertices, the mesh has " + std::to_string(ng));
-      D = merge3(X);
-    }
+  for (size_t k = 0; k < num_targets; ++k) {
+    MatrixX3f D = merge3(D_all[k]);
     std::string nm = names_ok ? names[k] : std::string();
     if (nm.empty()) nm = "target_" + std::to_string(k);
     // Rig names must be unique; a third-party file may repeat one.

@@ -290,6 +290,72 @@ TEST(ioGltf, ReadsThirdPartyStyleFiles) {
   EXPECT_EQ(rig->deltas[1].row(2), Eigen::RowVector3f(1, 0, 0));
 }
 
+// A mesh of several primitives, one per material, as Blender's exporter writes a face with a
+// second material: every primitive is read, one after the other (a face whose lips or eyes have
+// their own material had come back as its first material's part alone). Here: primitive 0 (a
+// triangle, UVs, material "skin"), primitive 1 (its own two triangles, no UVs, material "lips"),
+// primitive 2 (primitive 0's vertices again, another triangle over them: shared vertices are read
+// once). One morph target, lifting vertex 1 of primitive 0 and vertex 0 of primitive 1.
+TEST(ioGltf, ReadsEveryPrimitiveOfTheMesh) {
+  std::vector<uint8_t> buf;
+  append<float>(buf, {0, 0, 0, 1, 0, 0, 0, 1, 0});                     // view 0 (0): positions A
+  append<float>(buf, {0, 0, 0.5f, 1, 0, 0.75f});                       // view 1 (36): UVs A
+  append<float>(buf, {0, 0, 0, 0, 0, 1, 0, 0, 0});                     // view 2 (60): target of A
+  append<float>(buf, {5, 0, 0, 6, 0, 0, 5, 1, 0, 6, 1, 0});            // view 3 (96): positions B
+  append<float>(buf, {0, 0, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0});            // view 4 (144): target of B
+  append<uint16_t>(buf, {0, 1, 2, 1, 3, 2});                           // view 5 (192): indices B
+  append<uint16_t>(buf, {0, 2, 1, 0});                                 // view 6 (204): indices C (3 + pad)
+  const std::string json = R"({"asset": {"version": "2.0", "generator": "hand-made"},
+    "buffers": [{"byteLength": )" + std::to_string(buf.size()) +
+                           R"(, "uri": "data:application/octet-stream;base64,)" + base64(buf) + R"("}],
+    "bufferViews": [{"buffer": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 24},
+                    {"buffer": 0, "byteOffset": 60, "byteLength": 36}, {"buffer": 0, "byteOffset": 96, "byteLength": 48},
+                    {"buffer": 0, "byteOffset": 144, "byteLength": 48}, {"buffer": 0, "byteOffset": 192, "byteLength": 12},
+                    {"buffer": 0, "byteOffset": 204, "byteLength": 6}],
+    "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]},
+                  {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC2"},
+                  {"bufferView": 2, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [0,0,1]},
+                  {"bufferView": 3, "componentType": 5126, "count": 4, "type": "VEC3", "min": [5,0,0], "max": [6,1,0]},
+                  {"bufferView": 4, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0,0,0], "max": [0,0,2]},
+                  {"bufferView": 5, "componentType": 5123, "count": 6, "type": "SCALAR"},
+                  {"bufferView": 6, "componentType": 5123, "count": 3, "type": "SCALAR"}],
+    "materials": [{"name": "skin"}, {"name": "lips"}],
+    "meshes": [{"extras": {"targetNames": ["lift"]},
+                "primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "material": 0, "targets": [{"POSITION": 2}]},
+                               {"attributes": {"POSITION": 3}, "indices": 5, "material": 1, "targets": [{"POSITION": 4}]},
+                               {"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "indices": 6, "targets": [{"POSITION": 2}]}]}]})";
+  auto rig = io::decode_gltf(json, "two.gltf", ".");
+  ASSERT_TRUE(rig.ok()) << rig.status().message();
+  const Mesh& m = rig->neutral;
+  ASSERT_EQ(m.num_vertices(), 7);  // 3 + 4: primitive 2 shares primitive 0's
+  EXPECT_EQ(m.V.row(3), Eigen::RowVector3f(5, 0, 0));
+  ASSERT_EQ(m.num_faces(), 4);
+  EXPECT_EQ(m.F.row(0), Eigen::RowVector3i(0, 1, 2));
+  EXPECT_EQ(m.F.row(1), Eigen::RowVector3i(3, 4, 5));  // primitive 1's, after primitive 0's vertices
+  EXPECT_EQ(m.F.row(2), Eigen::RowVector3i(4, 6, 5));
+  EXPECT_EQ(m.F.row(3), Eigen::RowVector3i(0, 2, 1));  // primitive 2 over primitive 0's vertices
+  ASSERT_TRUE(m.has_uv());
+  EXPECT_FLOAT_EQ(m.UV(m.FUV(0, 2), 1), 1.0f - 0.75f);
+  EXPECT_EQ(m.UV.row(m.FUV(1, 0)), Eigen::RowVector2f(0, 1));  // no UVs of its own: (0, 0), v flipped
+  ASSERT_EQ(rig->names, std::vector<std::string>{"lift"});
+  EXPECT_EQ(rig->deltas[0].row(1), Eigen::RowVector3f(0, 0, 1));
+  EXPECT_EQ(rig->deltas[0].row(3), Eigen::RowVector3f(0, 0, 2));
+  EXPECT_EQ(rig->deltas[0].row(4), Eigen::RowVector3f(0, 0, 0));
+  ASSERT_EQ(m.groups.size(), 3u);
+  EXPECT_EQ(m.groups[0].name, "skin");
+  EXPECT_EQ(m.groups[1].name, "lips");
+  EXPECT_EQ(m.groups[1].vertices, (std::vector<int32_t>{3, 4, 5, 6}));
+  EXPECT_EQ(m.groups[2].name, "primitive 2");
+
+  // Primitives with different numbers of morph targets break glTF's rule: an error naming it.
+  nlohmann::json j = nlohmann::json::parse(json);
+  j["meshes"][0]["primitives"][1].erase("targets");
+  auto bad = io::decode_gltf(j.dump(), "uneven.gltf", ".");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("uneven.gltf: mesh 0, primitive 1 has 0 morph targets"), std::string::npos)
+      << bad.status().message();
+}
+
 TEST(ioGltf, TargetsWithoutNamesAreNumberedAndDuplicatesMadeUnique) {
   Rig rig = make_grid_rig();
   auto bytes = io::encode_gltf(rig, false, "grid.gltf");
