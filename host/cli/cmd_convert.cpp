@@ -72,7 +72,7 @@ int run_convert(const Args& args) {
 const Register reg({kName, "convert a rig (OBJ folder, OBJ, glTF) to GLB/glTF with named morph targets, or OBJ",
                     "usage: facexfer convert IN -o OUT [--landmarks FILE] [--arkit-names]\n\n"
                     "Reads a mesh or rig and writes it again. IN is one of:\n"
-                    "  face.glb / face.gltf   the first mesh (all its primitives) and its morph targets\n"
+                    "  face.glb / face.gltf   every mesh of its scene, at its place, with the morph targets\n"
                     "  face.obj               a mesh without morph targets\n"
                     "  FOLDER                 OBJs of one topology: ICT FaceKit (generic_neutral_mesh.obj,\n"
                     "                         expressions named by file, landmarks from vertex_indices.json),\n"

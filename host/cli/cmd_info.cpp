@@ -144,7 +144,7 @@ const Register reg({kName, "show what a mesh or rig holds (sizes, bounds, morph 
                     "UVs, vertex colours, OBJ groups, landmarks, and each morph target with the number of\n"
                     "vertices it moves and its largest displacement.\n\n"
                     "FILE|FOLDER is one of:\n"
-                    "  face.glb / face.gltf   the first mesh (all its primitives) and its morph targets\n"
+                    "  face.glb / face.gltf   every mesh of its scene, at its place, with the morph targets\n"
                     "  face.obj               a mesh without morph targets\n"
                     "  FOLDER                 OBJs of one topology: an ICT FaceKit folder, a Jeeliz folder\n"
                     "                         (base.obj + morph_N.obj), or neutral.obj + expressions\n"

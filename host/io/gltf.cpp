@@ -620,111 +620,234 @@ Status primitive_triangles(const tinygltf::Model& model, const tinygltf::Primiti
 
 }  // namespace
 
+namespace {
+
+// A mesh as a node of the scene places it: `world` takes its positions into the file's frame.
+struct MeshInstance {
+  int mesh = 0;
+  Eigen::Matrix4d world = Eigen::Matrix4d::Identity();
+  std::string node;  // the node's name, else the mesh's
+};
+
+Eigen::Matrix4d node_matrix(const tinygltf::Node& n) {
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+  if (n.matrix.size() == 16) {
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) m(r, c) = n.matrix[size_t(4 * c + r)];  // column-major
+    return m;
+  }
+  Eigen::Affine3d a = Eigen::Affine3d::Identity();
+  if (n.translation.size() == 3) a.translate(Eigen::Vector3d(n.translation[0], n.translation[1], n.translation[2]));
+  if (n.rotation.size() == 4)  // x, y, z, w
+    a.rotate(Eigen::Quaterniond(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]).normalized());
+  if (n.scale.size() == 3) a.scale(Eigen::Vector3d(n.scale[0], n.scale[1], n.scale[2]));
+  return a.matrix();
+}
+
+// The meshes of the default scene (else scene 0, else every root node), depth first in node
+// order, each with its node's world transform. A skinned mesh's node transform does not apply
+// (glTF §3.7.3.3): its positions are taken as they are. A file without nodes, or whose nodes
+// hold no mesh: mesh 0 as it is.
+std::vector<MeshInstance> mesh_instances(const tinygltf::Model& model) {
+  std::vector<MeshInstance> out;
+  std::vector<int> roots;
+  if (!model.scenes.empty()) {
+    const int sc = model.defaultScene >= 0 && size_t(model.defaultScene) < model.scenes.size() ? model.defaultScene : 0;
+    roots = model.scenes[size_t(sc)].nodes;
+  } else {
+    std::vector<char> child(model.nodes.size(), 0);
+    for (const tinygltf::Node& n : model.nodes)
+      for (int c : n.children)
+        if (c >= 0 && size_t(c) < child.size()) child[size_t(c)] = 1;
+    for (size_t k = 0; k < model.nodes.size(); ++k)
+      if (!child[k]) roots.push_back(int(k));
+  }
+  std::vector<char> visited(model.nodes.size(), 0);  // a node reached twice (a cycle) is read once
+  auto visit = [&](auto&& self, int k, const Eigen::Matrix4d& parent) -> void {
+    if (k < 0 || size_t(k) >= model.nodes.size() || visited[size_t(k)]) return;
+    visited[size_t(k)] = 1;
+    const tinygltf::Node& n = model.nodes[size_t(k)];
+    const Eigen::Matrix4d world = parent * node_matrix(n);
+    if (n.mesh >= 0 && size_t(n.mesh) < model.meshes.size()) {
+      MeshInstance m;
+      m.mesh = n.mesh;
+      if (n.skin < 0) m.world = world;
+      m.node = !n.name.empty() ? n.name : model.meshes[size_t(n.mesh)].name;
+      if (m.node.empty()) m.node = "mesh " + std::to_string(n.mesh);
+      out.push_back(std::move(m));
+    }
+    for (int c : n.children) self(self, c, world);
+  };
+  for (int r : roots) visit(visit, r, Eigen::Matrix4d::Identity());
+  if (out.empty()) out.push_back(MeshInstance{});
+  return out;
+}
+
+// A mesh's morph target names, one per target of its first primitive: extras.targetNames, else
+// "target_N"; a repeated name gets "_2", "_3", ... (rig names are unique).
+std::vector<std::string> unique_target_names(const tinygltf::Mesh& mesh) {
+  const size_t count = mesh.primitives.empty() ? 0 : mesh.primitives[0].targets.size();
+  const std::vector<std::string> names = gltf_target_names(mesh);
+  const bool names_ok = !names.empty() && names.size() == count;
+  std::vector<std::string> out;
+  std::set<std::string> used;
+  for (size_t k = 0; k < count; ++k) {
+    std::string nm = names_ok ? names[k] : std::string();
+    if (nm.empty()) nm = "target_" + std::to_string(k);
+    for (int dup = 2; used.count(nm); ++dup) nm = (names_ok ? names[k] : "target") + "_" + std::to_string(dup);
+    used.insert(nm);
+    out.push_back(nm);
+  }
+  return out;
+}
+
+}  // namespace
+
 Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const std::filesystem::path& base_dir) {
   tinygltf::Model model;
   FX_RETURN_IF_ERROR(parse_model(bytes, name, base_dir, model));
   if (model.meshes.empty()) return error(name + ": the file contains no mesh");
-  const tinygltf::Mesh& gm = model.meshes[0];
-  if (gm.primitives.empty()) return error(name + ": mesh 0 has no primitives");
 
-  // Every primitive of the mesh, one after the other: an exporter writes one per material
-  // (Blender does), so a face with a second material for its lips or eyes is several primitives.
-  // Primitives that share a POSITION accessor share their vertices (one block); each block's
-  // glTF vertices follow the previous blocks' ("global" glTF vertex ids below), and so do its
-  // mesh vertices (after our seam map, when the block has one).
-  const size_t num_targets = gm.primitives[0].targets.size();
+  // Every mesh the scene places (a head exported from Blender with its eyes and teeth as their
+  // own objects is several meshes), each at its node's world transform, and every primitive of
+  // each (an exporter writes one per material), one after the other. Primitives of one mesh
+  // instance that share a POSITION accessor share their vertices (one block); each block's glTF
+  // vertices follow the previous blocks' ("global" glTF vertex ids below), and so do its mesh
+  // vertices (after our seam map, when the block has one). Morph targets are matched across
+  // meshes by name; a mesh without one of them does not move under it.
+  const std::vector<MeshInstance> instances = mesh_instances(model);
+  std::vector<std::string> target_names;  // the union, in order of first appearance
+  std::vector<std::vector<std::string>> mesh_targets;
+  for (const MeshInstance& in : instances) {
+    mesh_targets.push_back(unique_target_names(model.meshes[size_t(in.mesh)]));
+    for (const std::string& n : mesh_targets.back())
+      if (std::find(target_names.begin(), target_names.end(), n) == target_names.end()) target_names.push_back(n);
+  }
+  const size_t num_targets = target_names.size();
   std::vector<double> P, T, C;           // per global glTF vertex: position, TEXCOORD_0, COLOR_0
   std::vector<std::vector<double>> D_all(num_targets);  // per target, per global glTF vertex
   std::vector<int32_t> src;              // global glTF vertex -> mesh vertex
   std::vector<int32_t> tri;              // global glTF vertex ids, 3 per triangle
   std::vector<std::pair<std::string, std::vector<int32_t>>> prim_triangles;  // for the groups
   bool any_uv = false, any_colour = false;
-  std::map<int, std::pair<size_t, size_t>> blocks;  // POSITION accessor -> (first glTF vertex, count)
   int32_t nv = 0;
-  for (size_t pi = 0; pi < gm.primitives.size(); ++pi) {
-    const tinygltf::Primitive& prim = gm.primitives[pi];
-    const std::string where = name + ": mesh 0, primitive " + std::to_string(pi);
-    auto attr = [&](const char* key) {
-      auto it = prim.attributes.find(key);
-      return it == prim.attributes.end() ? -1 : it->second;
-    };
-    if (attr("POSITION") < 0) return error(where + " has no POSITION attribute");
-    if (prim.targets.size() != num_targets)
-      return error(where + " has " + std::to_string(prim.targets.size()) + " morph targets, primitive 0 has " +
-                   std::to_string(num_targets) + " (glTF: every primitive of a mesh has the same targets)");
-    auto block = blocks.find(attr("POSITION"));
-    if (block == blocks.end()) {
-      std::vector<double> Pb;
-      FX_RETURN_IF_ERROR(read_accessor(model, attr("POSITION"), 3, false, Pb, where + " POSITION"));
-      const size_t ng = Pb.size() / 3, g0 = P.size() / 3;
-      if (ng == 0) return error(where + ": empty mesh (no vertices)");
-      if (g0 + ng > static_cast<size_t>(std::numeric_limits<int32_t>::max())) return error(where + ": too many vertices");
-      P.insert(P.end(), Pb.begin(), Pb.end());
-      // Our seam map (glTF vertex -> mesh vertex); without it every glTF vertex is a mesh vertex.
-      int32_t nb = static_cast<int32_t>(ng);
-      if (attr(kVertexAttribute) >= 0) {
-        std::vector<double> tmp;
-        FX_RETURN_IF_ERROR(read_accessor(model, attr(kVertexAttribute), 1, false, tmp, where + " " + kVertexAttribute));
-        if (tmp.size() != ng) return error(where + ": " + kVertexAttribute + " does not have one entry per vertex");
-        std::vector<char> seen(ng, 0);
-        nb = 0;
-        for (size_t i = 0; i < ng; ++i) {
-          if (!(tmp[i] >= 0 && tmp[i] < static_cast<double>(ng)) || tmp[i] != std::floor(tmp[i]))
-            return error(where + ": " + kVertexAttribute + "[" + std::to_string(i) + "] is out of range");
-          const auto v = static_cast<int32_t>(tmp[i]);
-          src.push_back(nv + v);
-          seen[static_cast<size_t>(v)] = 1;
-          nb = std::max(nb, v + 1);
+  for (size_t ii = 0; ii < instances.size(); ++ii) {
+    const MeshInstance& inst = instances[ii];
+    const tinygltf::Mesh& gm = model.meshes[size_t(inst.mesh)];
+    const std::string mesh_where = name + ": mesh " + std::to_string(inst.mesh);
+    if (gm.primitives.empty()) return error(mesh_where + " has no primitives");
+    const Eigen::Matrix3d linear = inst.world.topLeftCorner<3, 3>();
+    const Eigen::Vector3d shift = inst.world.topRightCorner<3, 1>();
+    const bool moved = !inst.world.isIdentity(0.0);
+    // This mesh's targets among the union's.
+    std::vector<int> slot(num_targets, -1);
+    for (size_t k = 0; k < mesh_targets[ii].size(); ++k)
+      slot[size_t(std::find(target_names.begin(), target_names.end(), mesh_targets[ii][k]) - target_names.begin())] =
+          static_cast<int>(k);
+    std::map<int, std::pair<size_t, size_t>> blocks;  // POSITION accessor -> (first glTF vertex, count)
+    for (size_t pi = 0; pi < gm.primitives.size(); ++pi) {
+      const tinygltf::Primitive& prim = gm.primitives[pi];
+      const std::string where = mesh_where + ", primitive " + std::to_string(pi);
+      auto attr = [&](const char* key) {
+        auto it = prim.attributes.find(key);
+        return it == prim.attributes.end() ? -1 : it->second;
+      };
+      if (attr("POSITION") < 0) return error(where + " has no POSITION attribute");
+      if (prim.targets.size() != mesh_targets[ii].size())
+        return error(where + " has " + std::to_string(prim.targets.size()) + " morph targets, primitive 0 has " +
+                     std::to_string(mesh_targets[ii].size()) + " (glTF: every primitive of a mesh has the same targets)");
+      auto block = blocks.find(attr("POSITION"));
+      if (block == blocks.end()) {
+        std::vector<double> Pb;
+        FX_RETURN_IF_ERROR(read_accessor(model, attr("POSITION"), 3, false, Pb, where + " POSITION"));
+        const size_t ng = Pb.size() / 3, g0 = P.size() / 3;
+        if (ng == 0) return error(where + ": empty mesh (no vertices)");
+        if (g0 + ng > static_cast<size_t>(std::numeric_limits<int32_t>::max())) return error(where + ": too many vertices");
+        if (moved)
+          for (size_t i = 0; i < ng; ++i) {
+            const Eigen::Vector3d q = linear * Eigen::Vector3d(Pb[3 * i], Pb[3 * i + 1], Pb[3 * i + 2]) + shift;
+            for (int c = 0; c < 3; ++c) Pb[3 * i + size_t(c)] = q[c];
+          }
+        P.insert(P.end(), Pb.begin(), Pb.end());
+        // Our seam map (glTF vertex -> mesh vertex); without it every glTF vertex is a mesh vertex.
+        int32_t nb = static_cast<int32_t>(ng);
+        if (attr(kVertexAttribute) >= 0) {
+          std::vector<double> tmp;
+          FX_RETURN_IF_ERROR(read_accessor(model, attr(kVertexAttribute), 1, false, tmp, where + " " + kVertexAttribute));
+          if (tmp.size() != ng) return error(where + ": " + kVertexAttribute + " does not have one entry per vertex");
+          std::vector<char> seen(ng, 0);
+          nb = 0;
+          for (size_t i = 0; i < ng; ++i) {
+            if (!(tmp[i] >= 0 && tmp[i] < static_cast<double>(ng)) || tmp[i] != std::floor(tmp[i]))
+              return error(where + ": " + kVertexAttribute + "[" + std::to_string(i) + "] is out of range");
+            const auto v = static_cast<int32_t>(tmp[i]);
+            src.push_back(nv + v);
+            seen[static_cast<size_t>(v)] = 1;
+            nb = std::max(nb, v + 1);
+          }
+          for (int32_t v = 0; v < nb; ++v)
+            if (!seen[static_cast<size_t>(v)])
+              return error(where + ": " + kVertexAttribute + " never names vertex " + std::to_string(v));
+        } else {
+          for (size_t i = 0; i < ng; ++i) src.push_back(nv + static_cast<int32_t>(i));
         }
-        for (int32_t v = 0; v < nb; ++v)
-          if (!seen[static_cast<size_t>(v)])
-            return error(where + ": " + kVertexAttribute + " never names vertex " + std::to_string(v));
-      } else {
-        for (size_t i = 0; i < ng; ++i) src.push_back(nv + static_cast<int32_t>(i));
-      }
-      nv += nb;
-      if (attr("TEXCOORD_0") >= 0) {
-        std::vector<double> Tb;
-        FX_RETURN_IF_ERROR(read_accessor(model, attr("TEXCOORD_0"), 2, false, Tb, where + " TEXCOORD_0"));
-        if (Tb.size() != 2 * ng) return error(where + ": TEXCOORD_0 does not have one entry per vertex");
-        T.insert(T.end(), Tb.begin(), Tb.end());
-        any_uv = true;
-      } else {
-        T.insert(T.end(), 2 * ng, 0.0);  // a primitive without UVs among others with them: (0, 0)
-      }
-      if (attr("COLOR_0") >= 0) {
-        std::vector<double> Cb;
-        FX_RETURN_IF_ERROR(read_accessor(model, attr("COLOR_0"), 3, true, Cb, where + " COLOR_0"));
-        if (Cb.size() != 3 * ng) return error(where + ": COLOR_0 does not have one entry per vertex");
-        C.insert(C.end(), Cb.begin(), Cb.end());
-        any_colour = true;
-      } else {
-        C.insert(C.end(), 3 * ng, 1.0);  // glTF's default vertex colour: white
-      }
-      for (size_t k = 0; k < num_targets; ++k) {
-        auto it = prim.targets[k].find("POSITION");
-        if (it == prim.targets[k].end()) {
-          D_all[k].insert(D_all[k].end(), 3 * ng, 0.0);  // a target without POSITION: all-zero deltas
-          continue;
+        nv += nb;
+        if (attr("TEXCOORD_0") >= 0) {
+          std::vector<double> Tb;
+          FX_RETURN_IF_ERROR(read_accessor(model, attr("TEXCOORD_0"), 2, false, Tb, where + " TEXCOORD_0"));
+          if (Tb.size() != 2 * ng) return error(where + ": TEXCOORD_0 does not have one entry per vertex");
+          T.insert(T.end(), Tb.begin(), Tb.end());
+          any_uv = true;
+        } else {
+          T.insert(T.end(), 2 * ng, 0.0);  // a primitive without UVs among others with them: (0, 0)
         }
-        std::vector<double> X;
-        FX_RETURN_IF_ERROR(read_accessor(model, it->second, 3, false, X, where + " target " + std::to_string(k)));
-        if (X.size() != 3 * ng)
-          return error(where + ": morph target " + std::to_string(k) + " has " + std::to_string(X.size() / 3) +
-                       " vertices, the mesh has " + std::to_string(ng));
-        D_all[k].insert(D_all[k].end(), X.begin(), X.end());
+        if (attr("COLOR_0") >= 0) {
+          std::vector<double> Cb;
+          FX_RETURN_IF_ERROR(read_accessor(model, attr("COLOR_0"), 3, true, Cb, where + " COLOR_0"));
+          if (Cb.size() != 3 * ng) return error(where + ": COLOR_0 does not have one entry per vertex");
+          C.insert(C.end(), Cb.begin(), Cb.end());
+          any_colour = true;
+        } else {
+          C.insert(C.end(), 3 * ng, 1.0);  // glTF's default vertex colour: white
+        }
+        for (size_t u = 0; u < num_targets; ++u) {
+          const int k = slot[u];
+          const int position = [&] {
+            if (k < 0) return -1;  // not this mesh's target
+            const auto it = prim.targets[size_t(k)].find("POSITION");
+            return it == prim.targets[size_t(k)].end() ? -1 : it->second;
+          }();
+          if (position < 0) {
+            D_all[u].insert(D_all[u].end(), 3 * ng, 0.0);  // not this mesh's, or without POSITION: zero
+            continue;
+          }
+          std::vector<double> X;
+          FX_RETURN_IF_ERROR(read_accessor(model, position, 3, false, X, where + " target " + std::to_string(k)));
+          if (X.size() != 3 * ng)
+            return error(where + ": morph target " + std::to_string(k) + " has " + std::to_string(X.size() / 3) +
+                         " vertices, the mesh has " + std::to_string(ng));
+          if (moved)  // displacements turn and scale with the mesh; they do not shift
+            for (size_t i = 0; i < ng; ++i) {
+              const Eigen::Vector3d q = linear * Eigen::Vector3d(X[3 * i], X[3 * i + 1], X[3 * i + 2]);
+              for (int c = 0; c < 3; ++c) X[3 * i + size_t(c)] = q[c];
+            }
+          D_all[u].insert(D_all[u].end(), X.begin(), X.end());
+        }
+        block = blocks.emplace(attr("POSITION"), std::make_pair(g0, ng)).first;
       }
-      block = blocks.emplace(attr("POSITION"), std::make_pair(g0, ng)).first;
+      std::vector<int32_t> local;
+      FX_RETURN_IF_ERROR(primitive_triangles(model, prim, block->second.second, where, local));
+      for (int32_t& v : local) v += static_cast<int32_t>(block->second.first);
+      if (moved && linear.determinant() < 0)  // a mirroring node: keep the triangles counter-clockwise
+        for (size_t t = 0; t + 2 < local.size(); t += 3) std::swap(local[t + 1], local[t + 2]);
+      std::string material = prim.material >= 0 && static_cast<size_t>(prim.material) < model.materials.size()
+                                 ? model.materials[static_cast<size_t>(prim.material)].name
+                                 : std::string();
+      std::string group = instances.size() > 1 ? inst.node + (material.empty() ? "" : "/" + material) : material;
+      if (group.empty()) group = "primitive " + std::to_string(pi);
+      prim_triangles.emplace_back(group, local);
+      tri.insert(tri.end(), local.begin(), local.end());
     }
-    std::vector<int32_t> local;
-    FX_RETURN_IF_ERROR(primitive_triangles(model, prim, block->second.second, where, local));
-    for (int32_t& v : local) v += static_cast<int32_t>(block->second.first);
-    std::string group = prim.material >= 0 && static_cast<size_t>(prim.material) < model.materials.size()
-                            ? model.materials[static_cast<size_t>(prim.material)].name
-                            : std::string();
-    if (group.empty()) group = "primitive " + std::to_string(pi);
-    prim_triangles.emplace_back(group, local);
-    tri.insert(tri.end(), local.begin(), local.end());
   }
   const size_t ng = P.size() / 3;
   const auto nf = static_cast<Eigen::Index>(tri.size() / 3);
@@ -766,10 +889,13 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
       m.groups.push_back({group, std::move(verts)});
     }
 
-  // Extras: ours, and the targetNames convention.
-  nlohmann::json extras = from_value(gm.extras);
-  const std::string where = name + ": mesh 0";
-  const nlohmann::json* ours = extras.is_object() && extras.contains("facexfer") ? &extras["facexfer"] : nullptr;
+  // Extras: ours (what write_gltf adds: polygons and landmarks), read where the file is the one
+  // mesh they were written for; they index its triangles.
+  const bool one_mesh = instances.size() == 1;
+  nlohmann::json extras = from_value(model.meshes[size_t(instances[0].mesh)].extras);
+  const std::string where = name + ": mesh " + std::to_string(instances[0].mesh);
+  const nlohmann::json* ours =
+      one_mesh && extras.is_object() && extras.contains("facexfer") ? &extras["facexfer"] : nullptr;
 
   m.polygon_sizes.assign(static_cast<size_t>(nf), 3);
   m.face_polygon.resize(static_cast<size_t>(nf));
@@ -796,19 +922,10 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
       for (int k = 0; k < m.polygon_sizes[p] - 2; ++k) m.face_polygon[t++] = static_cast<int32_t>(p);
   }
 
-  // Morph targets.
-  const std::vector<std::string> names = gltf_target_names(gm);
-  const bool names_ok = !names.empty() && names.size() == num_targets;
-  std::set<std::string> used;
+  // Morph targets (names made unique per mesh, then matched across meshes: unique_target_names).
   for (size_t k = 0; k < num_targets; ++k) {
-    MatrixX3f D = merge3(D_all[k]);
-    std::string nm = names_ok ? names[k] : std::string();
-    if (nm.empty()) nm = "target_" + std::to_string(k);
-    // Rig names must be unique; a third-party file may repeat one.
-    for (int dup = 2; used.count(nm); ++dup) nm = (names_ok ? names[k] : "target") + "_" + std::to_string(dup);
-    used.insert(nm);
-    rig.names.push_back(nm);
-    rig.deltas.push_back(std::move(D));
+    rig.names.push_back(target_names[k]);
+    rig.deltas.push_back(merge3(D_all[k]));
   }
 
   if (ours && ours->contains("landmarks")) {

@@ -56,17 +56,22 @@ Status write_gltf(const Rig& rig, const std::filesystem::path& path, const GltfW
 Result<std::string> encode_gltf(const Rig& rig, bool binary, const std::string& name,
                                 const GltfWriteOptions& options = {}, GltfWriteStats* stats = nullptr);
 
-// Reads the first mesh of a .glb or .gltf (told apart by the GLB magic, not the extension) as a
-// rig, all its primitives one after the other (an exporter writes one per material; primitives
-// sharing a POSITION accessor share their vertices; with several, each is a group named by its
-// material): positions, triangles (TRIANGLES, TRIANGLE_STRIP or TRIANGLE_FAN;
-// indices of any unsigned type, or none = non-indexed), TEXCOORD_0, COLOR_0, every morph
-// target's POSITION (dense or sparse; targets without POSITION are all-zero deltas), names from
-// mesh.extras.targetNames (else "target_N"), and what write_gltf adds. Accessors may be float or
-// (normalised) integers, interleaved or not. A primitive without TEXCOORD_0 or COLOR_0 beside
-// others with them gets (0, 0) and white. Primitives with different numbers of morph targets are
-// an error (glTF requires the same). External .bin files are read relative to the file's
-// folder; images are not decoded. The result passes validate_rig.
+// Reads a .glb or .gltf (told apart by the GLB magic, not the extension) as one rig:
+//  - every mesh the default scene places (a head whose eyes or teeth are their own objects), at
+//    its node's world transform (a skinned mesh's positions as they are; a file without nodes:
+//    mesh 0), and every primitive of each (an exporter writes one per material; primitives
+//    sharing a POSITION accessor share their vertices), one after the other. With more than one
+//    primitive in all, each is a group named by its node (with several meshes) and material;
+//  - positions, triangles (TRIANGLES, TRIANGLE_STRIP or TRIANGLE_FAN; indices of any unsigned
+//    type, or none = non-indexed), TEXCOORD_0, COLOR_0 (a primitive without them beside others
+//    with them: (0, 0) and white);
+//  - every morph target's POSITION (dense or sparse; without POSITION: all-zero deltas), named by
+//    mesh.extras.targetNames (else "target_N"), matched across meshes by name (a mesh without
+//    one does not move under it), turned and scaled with its node. Primitives of one mesh with
+//    different numbers of targets are an error (glTF requires the same);
+//  - what write_gltf adds (polygons, landmarks), from a file of one mesh.
+// Accessors may be float or (normalised) integers, interleaved or not. External .bin files are
+// read relative to the file's folder; images are not decoded. The result passes validate_rig.
 Result<Rig> read_gltf(const std::filesystem::path& path);
 // The same from bytes in memory; `base_dir` is where external buffers are looked up.
 Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const std::filesystem::path& base_dir);

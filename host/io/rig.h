@@ -14,7 +14,7 @@ namespace facexfer::io {
 
 // What load_rig found at a path.
 enum class RigSource {
-  kGltf,          // .glb / .gltf: first mesh (all its primitives), its morph targets
+  kGltf,          // .glb / .gltf: every mesh of its scene (io/gltf.h), its morph targets
   kObj,           // one .obj: a rig without blendshapes
   kIctFolder,     // ICT FaceKit: generic_neutral_mesh.obj + expression OBJs (+ identityNNN.obj)
   kJeelizFolder,  // Jeeliz: base.obj + morph_N.obj or morphN.obj, N = 0..10

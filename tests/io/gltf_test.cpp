@@ -356,6 +356,54 @@ TEST(ioGltf, ReadsEveryPrimitiveOfTheMesh) {
       << bad.status().message();
 }
 
+// Several meshes, as Blender writes a head whose eyes or teeth are their own objects: every
+// mesh the scene places is read at its node's world transform, morph targets matched by name
+// (a mesh without one does not move under it). Node "head" holds mesh 0 (a triangle, target
+// "lift"); its child "eye" holds mesh 1 (a triangle, targets "blink" and "lift") at translation
+// (10, 0, 0) and scale 2; root "mirror" holds mesh 0 again at scale (-1, 1, 1).
+TEST(ioGltf, ReadsEveryMeshOfTheSceneAtItsPlace) {
+  std::vector<uint8_t> buf;
+  append<float>(buf, {0, 0, 0, 1, 0, 0, 0, 1, 0});  // view 0 (0): positions, both meshes
+  append<float>(buf, {0, 0, 0, 0, 0, 1, 0, 0, 0});  // view 1 (36): lift (vertex 1 up)
+  append<float>(buf, {0, 0, 0, 0, 0, 0, 1, 0, 0});  // view 2 (72): blink (vertex 2 along x)
+  const std::string json = R"({"asset": {"version": "2.0", "generator": "hand-made"},
+    "buffers": [{"byteLength": 108, "uri": "data:application/octet-stream;base64,)" + base64(buf) + R"("}],
+    "bufferViews": [{"buffer": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 36},
+                    {"buffer": 0, "byteOffset": 72, "byteLength": 36}],
+    "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]},
+                  {"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [0,0,1]},
+                  {"bufferView": 2, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,0,0]}],
+    "meshes": [{"name": "face", "extras": {"targetNames": ["lift"]},
+                "primitives": [{"attributes": {"POSITION": 0}, "targets": [{"POSITION": 1}]}]},
+               {"extras": {"targetNames": ["blink", "lift"]},
+                "primitives": [{"attributes": {"POSITION": 0}, "targets": [{"POSITION": 2}, {"POSITION": 1}]}]}],
+    "nodes": [{"name": "head", "mesh": 0, "children": [1]},
+              {"name": "eye", "mesh": 1, "translation": [10, 0, 0], "scale": [2, 2, 2]},
+              {"name": "mirror", "mesh": 0, "scale": [-1, 1, 1]}],
+    "scenes": [{"nodes": [0, 2]}], "scene": 0})";
+  auto rig = io::decode_gltf(json, "parts.gltf", ".");
+  ASSERT_TRUE(rig.ok()) << rig.status().message();
+  const Mesh& m = rig->neutral;
+  ASSERT_EQ(m.num_vertices(), 9);
+  EXPECT_EQ(m.V.row(1), Eigen::RowVector3f(1, 0, 0));   // head
+  EXPECT_EQ(m.V.row(4), Eigen::RowVector3f(12, 0, 0));  // eye: 2 x (1, 0, 0) + (10, 0, 0)
+  EXPECT_EQ(m.V.row(7), Eigen::RowVector3f(-1, 0, 0));  // mirror
+  ASSERT_EQ(m.num_faces(), 3);
+  EXPECT_EQ(m.F.row(1), Eigen::RowVector3i(3, 4, 5));
+  EXPECT_EQ(m.F.row(2), Eigen::RowVector3i(6, 8, 7));  // mirrored: turned back counter-clockwise
+  ASSERT_EQ(rig->names, (std::vector<std::string>{"lift", "blink"}));
+  EXPECT_EQ(rig->deltas[0].row(1), Eigen::RowVector3f(0, 0, 1));
+  EXPECT_EQ(rig->deltas[0].row(4), Eigen::RowVector3f(0, 0, 2));  // scaled with its node, not shifted
+  EXPECT_EQ(rig->deltas[0].row(7), Eigen::RowVector3f(0, 0, 1));
+  EXPECT_EQ(rig->deltas[1].row(2), Eigen::RowVector3f(0, 0, 0));  // the head has no blink
+  EXPECT_EQ(rig->deltas[1].row(5), Eigen::RowVector3f(2, 0, 0));
+  ASSERT_EQ(m.groups.size(), 3u);
+  EXPECT_EQ(m.groups[0].name, "head");
+  EXPECT_EQ(m.groups[1].name, "eye");
+  EXPECT_EQ(m.groups[1].vertices, (std::vector<int32_t>{3, 4, 5}));
+  EXPECT_EQ(m.groups[2].name, "mirror");
+}
+
 TEST(ioGltf, TargetsWithoutNamesAreNumberedAndDuplicatesMadeUnique) {
   Rig rig = make_grid_rig();
   auto bytes = io::encode_gltf(rig, false, "grid.gltf");
