@@ -144,6 +144,19 @@ Result<MappingChoice> parse_mapping_choice(const Args& args) {
   return c;
 }
 
+std::vector<std::string> split_names(const std::string& text) {
+  std::vector<std::string> out;
+  size_t start = 0;
+  while (start <= text.size()) {
+    size_t end = text.find(',', start);
+    if (end == std::string::npos) end = text.size();
+    const size_t a = text.find_first_not_of(' ', start);
+    if (a != std::string::npos && a < end) out.push_back(text.substr(a, text.find_last_not_of(' ', end - 1) - a + 1));
+    start = end + 1;
+  }
+  return out;
+}
+
 Result<Eigen::Vector3f> parse_vec3(const std::string& text, const std::string& what) {
   std::stringstream ss(text);
   Eigen::Vector3f v;

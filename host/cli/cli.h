@@ -82,6 +82,10 @@ Result<std::unique_ptr<vk::Context>> open_device(const Args& args);
 // `what` is the option's name for the message.
 Result<Eigen::Vector3f> parse_vec3(const std::string& text, const std::string& what);
 
+// "a, b c,d" -> {"a", "b c", "d"}: comma-separated names, each trimmed of surrounding spaces
+// (names such as a glTF mesh's may hold inner ones); empty items dropped.
+std::vector<std::string> split_names(const std::string& text);
+
 // --carry thin-plate|thin-plate-direct|super-triangles, --displacement-map similarity|affine and
 // --displacement-scale auto|size|FACTOR (host/mapping/build_mapping.h); the message names the
 // bad option.

@@ -36,6 +36,7 @@ int run_convert(const Args& args) {
   const auto t0 = std::chrono::steady_clock::now();
   io::LoadRigOptions options;
   if (auto lm = args.get("landmarks")) options.landmarks = *lm;
+  if (auto m = args.get("meshes")) options.meshes = split_names(*m);
   io::RigSource source;
   auto rig = io::load_rig(in, options, &source);
   if (!rig.ok()) return fail(kName, rig.status());
@@ -70,7 +71,7 @@ int run_convert(const Args& args) {
 }
 
 const Register reg({kName, "convert a rig (OBJ folder, OBJ, glTF) to GLB/glTF with named morph targets, or OBJ",
-                    "usage: facexfer convert IN -o OUT [--landmarks FILE] [--arkit-names]\n\n"
+                    "usage: facexfer convert IN -o OUT [--landmarks FILE] [--meshes a,b] [--arkit-names]\n\n"
                     "Reads a mesh or rig and writes it again. IN is one of:\n"
                     "  face.glb / face.gltf   every mesh of its scene, at its place, with the morph targets\n"
                     "  face.obj               a mesh without morph targets\n"
@@ -89,11 +90,12 @@ const Register reg({kName, "convert a rig (OBJ folder, OBJ, glTF) to GLB/glTF wi
                     "  -o, --output OUT   the file to write\n"
                     "  --landmarks FILE   the 68 landmarks (JSON, see io/landmarks_json.h); default: a\n"
                     "                     sidecar next to IN, else those in IN\n"
+                    "  --meshes a,b       of a .glb/.gltf IN, only these meshes (node or mesh names)\n"
                     "  --arkit-names      name the morph targets as ARKit does (eyeBlink_L: eyeBlinkLeft),\n"
                     "                     adding browInnerUp and cheekPuff as the sums of left and right\n"
                     "                     halves; shapes ARKit lacks keep their names\n\n"
                     "example: facexfer convert ../shared/data/ict-facekit -o ict.glb\n",
-                    {"arkit-names"}, {"output", "landmarks"}, run_convert});
+                    {"arkit-names"}, {"output", "landmarks", "meshes"}, run_convert});
 
 }  // namespace
 }  // namespace facexfer::cli

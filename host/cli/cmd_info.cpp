@@ -50,6 +50,7 @@ int run_info(const Args& args) {
   const std::filesystem::path path = args.positional()[0];
   io::LoadRigOptions options;
   if (auto lm = args.get("landmarks")) options.landmarks = *lm;
+  if (auto m = args.get("meshes")) options.meshes = split_names(*m);
   io::RigSource source;
   auto rig = io::load_rig(path, options, &source);
   if (!rig.ok()) return fail(kName, rig.status());
@@ -138,7 +139,7 @@ int run_info(const Args& args) {
 }
 
 const Register reg({kName, "show what a mesh or rig holds (sizes, bounds, morph targets, landmarks)",
-                    "usage: facexfer info FILE|FOLDER [--json] [--landmarks FILE]\n\n"
+                    "usage: facexfer info FILE|FOLDER [--json] [--landmarks FILE] [--meshes a,b]\n\n"
                     "Loads a mesh or rig the way every other command does and describes it: vertices,\n"
                     "triangles, the polygons they came from, connected components, bounds (file units),\n"
                     "UVs, vertex colours, OBJ groups, landmarks, and each morph target with the number of\n"
@@ -151,9 +152,11 @@ const Register reg({kName, "show what a mesh or rig holds (sizes, bounds, morph 
                     "Landmarks come from --landmarks, else a sidecar (face.landmarks.json next to a file,\n"
                     "landmarks.json in a folder), else the file itself.\n\n"
                     "  --json             machine-readable output on stdout\n"
-                    "  --landmarks FILE   read the 68 landmarks from FILE (JSON, see io/landmarks_json.h)\n\n"
+                    "  --landmarks FILE   read the 68 landmarks from FILE (JSON, see io/landmarks_json.h)\n"
+                    "  --meshes a,b       of a .glb/.gltf, only these meshes (node or mesh names; the groups\n"
+                    "                     line lists a file's meshes)\n\n"
                     "example: facexfer info ../shared/data/ict-facekit\n",
-                    {"json"}, {"landmarks"}, run_info});
+                    {"json"}, {"landmarks", "meshes"}, run_info});
 
 }  // namespace
 }  // namespace facexfer::cli

@@ -160,10 +160,12 @@ int run_landmarks(const Args& args) {
 
   const auto t0 = Clock::now();
   // An OBJ is read alone (a rig folder would also read every expression, which is not needed).
-  Result<Mesh> mesh_or = io::lower_extension(mesh_path) == ".obj"
+  io::LoadRigOptions load;
+  if (auto m = args.get("meshes")) load.meshes = split_names(*m);
+  Result<Mesh> mesh_or = io::lower_extension(mesh_path) == ".obj" && load.meshes.empty()
                              ? io::read_obj(mesh_path)
                              : [&]() -> Result<Mesh> {
-                                 FX_ASSIGN_OR_RETURN(Rig rig, io::load_rig(mesh_path));
+                                 FX_ASSIGN_OR_RETURN(Rig rig, io::load_rig(mesh_path, load));
                                  return std::move(rig.neutral);
                                }();
   if (!mesh_or.ok()) return fail(kName, mesh_or.status());
@@ -430,6 +432,9 @@ const Register reg({kName, "find the 68 face landmarks of a mesh automatically (
                     "                       not found in the default view is looked for in 7 more: turned\n"
                     "                       round (0,0,-1), Z up looking along -Y or +Y (Blender's front),\n"
                     "                       and the sides, up +Y or +Z; the view that found it is printed\n"
+                    "  --meshes a,b         of a .glb/.gltf, only these meshes (node or mesh names, as\n"
+                    "                       `facexfer info` lists them; default every mesh of its scene):\n"
+                    "                       the same as transfer's --target-meshes, for the same vertices\n"
                     "  --texture IMG        a PNG/JPEG texture for the mesh's UVs (helps scans)\n"
                     "  --size PIXELS        render size, square (default 1024)\n"
                     "  --perspective        perspective camera (default orthographic)\n"
@@ -450,7 +455,7 @@ const Register reg({kName, "find the 68 face landmarks of a mesh automatically (
                         "  --device X           Vulkan device: index or part of its name\n",
                     {"perspective", "no-snap"},
                     {"output", "front", "up", "texture", "size", "points", "debug-png", "compare", "mm-per-unit", "model",
-                     "device"},
+                     "device", "meshes"},
                     run_landmarks});
 
 }  // namespace

@@ -139,6 +139,8 @@ int run_transfer(const Args& args) {
   io::LoadRigOptions sl, tl;
   sl.landmarks = args.get_or("source-landmarks", "");
   tl.landmarks = args.get_or("target-landmarks", "");
+  if (auto m = args.get("source-meshes")) sl.meshes = split_names(*m);
+  if (auto m = args.get("target-meshes")) tl.meshes = split_names(*m);
   const auto t_command = std::chrono::steady_clock::now();
   std::cerr << "[transfer] loading source " << *source_path << "\n";
   auto source = io::load_rig(*source_path, sl);
@@ -349,6 +351,8 @@ const Register reg(
                  "                             adding ARKit's browInnerUp and cheekPuff as the sums of a rig's\n"
                  "                             left and right halves; shapes ARKit lacks keep their names\n"
                  "  --source-landmarks FILE    landmark JSON for RIG;  --target-landmarks FILE  for MESH\n"
+                 "  --source-meshes a,b        of a .glb/.gltf RIG, read only these meshes (node or mesh names;\n"
+                 "                             default: every mesh of its scene);  --target-meshes a,b  for MESH\n"
                  "  --no-find-landmarks        fail on a face without landmarks instead of finding them\n"
                  "  --report FILE.json         write the quality report as JSON\n"
                  "  --smooth                   smooth the transferred displacements (off by default: with one\n"
@@ -399,7 +403,8 @@ const Register reg(
          kDeviceHelp,
      {"cpu", "smooth", "no-smooth", "fit-lids", "no-fit-lids", "no-fill-tears", "no-rigid-parts", "no-lids-in-front", "no-find-landmarks",
       "cut-mouth", "arkit-names"},
-     {"source", "target", "output", "mapping", "shapes", "source-landmarks", "target-landmarks", "report",
+     {"source", "target", "output", "mapping", "shapes", "source-landmarks", "target-landmarks", "source-meshes",
+      "target-meshes", "report",
       "smooth-levels", "smooth-sigma", "smooth-lambda", "smooth-iterations", "frames", "fps", "sequence-obj", "device",
       "carry", "displacement-map", "displacement-scale"},
      run_transfer});

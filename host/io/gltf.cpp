@@ -703,7 +703,8 @@ std::vector<std::string> unique_target_names(const tinygltf::Mesh& mesh) {
 
 }  // namespace
 
-Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const std::filesystem::path& base_dir) {
+Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const std::filesystem::path& base_dir,
+                        const std::vector<std::string>& only) {
   tinygltf::Model model;
   FX_RETURN_IF_ERROR(parse_model(bytes, name, base_dir, model));
   if (model.meshes.empty()) return error(name + ": the file contains no mesh");
@@ -715,7 +716,28 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
   // vertices follow the previous blocks' ("global" glTF vertex ids below), and so do its mesh
   // vertices (after our seam map, when the block has one). Morph targets are matched across
   // meshes by name; a mesh without one of them does not move under it.
-  const std::vector<MeshInstance> instances = mesh_instances(model);
+  std::vector<MeshInstance> instances = mesh_instances(model);
+  if (!only.empty()) {
+    // Only the meshes named (by node or mesh name): a full-body character's head, say.
+    auto named = [&](const MeshInstance& in, const std::string& n) {
+      return in.node == n || model.meshes[size_t(in.mesh)].name == n;
+    };
+    for (const std::string& n : only)
+      if (std::none_of(instances.begin(), instances.end(), [&](const MeshInstance& in) { return named(in, n); })) {
+        std::string list;
+        for (const MeshInstance& in : instances) {
+          const std::string& mesh_name = model.meshes[size_t(in.mesh)].name;
+          list += (list.empty() ? "" : ", ") + in.node + (mesh_name.empty() || mesh_name == in.node ? "" : " (mesh " + mesh_name + ")");
+        }
+        return error(name + ": no mesh named '" + n + "' (its meshes: " + list + ")");
+      }
+    instances.erase(std::remove_if(instances.begin(), instances.end(),
+                                   [&](const MeshInstance& in) {
+                                     return std::none_of(only.begin(), only.end(),
+                                                         [&](const std::string& n) { return named(in, n); });
+                                   }),
+                    instances.end());
+  }
   std::vector<std::string> target_names;  // the union, in order of first appearance
   std::vector<std::vector<std::string>> mesh_targets;
   for (const MeshInstance& in : instances) {
@@ -937,9 +959,9 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
   return rig;
 }
 
-Result<Rig> read_gltf(const std::filesystem::path& path) {
+Result<Rig> read_gltf(const std::filesystem::path& path, const std::vector<std::string>& only) {
   FX_ASSIGN_OR_RETURN(std::string bytes, read_file(path));
-  return decode_gltf(bytes, path.string(), path.parent_path());
+  return decode_gltf(bytes, path.string(), path.parent_path(), only);
 }
 
 Status load_gltf_model(const std::filesystem::path& path, tinygltf::Model& model) {

@@ -72,9 +72,12 @@ Result<std::string> encode_gltf(const Rig& rig, bool binary, const std::string& 
 //  - what write_gltf adds (polygons, landmarks), from a file of one mesh.
 // Accessors may be float or (normalised) integers, interleaved or not. External .bin files are
 // read relative to the file's folder; images are not decoded. The result passes validate_rig.
-Result<Rig> read_gltf(const std::filesystem::path& path);
+// `only`, when not empty: just the meshes whose node or mesh name it lists (a full-body
+// character's head and eyes); a name that matches none is an error listing the file's meshes.
+Result<Rig> read_gltf(const std::filesystem::path& path, const std::vector<std::string>& only = {});
 // The same from bytes in memory; `base_dir` is where external buffers are looked up.
-Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const std::filesystem::path& base_dir);
+Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const std::filesystem::path& base_dir,
+                        const std::vector<std::string>& only = {});
 
 // For readers of the file's other parts (transfer::read_gltf_weights reads its animations), the
 // pieces read_gltf is made of:

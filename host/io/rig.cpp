@@ -248,6 +248,9 @@ Result<Rig> load_rig(const fs::path& path, const LoadRigOptions& options, RigSou
   Rig rig;
   fs::path builtin_landmarks;
   RigSource src;
+  const std::string input_ext = is_folder ? std::string() : lower_extension(path);
+  if (!options.meshes.empty() && input_ext != ".glb" && input_ext != ".gltf")
+    return error(path.string() + ": meshes can be chosen by name in a .glb or .gltf only");
   if (is_folder) {
     FX_ASSIGN_OR_RETURN(RigFolder f, scan_rig_folder(path));
     FX_ASSIGN_OR_RETURN(rig, load_obj_rig(f.neutral, f.names, f.expressions, options.threads));
@@ -256,7 +259,7 @@ Result<Rig> load_rig(const fs::path& path, const LoadRigOptions& options, RigSou
   } else {
     const std::string ext = lower_extension(path);
     if (ext == ".glb" || ext == ".gltf") {
-      FX_ASSIGN_OR_RETURN(rig, read_gltf(path));
+      FX_ASSIGN_OR_RETURN(rig, read_gltf(path, options.meshes));
       src = RigSource::kGltf;
     } else if (ext == ".obj") {
       FX_ASSIGN_OR_RETURN(rig.neutral, read_obj(path));

@@ -53,6 +53,9 @@ struct LoadRigOptions {
   std::filesystem::path landmarks;
   // Threads for reading expression OBJs; 0 = the hardware's count, at most 4.
   int threads = 0;
+  // glTF only: read just the meshes with these node or mesh names (read_gltf's `only`); set for
+  // another input, an error.
+  std::vector<std::string> meshes;
 };
 
 // Loads a rig from a .glb/.gltf, an .obj, or a folder (see scan_rig_folder). Landmarks, first

@@ -73,6 +73,34 @@ TEST(cliInfo, JsonIsMachineReadable) {
   EXPECT_EQ(j["bounds"]["min"].size(), 3u);
 }
 
+// --meshes picks a glTF's meshes by name; a name it lacks, or --meshes on an OBJ, is an error
+// naming the file (and the meshes it has).
+TEST(cliInfo, MeshesOptionPicksAGltfsMeshesByName) {
+  const fs::path dir = testing::temp_dir("cli_meshes");
+  const fs::path glb = dir / "fox.glb";
+  ASSERT_EQ(run_facexfer({"convert", testing::data_path("jeeliz-fox").string(), "-o", glb.string()}).exit_code, 0);
+  Outcome all = run_facexfer({"info", glb.string(), "--json"});
+  ASSERT_EQ(all.exit_code, 0) << all.err;
+  Outcome bad = run_facexfer({"info", glb.string(), "--meshes", "head, eyes"});
+  EXPECT_EQ(bad.exit_code, 1) << bad.err;
+  EXPECT_TRUE(contains(bad.err, "fox.glb: no mesh named 'head'")) << bad.err;
+  EXPECT_TRUE(contains(bad.err, "its meshes: ")) << bad.err;
+  // The mesh's own name, as the error lists it, picks it.
+  const std::string listed = bad.err.substr(bad.err.find("its meshes: ") + 12);
+  const std::string first = listed.substr(0, listed.find_first_of(",)"));
+  Outcome one = run_facexfer({"info", glb.string(), "--meshes", first, "--json"});
+  ASSERT_EQ(one.exit_code, 0) << one.err;
+  EXPECT_EQ(nlohmann::json::parse(one.out)["vertices"], nlohmann::json::parse(all.out)["vertices"]);
+  Outcome obj = run_facexfer({"info", testing::data_path("lee-perry-smith/LeePerrySmith.obj").string(), "--meshes", "x"});
+  EXPECT_EQ(obj.exit_code, 1);
+  EXPECT_TRUE(contains(obj.err, "LeePerrySmith.obj: meshes can be chosen by name in a .glb or .gltf only")) << obj.err;
+  Outcome xfer = run_facexfer({"transfer", "--source", testing::data_path("ict-facekit").string(), "--target", glb.string(),
+                               "--target-meshes", "head", "-o", (dir / "out.glb").string()});
+  EXPECT_EQ(xfer.exit_code, 1) << xfer.err;
+  EXPECT_TRUE(contains(xfer.err, "--target " + glb.string() + ": " + glb.string() + ": no mesh named 'head'")) << xfer.err;
+  EXPECT_FALSE(fs::exists(dir / "out.glb"));
+}
+
 TEST(cliInfo, MissingFileFailsNamingIt) {
   Outcome r = run_facexfer({"info", "/nonexistent/face.obj"});
   EXPECT_EQ(r.exit_code, 1);

@@ -402,6 +402,20 @@ TEST(ioGltf, ReadsEveryMeshOfTheSceneAtItsPlace) {
   EXPECT_EQ(m.groups[1].name, "eye");
   EXPECT_EQ(m.groups[1].vertices, (std::vector<int32_t>{3, 4, 5}));
   EXPECT_EQ(m.groups[2].name, "mirror");
+
+  // Chosen by node name ("eye") or mesh name ("face": both of its instances); a name that matches
+  // none is an error listing the file's meshes.
+  auto eye = io::decode_gltf(json, "parts.gltf", ".", {"eye"});
+  ASSERT_TRUE(eye.ok()) << eye.status().message();
+  ASSERT_EQ(eye->neutral.num_vertices(), 3);
+  EXPECT_EQ(eye->neutral.V.row(1), Eigen::RowVector3f(12, 0, 0));
+  EXPECT_EQ(eye->names, (std::vector<std::string>{"blink", "lift"}));
+  auto face = io::decode_gltf(json, "parts.gltf", ".", {"face"});
+  ASSERT_TRUE(face.ok()) << face.status().message();
+  EXPECT_EQ(face->neutral.num_vertices(), 6);
+  EXPECT_EQ(face->names, std::vector<std::string>{"lift"});
+  EXPECT_TRUE(testing::error_mentions(io::decode_gltf(json, "parts.gltf", ".", {"eye", "teeth"}).status(),
+                                      {"parts.gltf", "no mesh named 'teeth'", "head (mesh face), eye, mirror (mesh face)"}));
 }
 
 TEST(ioGltf, TargetsWithoutNamesAreNumberedAndDuplicatesMadeUnique) {
