@@ -30,13 +30,17 @@ struct Input {
 // expressions). Landmarks: `explicit_landmarks`, else a sidecar "<stem>.landmarks.json" /
 // "<name>.landmarks.json" next to the mesh, else the folder's built-in file (ICT
 // vertex_indices.json) or the glTF file's own; none found: empty landmarks.
-Result<Input> load_input(const fs::path& path, const std::string& explicit_landmarks) {
+Result<Input> load_input(const fs::path& path, const std::string& explicit_landmarks,
+                         const std::vector<std::string>& meshes) {
   Input in;
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (!meshes.empty() && (fs::is_directory(path) || (ext != ".glb" && ext != ".gltf")))
+    return error(path.string() + ": meshes can be chosen by name in a .glb or .gltf only");
   if (!fs::is_directory(path) && (ext == ".glb" || ext == ".gltf")) {
     io::LoadRigOptions o;
     o.landmarks = explicit_landmarks;
+    o.meshes = meshes;
     FX_ASSIGN_OR_RETURN(Rig rig, io::load_rig(path, o));
     in.mesh = std::move(rig.neutral);
     in.landmarks = std::move(rig.landmarks);
@@ -114,9 +118,11 @@ int run_map(const Args& args) {
   options.carry = disp->carry;
 
   std::cerr << "[map] reading " << args.positional()[0] << " and " << args.positional()[1] << "\n";
-  auto source = load_input(args.positional()[0], args.get_or("source-landmarks", ""));
+  auto source = load_input(args.positional()[0], args.get_or("source-landmarks", ""),
+                           split_names(args.get_or("source-meshes", "")));
   if (!source.ok()) return fail("map", source.status());
-  auto target = load_input(args.positional()[1], args.get_or("target-landmarks", ""));
+  auto target = load_input(args.positional()[1], args.get_or("target-landmarks", ""),
+                           split_names(args.get_or("target-meshes", "")));
   if (!target.ok()) return fail("map", target.status());
   // As transfer does: a face without landmarks gets them found, unless --no-find-landmarks.
   for (auto [what, in] : {std::pair{"source", &*source}, std::pair{"target", &*target}}) {
@@ -174,6 +180,8 @@ const Register reg({"map", "map every target vertex onto the source surface (the
                                 "  --target-landmarks FILE    the same for TARGET (a face with none gets them found\n"
                                 "                             as `facexfer landmarks` finds them)\n"
                                 "  --no-find-landmarks        fail on a face without landmarks instead\n"
+                                "  --source-meshes a,b        of a .glb/.gltf SOURCE, only these meshes (node or mesh\n"
+                                "                             names; default every mesh);  --target-meshes a,b  for TARGET\n"
                                 "  --knn K                    KNN relabel: labelled neighbours needed (default 2)\n"
                                 "  --normal-cos C             normal agreement of the projection, cos of the largest\n"
                                 "                             angle (default 0.3)\n") +
@@ -183,8 +191,8 @@ const Register reg({"map", "map every target vertex onto the source surface (the
                                 "  --brief                    leave the per-region counts out of the report\n") +
                         kDeviceHelp,
                     {"cpu", "compare", "brief", "no-find-landmarks"},
-                    {"output", "device", "knn", "normal-cos", "source-landmarks", "target-landmarks", "carry", "displacement-map",
-                     "displacement-scale"},
+                    {"output", "device", "knn", "normal-cos", "source-landmarks", "target-landmarks", "source-meshes",
+                     "target-meshes", "carry", "displacement-map", "displacement-scale"},
                     run_map});
 
 }  // namespace

@@ -52,6 +52,7 @@ int run_render(const Args& args) {
   const auto t0 = std::chrono::steady_clock::now();
   io::LoadRigOptions lo;
   if (auto lm = args.get("landmarks-file")) lo.landmarks = *lm;
+  if (auto m = args.get("meshes")) lo.meshes = split_names(*m);
   auto rig = io::load_rig(args.positional()[0], lo);
   if (!rig.ok()) return fail(kName, rig.status());
   const Mesh& mesh = rig->neutral;
@@ -129,6 +130,7 @@ const Register reg({kName, "write PNG previews of a mesh (front and three-quarte
                     "                       left), profile, back (default front,three-quarter)\n"
                     "  --size N             pixels per view, square (default 768)\n"
                     "  --texture IMG        a PNG/JPEG texture for the mesh's UVs\n"
+                    "  --meshes a,b         of a .glb/.gltf, only these meshes (node or mesh names)\n"
                     "  --landmarks          draw the mesh's landmarks (its sidecar MESH.landmarks.json or the\n"
                     "                       ones in the file); hidden ones are drawn dark\n"
                     "  --landmarks-file F   draw the landmarks of F instead\n"
@@ -137,7 +139,7 @@ const Register reg({kName, "write PNG previews of a mesh (front and three-quarte
                     "  --perspective        perspective camera (default orthographic)\n"
                     "  --device X           Vulkan device: index or part of its name\n",
                     {"landmarks", "perspective"},
-                    {"output", "views", "size", "texture", "landmarks-file", "front", "up", "device"},
+                    {"output", "views", "size", "texture", "landmarks-file", "front", "up", "device", "meshes"},
                     run_render});
 
 }  // namespace
