@@ -814,24 +814,23 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
           for (size_t i = 0; i < ng; ++i) src.push_back(nv + static_cast<int32_t>(i));
         }
         nv += nb;
-        if (attr("TEXCOORD_0") >= 0) {
-          std::vector<double> Tb;
-          FX_RETURN_IF_ERROR(read_accessor(model, attr("TEXCOORD_0"), 2, false, Tb, where + " TEXCOORD_0"));
-          if (Tb.size() != 2 * ng) return error(where + ": TEXCOORD_0 does not have one entry per vertex");
-          T.insert(T.end(), Tb.begin(), Tb.end());
-          any_uv = true;
-        } else {
-          T.insert(T.end(), 2 * ng, 0.0);  // a primitive without UVs among others with them: (0, 0)
-        }
-        if (attr("COLOR_0") >= 0) {
-          std::vector<double> Cb;
-          FX_RETURN_IF_ERROR(read_accessor(model, attr("COLOR_0"), 3, true, Cb, where + " COLOR_0"));
-          if (Cb.size() != 3 * ng) return error(where + ": COLOR_0 does not have one entry per vertex");
-          C.insert(C.end(), Cb.begin(), Cb.end());
-          any_colour = true;
-        } else {
-          C.insert(C.end(), 3 * ng, 1.0);  // glTF's default vertex colour: white
-        }
+        // A vertex attribute of `n` components onto `out`; a block without it gets `fill` (beside
+        // blocks with it: UVs (0, 0), colours white, glTF's default vertex colour).
+        auto append_attribute = [&](const char* key, int n, bool allow_more, double fill, std::vector<double>& out,
+                                    bool& any) -> Status {
+          if (attr(key) < 0) {
+            out.insert(out.end(), size_t(n) * ng, fill);
+            return ok_status();
+          }
+          std::vector<double> X;
+          FX_RETURN_IF_ERROR(read_accessor(model, attr(key), n, allow_more, X, where + " " + key));
+          if (X.size() != size_t(n) * ng) return error(where + ": " + key + " does not have one entry per vertex");
+          out.insert(out.end(), X.begin(), X.end());
+          any = true;
+          return ok_status();
+        };
+        FX_RETURN_IF_ERROR(append_attribute("TEXCOORD_0", 2, false, 0.0, T, any_uv));
+        FX_RETURN_IF_ERROR(append_attribute("COLOR_0", 3, true, 1.0, C, any_colour));
         for (size_t u = 0; u < num_targets; ++u) {
           const int k = slot[u];
           const int position = [&] {
