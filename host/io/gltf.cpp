@@ -747,7 +747,17 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
   }
   const size_t num_targets = target_names.size();
   std::vector<double> P, T, C;           // per global glTF vertex: position, TEXCOORD_0, COLOR_0
-  std::vector<std::vector<double>> D_all(num_targets);  // per target, per global glTF vertex
+  // Morph targets are read after the vertices, one target at a time (a 1M-vertex rig with 52
+  // targets held at once as doubles would take 1.2 GB): per block, where its targets are.
+  struct TargetBlock {
+    size_t g0 = 0, ng = 0;             // its glTF vertices
+    std::vector<int> position;          // per union target: the POSITION accessor, or -1 (zero)
+    std::vector<int> index;             // per union target: its index in the mesh (messages)
+    std::string where;
+    Eigen::Matrix3d linear = Eigen::Matrix3d::Identity();  // its node's (displacements turn, not shift)
+    bool moved = false;
+  };
+  std::vector<TargetBlock> target_blocks;
   std::vector<int32_t> src;              // global glTF vertex -> mesh vertex
   std::vector<int32_t> tri;              // global glTF vertex ids, 3 per triangle
   std::vector<std::pair<std::string, std::vector<int32_t>>> prim_triangles;  // for the groups
@@ -831,29 +841,23 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
         };
         FX_RETURN_IF_ERROR(append_attribute("TEXCOORD_0", 2, false, 0.0, T, any_uv));
         FX_RETURN_IF_ERROR(append_attribute("COLOR_0", 3, true, 1.0, C, any_colour));
+        TargetBlock tb;
+        tb.g0 = g0;
+        tb.ng = ng;
+        tb.where = where;
+        tb.linear = linear;
+        tb.moved = moved;
         for (size_t u = 0; u < num_targets; ++u) {
-          const int k = slot[u];
-          const int position = [&] {
-            if (k < 0) return -1;  // not this mesh's target
+          const int k = slot[u];  // -1: not this mesh's target
+          int position = -1;
+          if (k >= 0) {
             const auto it = prim.targets[size_t(k)].find("POSITION");
-            return it == prim.targets[size_t(k)].end() ? -1 : it->second;
-          }();
-          if (position < 0) {
-            D_all[u].insert(D_all[u].end(), 3 * ng, 0.0);  // not this mesh's, or without POSITION: zero
-            continue;
+            if (it != prim.targets[size_t(k)].end()) position = it->second;
           }
-          std::vector<double> X;
-          FX_RETURN_IF_ERROR(read_accessor(model, position, 3, false, X, where + " target " + std::to_string(k)));
-          if (X.size() != 3 * ng)
-            return error(where + ": morph target " + std::to_string(k) + " has " + std::to_string(X.size() / 3) +
-                         " vertices, the mesh has " + std::to_string(ng));
-          if (moved)  // displacements turn and scale with the mesh; they do not shift
-            for (size_t i = 0; i < ng; ++i) {
-              const Eigen::Vector3d q = linear * Eigen::Vector3d(X[3 * i], X[3 * i + 1], X[3 * i + 2]);
-              for (int c = 0; c < 3; ++c) X[3 * i + size_t(c)] = q[c];
-            }
-          D_all[u].insert(D_all[u].end(), X.begin(), X.end());
+          tb.position.push_back(position);
+          tb.index.push_back(k);
         }
+        target_blocks.push_back(std::move(tb));
         block = blocks.emplace(attr("POSITION"), std::make_pair(g0, ng)).first;
       }
       std::vector<int32_t> local;
@@ -943,10 +947,27 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
       for (int k = 0; k < m.polygon_sizes[p] - 2; ++k) m.face_polygon[t++] = static_cast<int32_t>(p);
   }
 
-  // Morph targets (names made unique per mesh, then matched across meshes: unique_target_names).
-  for (size_t k = 0; k < num_targets; ++k) {
-    rig.names.push_back(target_names[k]);
-    rig.deltas.push_back(merge3(D_all[k]));
+  // Morph targets (names made unique per mesh, then matched across meshes: unique_target_names),
+  // each mesh vertex taking its first glTF vertex's displacement, as merge3 does.
+  for (size_t u = 0; u < num_targets; ++u) {
+    MatrixX3f D = MatrixX3f::Zero(nv, 3);
+    for (const TargetBlock& b : target_blocks) {
+      if (b.position[u] < 0) continue;  // not this mesh's, or without POSITION: zero
+      std::vector<double> X;
+      FX_RETURN_IF_ERROR(read_accessor(model, b.position[u], 3, false, X, b.where + " target " + std::to_string(b.index[u])));
+      if (X.size() != 3 * b.ng)
+        return error(b.where + ": morph target " + std::to_string(b.index[u]) + " has " + std::to_string(X.size() / 3) +
+                     " vertices, the mesh has " + std::to_string(b.ng));
+      for (size_t i = 0; i < b.ng; ++i) {
+        const int32_t v = src[b.g0 + i];
+        if (size_t(first[size_t(v)]) != b.g0 + i) continue;
+        Eigen::Vector3d q(X[3 * i], X[3 * i + 1], X[3 * i + 2]);
+        if (b.moved) q = b.linear * q;  // displacements turn and scale with the mesh; they do not shift
+        D.row(v) = q.cast<float>().transpose();
+      }
+    }
+    rig.names.push_back(target_names[u]);
+    rig.deltas.push_back(std::move(D));
   }
 
   if (ours && ours->contains("landmarks")) {
