@@ -35,9 +35,8 @@ Result<Input> load_input(const fs::path& path, const std::string& explicit_landm
   Input in;
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  if (!meshes.empty() && (fs::is_directory(path) || (ext != ".glb" && ext != ".gltf")))
-    return error(path.string() + ": meshes can be chosen by name in a .glb or .gltf only");
-  if (!fs::is_directory(path) && (ext == ".glb" || ext == ".gltf")) {
+  // A glTF, or meshes chosen by name (load_rig refuses them for anything but a glTF).
+  if (!meshes.empty() || (!fs::is_directory(path) && (ext == ".glb" || ext == ".gltf"))) {
     io::LoadRigOptions o;
     o.landmarks = explicit_landmarks;
     o.meshes = meshes;

@@ -248,8 +248,8 @@ Result<Rig> load_rig(const fs::path& path, const LoadRigOptions& options, RigSou
   Rig rig;
   fs::path builtin_landmarks;
   RigSource src;
-  const std::string input_ext = is_folder ? std::string() : lower_extension(path);
-  if (!options.meshes.empty() && input_ext != ".glb" && input_ext != ".gltf")
+  const std::string ext = is_folder ? std::string() : lower_extension(path);
+  if (!options.meshes.empty() && ext != ".glb" && ext != ".gltf")
     return error(path.string() + ": meshes can be chosen by name in a .glb or .gltf only");
   if (is_folder) {
     FX_ASSIGN_OR_RETURN(RigFolder f, scan_rig_folder(path));
@@ -257,7 +257,6 @@ Result<Rig> load_rig(const fs::path& path, const LoadRigOptions& options, RigSou
     builtin_landmarks = f.landmarks;
     src = f.source;
   } else {
-    const std::string ext = lower_extension(path);
     if (ext == ".glb" || ext == ".gltf") {
       FX_ASSIGN_OR_RETURN(rig, read_gltf(path, options.meshes));
       src = RigSource::kGltf;

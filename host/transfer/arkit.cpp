@@ -70,20 +70,15 @@ void apply_arkit_names(const ArkitNames& plan, Rig& rig) {
 }
 
 std::string describe(const ArkitNames& plan) {
-  auto list = [](const std::vector<std::string>& v) {
-    std::string s;
-    for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
-    return s;
-  };
   const size_t present = kArkitShapeNames.size() - plan.missing.size();
   std::string s = std::to_string(present) + " of ARKit's " + std::to_string(kArkitShapeNames.size()) + " shapes";
   if (!plan.sums.empty()) {
     std::vector<std::string> sums;
     for (const auto& [name, lr] : plan.sums) sums.push_back(name + " = " + plan.names[lr[0]] + " + " + plan.names[lr[1]]);
-    s += "; added as the sum of their halves: " + list(sums);
+    s += "; added as the sum of their halves: " + join_names(sums);
   }
-  if (!plan.missing.empty()) s += "; missing: " + list(plan.missing);
-  if (!plan.unmatched.empty()) s += "; kept under their own names: " + list(plan.unmatched);
+  if (!plan.missing.empty()) s += "; missing: " + join_names(plan.missing);
+  if (!plan.unmatched.empty()) s += "; kept under their own names: " + join_names(plan.unmatched);
   return s;
 }
 

@@ -47,9 +47,6 @@ std::vector<std::string> split(const std::string& line, char sep) {
   }
   return out;
 }
-}  // namespace
-
-namespace {
 
 // Live Link Face columns that are not shape weights (by shape_key).
 bool is_not_a_shape_column(const std::string& key) {
@@ -80,13 +77,13 @@ std::string fmt_number(double v) {
   return buf;
 }
 
-std::string joined(const std::vector<std::string>& v) {
+}  // namespace
+
+std::string join_names(const std::vector<std::string>& names) {
   std::string s;
-  for (const auto& x : v) s += (s.empty() ? "" : ", ") + x;
+  for (const auto& x : names) s += (s.empty() ? "" : ", ") + x;
   return s;
 }
-
-}  // namespace
 
 Result<WeightFrames> read_weights_csv(const fs::path& path, std::optional<double> fps) {
   const std::string what = path.string();
@@ -169,34 +166,33 @@ Result<WeightFrames> read_weights_csv(const fs::path& path, std::optional<double
   if (rows.empty()) return error(what + ": no frames after the header");
 
   double rate = fps.value_or(30.0);
-  if (time == TimeColumn::kTimecode && !fps) {
-    // The take's rate: the smallest common rate above its largest frame number. Without a
-    // second boundary in the take that is only a lower bound, and the note says so.
+  if (time == TimeColumn::kTimecode) {
     const double top = std::floor(*std::max_element(stamp_frames.begin(), stamp_frames.end()));
-    static const double kRates[] = {24, 25, 30, 48, 50, 60, 100, 120};
-    const double* r = std::find_if(std::begin(kRates), std::end(kRates), [&](double x) { return x > top; });
-    if (r == std::end(kRates))
-      return error(what + ": frame number " + std::to_string(int64_t(top)) + " in a timecode: give the frame rate (--fps)");
-    rate = *r;
-    const bool wrapped = std::adjacent_find(stamp_seconds.begin(), stamp_seconds.end(), std::not_equal_to<>()) !=
-                         stamp_seconds.end();
     char buf[200];
-    std::snprintf(buf, sizeof buf, "times from the %s column at %g fps, read off its frame numbers (up to %d)%s",
-                  header[0].c_str(), rate, int(top),
-                  wrapped ? "; --fps sets another rate" : ", a guess for a take under a second: --fps sets the rate");
-    w.notes.push_back(buf);
-  } else if (time == TimeColumn::kTimecode) {
-    const double top = std::floor(*std::max_element(stamp_frames.begin(), stamp_frames.end()));
-    if (!(top < rate))
-      return error(what + ": the " + header[0] + " column counts frames up to " + std::to_string(int64_t(top)) +
-                   ", more than a second holds at " + fmt_number(rate) + " fps (--fps)");
-    char buf[120];
-    std::snprintf(buf, sizeof buf, "times from the %s column at %g fps (--fps)", header[0].c_str(), rate);
+    if (fps) {
+      if (!(top < rate))
+        return error(what + ": the " + header[0] + " column counts frames up to " + std::to_string(int64_t(top)) +
+                     ", more than a second holds at " + fmt_number(rate) + " fps (--fps)");
+      std::snprintf(buf, sizeof buf, "times from the %s column at %g fps (--fps)", header[0].c_str(), rate);
+    } else {
+      // The take's rate: the smallest common rate above its largest frame number. Without a
+      // second boundary in the take that is only a lower bound, and the note says so.
+      static const double kRates[] = {24, 25, 30, 48, 50, 60, 100, 120};
+      const double* r = std::find_if(std::begin(kRates), std::end(kRates), [&](double x) { return x > top; });
+      if (r == std::end(kRates))
+        return error(what + ": frame number " + std::to_string(int64_t(top)) + " in a timecode: give the frame rate (--fps)");
+      rate = *r;
+      const bool wrapped = std::adjacent_find(stamp_seconds.begin(), stamp_seconds.end(), std::not_equal_to<>()) !=
+                           stamp_seconds.end();
+      std::snprintf(buf, sizeof buf, "times from the %s column at %g fps, read off its frame numbers (up to %d)%s",
+                    header[0].c_str(), rate, int(top),
+                    wrapped ? "; --fps sets another rate" : ", a guess for a take under a second: --fps sets the rate");
+    }
     w.notes.push_back(buf);
   }
   if (!skipped.empty())
     w.notes.push_back("left out " + std::to_string(skipped.size()) + " column" + (skipped.size() == 1 ? "" : "s") +
-                      " that hold no shape weights: " + joined(skipped));
+                      " that hold no shape weights: " + join_names(skipped));
   w.weights.resize(rows.size(), w.names.size());
   for (size_t f = 0; f < rows.size(); ++f) {
     for (size_t c = 0; c < w.names.size(); ++c) w.weights(f, c) = rows[f][c + off];
@@ -239,16 +235,16 @@ Result<Eigen::MatrixXf> weights_for(const WeightFrames& frames, const std::vecto
     const bool arkit = std::any_of(kArkitShapeNames.begin(), kArkitShapeNames.end(),
                                    [&](const std::string& n) { return shape_key(n) == key; });
     if (!arkit)
-      return error(file + ": column '" + frames.names[c] + "' matches no transferred shape (" + joined(rig_names) + ")");
+      return error(file + ": column '" + frames.names[c] + "' matches no transferred shape (" + join_names(rig_names) + ")");
     char buf[32];
     std::snprintf(buf, sizeof buf, " (largest weight %.3g)",
                   frames.weights.rows() ? double(frames.weights.col(c).cwiseAbs().maxCoeff()) : 0.0);
     left_out.push_back(frames.names[c] + buf);
   }
   if (notes) {
-    if (!halves.empty()) notes->push_back("both halves driven by one column: " + joined(halves));
+    if (!halves.empty()) notes->push_back("both halves driven by one column: " + join_names(halves));
     if (!left_out.empty())
-      notes->push_back("left out ARKit shapes that no transferred shape matches: " + joined(left_out));
+      notes->push_back("left out ARKit shapes that no transferred shape matches: " + join_names(left_out));
   }
   return out;
 }

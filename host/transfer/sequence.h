@@ -25,6 +25,8 @@ struct WeightFrames {
 // The key names are matched by: lower case, '_' '-' ' ' '.' dropped, a trailing "left"/"right"
 // read as "l"/"r". So ARKit's "eyeBlinkLeft" matches ICT FaceKit's "eyeBlink_L".
 std::string shape_key(const std::string& name);
+// "a, b, c": names for a message or note.
+std::string join_names(const std::vector<std::string>& names);
 
 // A CSV of weights: a header row of shape names, one row per frame, comma separated (a
 // semicolon or tab separator is also accepted). An optional first column gives the frame times:
