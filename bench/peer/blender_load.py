@@ -3,7 +3,11 @@
 # Imports OUT.glb with Blender's own glTF importer (File > Import > glTF 2.0, default options)
 # and checks what a user would rely on, against the GLB read here independently of facexfer:
 #  - one mesh object with the GLB's vertices, in the GLB's order (glTF Y-up becomes Blender's
-#    Z-up: (x, y, z) -> (x, -z, y));
+#    Z-up: (x, y, z) -> (x, -z, y)). With one primitive per material, Blender's importer takes
+#    each primitive's vertices (those its triangles use, in index order) one primitive after the
+#    other, so a vertex on a border between materials comes in once per primitive: that order;
+#  - one material slot per primitive, named as the GLB's material, and each texture's image
+#    packed in the .blend with the GLB's bytes;
 #  - a shape key per morph target, named by the mesh's extras.targetNames in their order, each
 #    key at the neutral plus that target's displacement (every vertex, to 1e-6 of the mesh size);
 #  - with an animation of morph weights (transfer --frames), a shape-key action with one curve
@@ -65,6 +69,14 @@ def accessor(doc, blob, index):
     return x
 
 
+def indices(doc, blob, index):
+    """An index accessor (uint8/16/32) as a flat array."""
+    a = doc["accessors"][index]
+    view = doc["bufferViews"][a["bufferView"]]
+    return numpy.frombuffer(blob, INDEX_TYPES[a["componentType"]], a["count"],
+                            view.get("byteOffset", 0) + a.get("byteOffset", 0))
+
+
 def check(ok, what):
     print(("ok    " if ok else "FAIL  ") + what, flush=True)
     if not ok:
@@ -88,6 +100,10 @@ def main():
     check(len(positions) == 1, f"{path}: its {len(prims)} primitive(s) share one vertex array")
     V = accessor(doc, blob, prims[0]["attributes"]["POSITION"])
     T = [accessor(doc, blob, t["POSITION"]) for t in prims[0].get("targets", [])]
+    # The vertices as Blender's importer lays them out (see the top).
+    order = numpy.concatenate([numpy.unique(indices(doc, blob, p["indices"])) for p in prims])
+    V = V[order]
+    T = [t[order] for t in T]
     check(len(names) == len(T), f"{len(T)} morph targets, {len(names)} names in extras.targetNames")
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
@@ -96,16 +112,35 @@ def main():
     check(len(objects) == 1, f"Blender {bpy.app.version_string} made {len(objects)} mesh object(s) (1 expected)")
     me = objects[0].data
     n = len(me.vertices)
-    check(n == len(V), f"{n} vertices in Blender, {len(V)} in the GLB")
+    check(n == len(V), f"{n} vertices in Blender, {len(V)} in the GLB (primitive by primitive)")
+    materials = doc.get("materials", [])
+    want = [materials[p["material"]].get("name", "") for p in prims if "material" in p]
+    slots = [m.name for m in me.materials if m is not None]
+    check(slots == want, f"material slots {slots} (the GLB's {want})")
+    for m in materials:
+        tex = m.get("pbrMetallicRoughness", {}).get("baseColorTexture")
+        if tex is None:
+            continue
+        view = doc["bufferViews"][doc["images"][doc["textures"][tex["index"]]["source"]]["bufferView"]]
+        mat = bpy.data.materials[m["name"]]
+        images = [nd.image for nd in mat.node_tree.nodes if nd.type == "TEX_IMAGE" and nd.image]
+        sizes = [im.packed_file.size if im.packed_file else 0 for im in images]
+        check(view["byteLength"] in sizes, f"material {m['name']}: its base colour image is packed in Blender "
+                                           f"({sizes} bytes, the GLB's {view['byteLength']})")
 
-    def coords(key):
+    def coords(key):  # a shape key's points, or the mesh's vertices
         c = numpy.zeros(3 * n, numpy.float32)
-        key.data.foreach_get("co", c)
+        (key if isinstance(key, bpy.types.bpy_prop_collection) else key.data).foreach_get("co", c)
         return c.reshape(-1, 3)
 
     size = float(numpy.ptp(V, axis=0).max())
     tol = 1e-6 * size
     keys = me.shape_keys.key_blocks if me.shape_keys else []
+    if not T:  # a mesh without morph targets: no shape keys, its vertices are the neutral
+        check(len(keys) == 0, f"{len(keys)} shape keys (none expected: no morph targets)")
+        err = float(numpy.abs(coords(me.vertices) - to_blender(V)).max())
+        check(err <= tol, f"the vertices are the GLB's, in its order (max error {err:.3g})")
+        return
     check(len(keys) == len(T) + 1, f"{len(keys)} shape keys (the basis and {len(T)} morphs expected)")
     check([k.name for k in keys][1:] == names, "shape keys named by extras.targetNames, in order")
     err = float(numpy.abs(coords(keys[0]) - to_blender(V)).max())

@@ -6,6 +6,8 @@
 #include <iostream>
 #include <sstream>
 
+#include "host/io/texture.h"
+
 namespace facexfer::cli {
 
 namespace {
@@ -155,6 +157,25 @@ std::vector<std::string> split_names(const std::string& text) {
     start = end + 1;
   }
   return out;
+}
+
+std::string describe_materials(const Mesh& mesh) {
+  if (mesh.materials.empty()) return "";
+  std::string names;
+  for (size_t k = 0; k < mesh.materials.size() && k < 6; ++k) names += (k ? ", " : "") + mesh.materials[k].name;
+  if (mesh.materials.size() > 6) names += ", ...";
+  const size_t n = mesh.materials.size(), t = mesh.images.size();
+  return std::to_string(n) + (n == 1 ? " material (" : " materials (") + names + "), " + std::to_string(t) +
+         (t == 1 ? " texture image" : " texture images");
+}
+
+Status apply_texture_option(const Args& args, Mesh& mesh, const std::string& what) {
+  const auto path = args.get("texture");
+  if (!path) return ok_status();
+  auto image = io::read_texture_image(*path);
+  if (!image.ok()) return image.status().with_context("--texture");
+  const std::string name = std::filesystem::path(*path).stem().string();
+  return io::attach_base_color_texture(mesh, std::move(*image), name, what).with_context("--texture " + *path);
 }
 
 Result<Eigen::Vector3f> parse_vec3(const std::string& text, const std::string& what) {

@@ -109,6 +109,17 @@ inline const char* kMappingChoiceHelp =
     "                             (always scale by the size ratio) or a factor\n";
 
 
+// The mesh's materials in one line for a summary ("2 materials (skin, eyes), 3 textures"), or ""
+// for a mesh without.
+std::string describe_materials(const Mesh& mesh);
+// --texture IMG: the PNG/JPEG that becomes `mesh`'s base colour (io::attach_base_color_texture),
+// named by its file. Errors name the option and the file. Without the option: nothing.
+Status apply_texture_option(const Args& args, Mesh& mesh, const std::string& what);
+inline const char* kTextureHelp =
+    "  --texture IMG              a PNG or JPEG colour map for a target without materials (a scan's\n"
+    "                             Map-COL.jpg, a rig's diffuse map): the output carries it as the\n"
+    "                             base colour of one material; the mesh needs UVs\n";
+
 // Prints "facexfer NAME: message" on stderr and returns kExitFailure.
 int fail(const std::string& command, const Status& status);
 // Prints a usage error and the command's usage; returns kExitUsage.

@@ -37,9 +37,13 @@ int run_convert(const Args& args) {
   io::LoadRigOptions options;
   if (auto lm = args.get("landmarks")) options.landmarks = *lm;
   if (auto m = args.get("meshes")) options.meshes = split_names(*m);
+  std::vector<std::string> notes;
+  options.notes = &notes;
   io::RigSource source;
   auto rig = io::load_rig(in, options, &source);
   if (!rig.ok()) return fail(kName, rig.status());
+  for (const std::string& n : notes) std::cerr << "facexfer convert: note: " << n << "\n";
+  if (Status s = apply_texture_option(args, rig->neutral, in.string()); !s.ok()) return fail(kName, s);
   const double t_read = seconds_since(t0);
   if (args.flag("arkit-names")) {
     const transfer::ArkitNames plan = transfer::arkit_names(rig->names);
@@ -64,14 +68,16 @@ int run_convert(const Args& args) {
   const double t_write = seconds_since(t1);
   std::cerr << "facexfer convert: " << in.string() << " (" << io::rig_source_name(source) << ": "
             << rig->neutral.num_vertices() << " vertices, " << rig->neutral.num_faces() << " triangles, "
-            << rig->num_shapes() << " expressions, " << rig->landmarks.points.size() << " landmarks) -> "
+            << rig->num_shapes() << " expressions, " << rig->landmarks.points.size() << " landmarks"
+            << (rig->neutral.materials.empty() ? std::string() : ", " + describe_materials(rig->neutral)) << ") -> "
             << out.string() << " (" << written << ") in " << format("%.2f", t_read + t_write) << " s (read "
             << format("%.2f", t_read) << " s, write " << format("%.2f", t_write) << " s)\n";
   return kExitOk;
 }
 
 const Register reg({kName, "convert a rig (OBJ folder, OBJ, glTF) to GLB/glTF with named morph targets, or OBJ",
-                    "usage: facexfer convert IN -o OUT [--landmarks FILE] [--meshes a,b] [--arkit-names]\n\n"
+                    "usage: facexfer convert IN -o OUT [--landmarks FILE] [--meshes a,b] [--texture IMG]\n"
+                    "                        [--arkit-names]\n\n"
                     "Reads a mesh or rig and writes it again. IN is one of:\n"
                     "  face.glb / face.gltf   every mesh of its scene, at its place, with the morph targets\n"
                     "  face.obj               a mesh without morph targets\n"
@@ -82,7 +88,9 @@ const Register reg({kName, "convert a rig (OBJ folder, OBJ, glTF) to GLB/glTF wi
                     "                         or a lone OBJ (that mesh)\n"
                     "OUT by extension:\n"
                     "  .glb    binary glTF: positions, normals, UVs, colours, one morph target per\n"
-                    "          expression (named in mesh.extras.targetNames), the landmarks in extras\n"
+                    "          expression (named in mesh.extras.targetNames), the landmarks in extras,\n"
+                    "          the materials (an OBJ's MTL, a glTF's) with their PNG/JPEG textures, one\n"
+                    "          primitive per material\n"
                     "  .gltf   the same as JSON with embedded buffers\n"
                     "  .obj    the neutral mesh only, with its original polygons\n"
                     "The output is written atomically: after a failure no file (or temporary) is left.\n"
@@ -91,11 +99,13 @@ const Register reg({kName, "convert a rig (OBJ folder, OBJ, glTF) to GLB/glTF wi
                     "  --landmarks FILE   the 68 landmarks (JSON, see io/landmarks_json.h); default: a\n"
                     "                     sidecar next to IN, else those in IN\n"
                     "  --meshes a,b       of a .glb/.gltf IN, only these meshes (node or mesh names)\n"
+                    "  --texture IMG      a PNG or JPEG colour map for a mesh without materials (the\n"
+                    "                     fox's diffuse_fox.jpg): the output's one material shows it\n"
                     "  --arkit-names      name the morph targets as ARKit does (eyeBlink_L: eyeBlinkLeft),\n"
                     "                     adding browInnerUp and cheekPuff as the sums of left and right\n"
                     "                     halves; shapes ARKit lacks keep their names\n\n"
                     "example: facexfer convert ../shared/data/ict-facekit -o ict.glb\n",
-                    {"arkit-names"}, {"output", "landmarks", "meshes"}, run_convert});
+                    {"arkit-names"}, {"output", "landmarks", "meshes", "texture"}, run_convert});
 
 }  // namespace
 }  // namespace facexfer::cli

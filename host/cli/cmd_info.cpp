@@ -51,10 +51,26 @@ int run_info(const Args& args) {
   io::LoadRigOptions options;
   if (auto lm = args.get("landmarks")) options.landmarks = *lm;
   if (auto m = args.get("meshes")) options.meshes = split_names(*m);
+  std::vector<std::string> notes;
+  options.notes = &notes;
   io::RigSource source;
   auto rig = io::load_rig(path, options, &source);
   if (!rig.ok()) return fail(kName, rig.status());
+  for (const std::string& n : notes) std::cerr << "facexfer info: note: " << n << "\n";
   const Mesh& m = rig->neutral;
+  // Per material: its triangles, and its textures as "slot: image".
+  std::vector<int64_t> material_triangles(m.materials.size(), 0);
+  for (int32_t k : m.face_material)
+    if (k >= 0) ++material_triangles[size_t(k)];
+  auto textures_of = [&](const Material& mat) {
+    std::vector<std::pair<std::string, const TextureImage*>> out;
+    for (auto [slot, tex] : {std::pair{"base colour", &mat.base_color_texture},
+                             std::pair{"metallic-roughness", &mat.metallic_roughness_texture},
+                             std::pair{"normal", &mat.normal_texture}, std::pair{"occlusion", &mat.occlusion_texture},
+                             std::pair{"emission", &mat.emissive_texture}})
+      if (tex->image >= 0) out.emplace_back(slot, &m.images[size_t(tex->image)]);
+    return out;
+  };
 
   int32_t ncomp = 0;
   (void)connected_components(m, &ncomp);
@@ -81,6 +97,21 @@ int run_info(const Args& args) {
     nlohmann::json groups = nlohmann::json::array();
     for (const auto& g : m.groups) groups.push_back({{"name", g.name}, {"vertices", g.vertices.size()}});
     j["groups"] = groups;
+    nlohmann::json materials = nlohmann::json::array();
+    for (size_t k = 0; k < m.materials.size(); ++k) {
+      const Material& mat = m.materials[k];
+      nlohmann::json tex = nlohmann::json::object();
+      for (const auto& [slot, img] : textures_of(mat))
+        tex[slot] = {{"image", img->name}, {"mime_type", img->mime_type}, {"bytes", img->bytes.size()}};
+      materials.push_back({{"name", mat.name},
+                           {"triangles", material_triangles[k]},
+                           {"base_color", mat.base_color},
+                           {"metallic", mat.metallic},
+                           {"roughness", mat.roughness},
+                           {"alpha_mode", mat.alpha_mode},
+                           {"textures", tex}});
+    }
+    j["materials"] = materials;
     j["landmarks"] = {{"present", !rig->landmarks.empty()},
                       {"count", rig->landmarks.points.size()},
                       {"vertices", lm_vertices},
@@ -124,6 +155,13 @@ int run_info(const Args& args) {
   row("vertex colours") << (m.has_colors() ? "yes" : "no") << "\n";
   row("groups") << (m.groups.empty() ? std::string("none") : std::to_string(m.groups.size())) << "\n";
   for (const auto& g : m.groups) std::cout << "      " << g.name << " (" << grouped(static_cast<int64_t>(g.vertices.size())) << " vertices)\n";
+  row("materials") << (m.materials.empty() ? std::string("none") : std::to_string(m.materials.size())) << "\n";
+  for (size_t k = 0; k < m.materials.size(); ++k) {
+    std::cout << "      " << m.materials[k].name << " (" << grouped(material_triangles[k]) << " triangles";
+    for (const auto& [slot, img] : textures_of(m.materials[k]))
+      std::cout << "; " << slot << ": " << img->name << ", " << grouped(static_cast<int64_t>(img->bytes.size())) << " bytes";
+    std::cout << ")\n";
+  }
   if (rig->landmarks.empty())
     row("landmarks") << "no\n";
   else
@@ -142,7 +180,7 @@ const Register reg({kName, "show what a mesh or rig holds (sizes, bounds, morph 
                     "usage: facexfer info FILE|FOLDER [--json] [--landmarks FILE] [--meshes a,b]\n\n"
                     "Loads a mesh or rig the way every other command does and describes it: vertices,\n"
                     "triangles, the polygons they came from, connected components, bounds (file units),\n"
-                    "UVs, vertex colours, OBJ groups, landmarks, and each morph target with the number of\n"
+                    "UVs, vertex colours, OBJ groups, materials and their textures, landmarks, and each morph target with the number of\n"
                     "vertices it moves and its largest displacement.\n\n"
                     "FILE|FOLDER is one of:\n"
                     "  face.glb / face.gltf   every mesh of its scene, at its place, with the morph targets\n"

@@ -148,8 +148,15 @@ int run_transfer(const Args& args) {
   if (source->num_shapes() == 0)
     return fail("transfer", error("--source " + *source_path + ": the rig has no blendshapes to transfer"));
   std::cerr << "[transfer] loading target " << *target_path << "\n";
+  std::vector<std::string> target_notes;  // what of the target's materials was left out
+  tl.notes = &target_notes;
   auto target = io::load_rig(*target_path, tl);
   if (!target.ok()) return fail("transfer", target.status().with_context("--target " + *target_path));
+  for (const std::string& n : target_notes) std::cerr << "[transfer] note: " << n << "\n";
+  if (Status s = apply_texture_option(args, target->neutral, "--target " + *target_path); !s.ok())
+    return fail("transfer", s);
+  if (std::string mat = describe_materials(target->neutral); !mat.empty())
+    std::cerr << "[transfer] the output keeps the target's " << mat << "\n";
   const double load_ms = 1000 * seconds_since(t_command);
   // A face without landmarks gets them found as `facexfer landmarks` finds them, unless
   // --no-find-landmarks. Said here, where the file and the options are known.
@@ -332,8 +339,9 @@ const Register reg(
      std::string("usage: facexfer transfer --source RIG --target MESH -o OUT.glb [options]\n\n"
                  "Carries every blendshape of RIG (or those named by --shapes) onto MESH through the mapping\n"
                  "(built here, or read with --mapping), optionally smooths the displacements (--smooth:\n"
-                 "Gaussian-weighted TV, landmarks fixed) and writes OUT.glb: MESH with its UVs, colours and polygons, one named morph\n"
-                 "target per shape, and the 68 landmarks. RIG: an ICT FaceKit or Jeeliz folder, a folder of\n"
+                 "Gaussian-weighted TV, landmarks fixed) and writes OUT.glb: MESH with its UVs, colours,\n"
+                 "polygons and materials (an OBJ's MTL or a glTF's, PNG/JPEG textures embedded), one named\n"
+                 "morph target per shape, and the 68 landmarks. RIG: an ICT FaceKit or Jeeliz folder, a folder of\n"
                  "OBJs, or a .glb with morph targets; MESH: an OBJ, a rig folder or a .glb (its own morphs are\n"
                  "not carried over). Both need 68 landmarks (a sidecar, the folder's own, or the options);\n"
                  "a face without them gets them found as `facexfer landmarks` finds them (human faces\n"
@@ -353,7 +361,7 @@ const Register reg(
                  "  --source-landmarks FILE    landmark JSON for RIG;  --target-landmarks FILE  for MESH\n"
                  "  --source-meshes a,b        of a .glb/.gltf RIG, read only these meshes (node or mesh names;\n"
                  "                             default: every mesh of its scene);  --target-meshes a,b  for MESH\n"
-                 "  --no-find-landmarks        fail on a face without landmarks instead of finding them\n"
+                 "  --no-find-landmarks        fail on a face without landmarks instead of finding them\n") + kTextureHelp + std::string(
                  "  --report FILE.json         write the quality report as JSON\n"
                  "  --smooth                   smooth the transferred displacements (off by default: with one\n"
                  "                             rotation and scale for the whole face the field has no seams to\n"
@@ -404,7 +412,7 @@ const Register reg(
      {"cpu", "smooth", "no-smooth", "fit-lids", "no-fit-lids", "no-fill-tears", "no-rigid-parts", "no-lids-in-front", "no-find-landmarks",
       "cut-mouth", "arkit-names"},
      {"source", "target", "output", "mapping", "shapes", "source-landmarks", "target-landmarks", "source-meshes",
-      "target-meshes", "report",
+      "target-meshes", "report", "texture",
       "smooth-levels", "smooth-sigma", "smooth-lambda", "smooth-iterations", "frames", "fps", "sequence-obj", "device",
       "carry", "displacement-map", "displacement-scale"},
      run_transfer});

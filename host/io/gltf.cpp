@@ -16,6 +16,7 @@
 #include "cpu_reference/vertex_normals.h"
 #include "host/core/file_util.h"
 #include "host/io/internal/json_landmarks.h"
+#include "host/io/texture.h"
 
 namespace facexfer::io {
 
@@ -198,12 +199,152 @@ nlohmann::json polygon_runs(const Mesh& m) {
   return runs;
 }
 
+// The triangles grouped by material for one primitive each, in the order the materials first
+// appear, each group in its own order (a stable sort): a mesh whose materials are already in
+// runs, as OBJ usemtl blocks and glTF primitives read, keeps its triangle order. `order[t]` is
+// the mesh triangle that goes t-th; `runs` the (material, first, count) of each primitive.
+struct MaterialRun {
+  int32_t material;
+  size_t first, count;
+};
+void material_order(const Mesh& m, std::vector<int32_t>& order, std::vector<MaterialRun>& runs) {
+  const size_t nf = static_cast<size_t>(m.F.rows());
+  order.resize(nf);
+  std::iota(order.begin(), order.end(), 0);
+  runs.clear();
+  if (!m.has_materials() || nf == 0) {
+    runs.push_back({-1, 0, nf});
+    return;
+  }
+  std::map<int32_t, size_t> rank;  // material -> its place by first appearance
+  for (int32_t mat : m.face_material) rank.emplace(mat, rank.size());
+  std::stable_sort(order.begin(), order.end(), [&](int32_t a, int32_t b) {
+    return rank[m.face_material[size_t(a)]] < rank[m.face_material[size_t(b)]];
+  });
+  for (size_t t = 0; t < nf;) {
+    const int32_t mat = m.face_material[size_t(order[t])];
+    size_t u = t;
+    while (u < nf && m.face_material[size_t(order[u])] == mat) ++u;
+    runs.push_back({mat, t, u - t});
+    t = u;
+  }
+}
+
+// The mesh (and its landmarks' triangles) with its triangles in `order`; polygons stay whole
+// because a polygon's triangles are consecutive and share one material.
+void reorder_triangles(Mesh& m, Landmarks& lm, const std::vector<int32_t>& order) {
+  const auto nf = static_cast<Eigen::Index>(order.size());
+  std::vector<int32_t> new_of(order.size());
+  for (size_t t = 0; t < order.size(); ++t) new_of[size_t(order[t])] = static_cast<int32_t>(t);
+  MatrixX3i F(nf, 3), FUV(m.has_uv() ? nf : 0, 3);
+  std::vector<int32_t> fm(order.size());
+  for (Eigen::Index t = 0; t < nf; ++t) {
+    F.row(t) = m.F.row(order[size_t(t)]);
+    if (m.has_uv()) FUV.row(t) = m.FUV.row(order[size_t(t)]);
+    fm[size_t(t)] = m.face_material[size_t(order[size_t(t)])];
+  }
+  if (m.face_polygon.size() == order.size()) {
+    std::vector<int32_t> face_polygon(order.size()), sizes;
+    int32_t last = -1;
+    for (size_t t = 0; t < order.size(); ++t) {
+      const int32_t p = m.face_polygon[size_t(order[t])];
+      if (p != last) {
+        sizes.push_back(m.polygon_sizes[size_t(p)]);
+        last = p;
+      }
+      face_polygon[t] = static_cast<int32_t>(sizes.size() - 1);
+    }
+    m.face_polygon = std::move(face_polygon);
+    m.polygon_sizes = std::move(sizes);
+  }
+  m.F = std::move(F);
+  if (m.has_uv()) m.FUV = std::move(FUV);
+  m.face_material = std::move(fm);
+  for (SurfacePoint& p : lm.points)
+    if (p.triangle >= 0) p.triangle = new_of[size_t(p.triangle)];
+}
+
+// glTF textures, samplers and images for the mesh's materials; returns the glTF material index
+// of each of the mesh's materials.
+std::vector<int> add_materials(tinygltf::Model& model, const Mesh& m) {
+  std::vector<int> image_index(m.images.size(), -1);
+  std::map<std::array<int, 4>, int> sampler_of;
+  std::map<std::pair<int, int>, int> texture_of;  // (image, sampler) -> texture
+  auto texture = [&](const TextureSlot& slot) -> int {
+    if (slot.image < 0) return -1;
+    int& img = image_index[size_t(slot.image)];
+    if (img < 0) {
+      const TextureImage& ti = m.images[size_t(slot.image)];
+      tinygltf::Image gi;
+      gi.name = ti.name;
+      gi.mimeType = ti.mime_type;
+      gi.bufferView = append_gltf_buffer_view(model, ti.bytes.data(), ti.bytes.size());
+      model.images.push_back(std::move(gi));
+      img = static_cast<int>(model.images.size() - 1);
+    }
+    const std::array<int, 4> key{slot.mag_filter, slot.min_filter, slot.wrap_s, slot.wrap_t};
+    auto [sit, fresh] = sampler_of.emplace(key, static_cast<int>(model.samplers.size()));
+    if (fresh) {
+      tinygltf::Sampler s;
+      s.magFilter = slot.mag_filter > 0 ? slot.mag_filter : -1;
+      s.minFilter = slot.min_filter > 0 ? slot.min_filter : -1;
+      s.wrapS = slot.wrap_s;
+      s.wrapT = slot.wrap_t;
+      model.samplers.push_back(s);
+    }
+    auto [tit, tfresh] = texture_of.emplace(std::make_pair(img, sit->second), static_cast<int>(model.textures.size()));
+    if (tfresh) {
+      tinygltf::Texture t;
+      t.source = img;
+      t.sampler = sit->second;
+      model.textures.push_back(t);
+    }
+    return tit->second;
+  };
+  std::vector<int> out;
+  for (const Material& mat : m.materials) {
+    tinygltf::Material g;
+    g.name = mat.name;
+    g.pbrMetallicRoughness.baseColorFactor.assign(mat.base_color.begin(), mat.base_color.end());
+    g.pbrMetallicRoughness.metallicFactor = mat.metallic;
+    g.pbrMetallicRoughness.roughnessFactor = mat.roughness;
+    g.pbrMetallicRoughness.baseColorTexture.index = texture(mat.base_color_texture);
+    g.pbrMetallicRoughness.metallicRoughnessTexture.index = texture(mat.metallic_roughness_texture);
+    g.normalTexture.index = texture(mat.normal_texture);
+    g.normalTexture.scale = mat.normal_texture.scale;
+    g.occlusionTexture.index = texture(mat.occlusion_texture);
+    g.occlusionTexture.strength = mat.occlusion_texture.scale;
+    g.emissiveTexture.index = texture(mat.emissive_texture);
+    g.emissiveFactor.assign(mat.emissive.begin(), mat.emissive.end());
+    g.alphaMode = mat.alpha_mode;
+    g.alphaCutoff = mat.alpha_cutoff;
+    g.doubleSided = mat.double_sided;
+    model.materials.push_back(std::move(g));
+    out.push_back(static_cast<int>(model.materials.size() - 1));
+  }
+  return out;
+}
+
 }  // namespace
 
 Result<std::string> encode_gltf(const Rig& rig, bool binary, const std::string& name, const GltfWriteOptions& options,
                                 GltfWriteStats* stats) {
   FX_RETURN_IF_ERROR(validate_rig(rig, name));
-  const Mesh& m = rig.neutral;
+  // One primitive per material, sharing the vertices and targets (an importer shows the
+  // materials as the mesh's slots); without materials, one primitive.
+  std::vector<int32_t> order;
+  std::vector<MaterialRun> runs;
+  material_order(rig.neutral, order, runs);
+  const bool reordered = !std::is_sorted(order.begin(), order.end());
+  Mesh reordered_mesh;
+  Landmarks reordered_landmarks;
+  if (reordered) {
+    reordered_mesh = rig.neutral;
+    reordered_landmarks = rig.landmarks;
+    reorder_triangles(reordered_mesh, reordered_landmarks, order);
+  }
+  const Mesh& m = reordered ? reordered_mesh : rig.neutral;
+  const Landmarks& landmarks = reordered ? reordered_landmarks : rig.landmarks;
   const GltfVertices gv = split_uv_seams(m);
   const size_t ng = gv.source.size();
 
@@ -221,18 +362,22 @@ Result<std::string> encode_gltf(const Rig& rig, bool binary, const std::string& 
     return out;
   };
 
-  // Indices: uint16 when every index fits below 65535 (65535 itself is the primitive-restart
-  // value that glTF forbids in a triangle list).
-  const size_t ni = static_cast<size_t>(gv.F.rows()) * 3;
-  if (ng < 65535) {
-    std::vector<uint16_t> idx(ni);
-    for (size_t i = 0; i < ni; ++i) idx[i] = static_cast<uint16_t>(gv.F.data()[i]);
-    prim.indices = b.accessor(b.view(idx.data(), idx.size() * 2, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
-                              TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_SCALAR, ni);
-  } else {
-    std::vector<uint32_t> idx(gv.F.data(), gv.F.data() + ni);
-    prim.indices = b.accessor(b.view(idx.data(), idx.size() * 4, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
-                              TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, ni);
+  // Indices, per primitive: uint16 when every index fits below 65535 (65535 itself is the
+  // primitive-restart value that glTF forbids in a triangle list).
+  std::vector<int> run_indices;
+  for (const MaterialRun& run : runs) {
+    const int32_t* first = gv.F.data() + 3 * run.first;
+    const size_t ni = run.count * 3;
+    if (ng < 65535) {
+      std::vector<uint16_t> idx(ni);
+      for (size_t i = 0; i < ni; ++i) idx[i] = static_cast<uint16_t>(first[i]);
+      run_indices.push_back(b.accessor(b.view(idx.data(), idx.size() * 2, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
+                                       TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT, TINYGLTF_TYPE_SCALAR, ni));
+    } else {
+      std::vector<uint32_t> idx(first, first + ni);
+      run_indices.push_back(b.accessor(b.view(idx.data(), idx.size() * 4, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER),
+                                       TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, ni));
+    }
   }
 
   {
@@ -317,11 +462,17 @@ Result<std::string> encode_gltf(const Rig& rig, bool binary, const std::string& 
 
   tinygltf::Mesh mesh;
   mesh.name = "face";
-  mesh.primitives.push_back(std::move(prim));
+  const std::vector<int> materials = add_materials(model, m);
+  for (size_t r = 0; r < runs.size(); ++r) {
+    tinygltf::Primitive p = prim;  // the same attributes and targets; its own triangles
+    p.indices = run_indices[r];
+    p.material = runs[r].material >= 0 ? materials[size_t(runs[r].material)] : -1;
+    mesh.primitives.push_back(std::move(p));
+  }
   nlohmann::json extras = nlohmann::json::object();
   if (!rig.names.empty()) extras["targetNames"] = rig.names;
   nlohmann::json ours = {{"version", 1}};
-  if (!rig.landmarks.empty()) ours["landmarks"] = internal::landmarks_to_json(rig.landmarks);
+  if (!landmarks.empty()) ours["landmarks"] = internal::landmarks_to_json(landmarks);
   if (nlohmann::json runs = polygon_runs(m); !runs.empty()) ours["polygons"] = runs;
   if (ng > static_cast<size_t>(m.V.rows())) ours["vertexAttribute"] = kVertexAttribute;
   extras["facexfer"] = ours;
@@ -407,8 +558,11 @@ Status write_gltf(const Rig& rig, const std::filesystem::path& path, const GltfW
 
 namespace {
 
-// Texture images are not part of a rig: keep the bytes undecoded, never fail on them.
-bool skip_image(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int, void*) {
+// Texture images are kept as their file's bytes (PNG, JPEG: glTF carries them as they are),
+// never decoded, never failed on.
+bool keep_image_bytes(tinygltf::Image* image, const int, std::string*, std::string*, int, int,
+                      const unsigned char* bytes, int size, void*) {
+  if (image && bytes && size > 0) image->image.assign(bytes, bytes + size);
   return true;
 }
 
@@ -563,7 +717,7 @@ Status parse_model(std::string_view bytes, const std::string& name, const std::f
                    " bytes, the file has " + std::to_string(bytes.size()));
   }
   tinygltf::TinyGLTF loader;
-  loader.SetImageLoader(&skip_image, nullptr);
+  loader.SetImageLoader(&keep_image_bytes, nullptr);
   std::string err, warn;
   const bool ok = binary ? loader.LoadBinaryFromMemory(&model, &err, &warn,
                                                        reinterpret_cast<const unsigned char*>(bytes.data()),
@@ -701,10 +855,118 @@ std::vector<std::string> unique_target_names(const tinygltf::Mesh& mesh) {
   return out;
 }
 
+// The file's materials as the mesh's, converted on first use (materials_of[glTF material]),
+// with the images they use. What a Material cannot hold is left out with a note: a texture read
+// through another UV set than TEXCOORD_0, an image that is not PNG or JPEG or not found, and
+// material or texture extensions.
+class MaterialReader {
+ public:
+  MaterialReader(const tinygltf::Model& model, Mesh& mesh, const std::string& name, std::vector<std::string>* notes)
+      : model_(model), mesh_(mesh), name_(name), notes_(notes), materials_of_(model.materials.size(), -2),
+        images_of_(model.images.size(), -2) {}
+
+  // The mesh's material for glTF material `g` (-1 for none or an index out of range).
+  int32_t material(int g) {
+    if (g < 0 || static_cast<size_t>(g) >= model_.materials.size()) return -1;
+    int32_t& mine = materials_of_[size_t(g)];
+    if (mine != -2) return mine;
+    const tinygltf::Material& gm = model_.materials[size_t(g)];
+    Material mat;
+    mat.name = gm.name.empty() ? "material " + std::to_string(g) : gm.name;
+    const std::string what = "material '" + mat.name + "'";
+    const auto& pbr = gm.pbrMetallicRoughness;
+    for (size_t c = 0; c < 4 && c < pbr.baseColorFactor.size(); ++c) mat.base_color[c] = static_cast<float>(pbr.baseColorFactor[c]);
+    mat.metallic = static_cast<float>(pbr.metallicFactor);
+    mat.roughness = static_cast<float>(pbr.roughnessFactor);
+    for (size_t c = 0; c < 3 && c < gm.emissiveFactor.size(); ++c) mat.emissive[c] = static_cast<float>(gm.emissiveFactor[c]);
+    mat.alpha_mode = gm.alphaMode.empty() ? "OPAQUE" : gm.alphaMode;
+    mat.alpha_cutoff = static_cast<float>(gm.alphaCutoff);
+    mat.double_sided = gm.doubleSided;
+    mat.base_color_texture = slot(pbr.baseColorTexture.index, pbr.baseColorTexture.texCoord, 1.0, what + "'s base colour");
+    mat.metallic_roughness_texture = slot(pbr.metallicRoughnessTexture.index, pbr.metallicRoughnessTexture.texCoord,
+                                          1.0, what + "'s metallic-roughness");
+    mat.normal_texture = slot(gm.normalTexture.index, gm.normalTexture.texCoord, gm.normalTexture.scale, what + "'s normal map");
+    mat.occlusion_texture = slot(gm.occlusionTexture.index, gm.occlusionTexture.texCoord, gm.occlusionTexture.strength,
+                                 what + "'s occlusion map");
+    mat.emissive_texture = slot(gm.emissiveTexture.index, gm.emissiveTexture.texCoord, 1.0, what + "'s emission map");
+    if (!gm.extensions.empty()) {
+      std::string ext;
+      for (const auto& [k, v] : gm.extensions) ext += (ext.empty() ? "" : ", ") + k;
+      note(what + ": its extensions (" + ext + ") are left out");
+    }
+    mine = static_cast<int32_t>(mesh_.materials.size());
+    mesh_.materials.push_back(std::move(mat));
+    return mine;
+  }
+
+ private:
+  TextureSlot slot(int texture, int tex_coord, double scale, const std::string& what) {
+    TextureSlot s;
+    s.scale = static_cast<float>(scale);
+    if (texture < 0) return s;
+    if (static_cast<size_t>(texture) >= model_.textures.size()) {
+      note(what + " names texture " + std::to_string(texture) + ", which the file does not have: left out");
+      return s;
+    }
+    if (tex_coord != 0) {
+      note(what + " reads UV set " + std::to_string(tex_coord) + " (only TEXCOORD_0 is kept): left out");
+      return s;
+    }
+    const tinygltf::Texture& t = model_.textures[size_t(texture)];
+    if (!t.extensions.empty()) note(what + ": its texture's extensions are left out");
+    if (t.source < 0 || static_cast<size_t>(t.source) >= model_.images.size()) {
+      note(what + ": its texture has no PNG or JPEG source: left out");
+      return s;
+    }
+    s.image = image(t.source, what);
+    if (s.image < 0) return s;
+    if (t.sampler >= 0 && static_cast<size_t>(t.sampler) < model_.samplers.size()) {
+      const tinygltf::Sampler& sm = model_.samplers[size_t(t.sampler)];
+      s.mag_filter = std::max(sm.magFilter, 0);
+      s.min_filter = std::max(sm.minFilter, 0);
+      s.wrap_s = sm.wrapS;
+      s.wrap_t = sm.wrapT;
+    }
+    return s;
+  }
+
+  int32_t image(int g, const std::string& what) {
+    int32_t& mine = images_of_[size_t(g)];
+    if (mine != -2) return mine;
+    const tinygltf::Image& gi = model_.images[size_t(g)];
+    TextureImage ti;
+    ti.bytes.assign(gi.image.begin(), gi.image.end());
+    ti.mime_type = image_mime_type(ti.bytes);
+    ti.name = !gi.name.empty() ? gi.name : !gi.uri.empty() && gi.uri.rfind("data:", 0) != 0 ? gi.uri
+                                                                                            : "image " + std::to_string(g);
+    if (ti.bytes.empty()) {
+      note(what + ": its image '" + ti.name + "' could not be read: left out");
+      return mine = -1;
+    }
+    if (ti.mime_type.empty()) {
+      note(what + ": its image '" + ti.name + "' is not a PNG or JPEG: left out");
+      return mine = -1;
+    }
+    mine = static_cast<int32_t>(mesh_.images.size());
+    mesh_.images.push_back(std::move(ti));
+    return mine;
+  }
+
+  void note(const std::string& s) {
+    if (notes_) notes_->push_back(name_ + ": " + s);
+  }
+
+  const tinygltf::Model& model_;
+  Mesh& mesh_;
+  const std::string& name_;
+  std::vector<std::string>* notes_;
+  std::vector<int32_t> materials_of_, images_of_;  // -2: not converted yet
+};
+
 }  // namespace
 
 Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const std::filesystem::path& base_dir,
-                        const std::vector<std::string>& only) {
+                        const std::vector<std::string>& only, std::vector<std::string>* notes) {
   tinygltf::Model model;
   FX_RETURN_IF_ERROR(parse_model(bytes, name, base_dir, model));
   if (model.meshes.empty()) return error(name + ": the file contains no mesh");
@@ -761,6 +1023,9 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
   std::vector<int32_t> src;              // global glTF vertex -> mesh vertex
   std::vector<int32_t> tri;              // global glTF vertex ids, 3 per triangle
   std::vector<std::pair<std::string, std::vector<int32_t>>> prim_triangles;  // for the groups
+  Mesh materials;                        // the materials and images the primitives use
+  MaterialReader material_reader(model, materials, name, notes);
+  std::vector<int32_t> face_material;    // per triangle
   bool any_uv = false, any_colour = false;
   int32_t nv = 0;
   for (size_t ii = 0; ii < instances.size(); ++ii) {
@@ -870,6 +1135,7 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
                                  : std::string();
       std::string group = instances.size() > 1 ? inst.node + (material.empty() ? "" : "/" + material) : material;
       if (group.empty()) group = "primitive " + std::to_string(pi);
+      face_material.insert(face_material.end(), local.size() / 3, material_reader.material(prim.material));
       prim_triangles.emplace_back(group, local);
       tri.insert(tri.end(), local.begin(), local.end());
     }
@@ -903,6 +1169,11 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
     m.FUV = Eigen::Map<const MatrixX3i>(tri.data(), nf, 3);
   }
   if (any_colour) m.C = merge3(C);
+  if (!materials.materials.empty()) {
+    m.materials = std::move(materials.materials);
+    m.images = std::move(materials.images);
+    m.face_material = std::move(face_material);
+  }
   // Several primitives: each is a group of the vertices its triangles use, named by its
   // material (else "primitive N"), so that `info` shows the parts.
   if (prim_triangles.size() > 1)
@@ -979,9 +1250,10 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
   return rig;
 }
 
-Result<Rig> read_gltf(const std::filesystem::path& path, const std::vector<std::string>& only) {
+Result<Rig> read_gltf(const std::filesystem::path& path, const std::vector<std::string>& only,
+                      std::vector<std::string>* notes) {
   FX_ASSIGN_OR_RETURN(std::string bytes, read_file(path));
-  return decode_gltf(bytes, path.string(), path.parent_path(), only);
+  return decode_gltf(bytes, path.string(), path.parent_path(), only, notes);
 }
 
 Status load_gltf_model(const std::filesystem::path& path, tinygltf::Model& model) {

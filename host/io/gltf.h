@@ -1,5 +1,5 @@
-// glTF 2.0 (.gltf with embedded buffers, or binary .glb) for rigs: one mesh, one triangle
-// primitive, one morph target per blendshape.
+// glTF 2.0 (.gltf with embedded buffers, or binary .glb) for rigs: one mesh, one morph target per
+// blendshape, one triangle primitive per material (one in all for a mesh without materials).
 //
 // What write_gltf puts in the file (and read_gltf takes back):
 //   POSITION, NORMAL    float VEC3; normals are area-weighted vertex normals of the neutral
@@ -10,14 +10,21 @@
 //                       mesh vertex _FACEXFER_VERTEX[i]. glTF vertices 0..#V-1 are the mesh's
 //                       own vertices in order; seam copies follow. So vertex indices (landmarks)
 //                       mean the same thing in the file and in the Mesh.
-//   indices             uint16 when they fit, else uint32; the triangles of Mesh::F in order
+//   indices             uint16 when they fit, else uint32; per primitive, its triangles of Mesh::F
 //   targets[k].POSITION blendshape k's deltas; a sparse accessor (only the moving vertices)
 //                       when that is smaller than the dense one
+//   materials           Mesh::materials (metallic-roughness, textures through TEXCOORD_0), their
+//                       images embedded as they are (PNG, JPEG). The primitives share every
+//                       vertex attribute and target accessor and differ in indices and material.
+//                       Their triangles are the mesh's grouped by material in the order the
+//                       materials first appear (a mesh whose materials come in runs keeps its
+//                       triangle order; otherwise the file's order is that grouping, landmarks
+//                       and polygons renumbered with it)
 //   mesh.extras.targetNames            the blendshape names (three.js, Blender, Babylon read it)
 //   mesh.extras.facexfer.landmarks     the 68 landmarks, the sidecar format of landmarks_json.h
 //   mesh.extras.facexfer.polygons      the polygon split, run-length: [size, count, size, ...]
-// Groups are not written. Node transforms, skins, materials and other meshes of third-party
-// files are ignored on read.
+// Groups are not written (they come back as one per material). Skins, cameras, lights and
+// animations of third-party files are not read here (transfer/gltf_animation.h reads weights).
 #pragma once
 
 #include <filesystem>
@@ -70,14 +77,21 @@ Result<std::string> encode_gltf(const Rig& rig, bool binary, const std::string& 
 //    one does not move under it), turned and scaled with its node. Primitives of one mesh with
 //    different numbers of targets are an error (glTF requires the same);
 //  - what write_gltf adds (polygons, landmarks), from a file of one mesh.
-// Accessors may be float or (normalised) integers, interleaved or not. External .bin files are
-// read relative to the file's folder; images are not decoded. The result passes validate_rig.
+//  - Materials: each primitive's material as Mesh::materials (face_material per triangle), with
+//    the PNG and JPEG images its textures use, kept encoded. Left out with a note: a texture
+//    through another UV set than TEXCOORD_0, an image in another format or not found, and the
+//    extensions of materials and textures (KHR_materials_*, KHR_texture_transform).
+// Accessors may be float or (normalised) integers, interleaved or not. External .bin files and
+// images are read relative to the file's folder; images are not decoded. The result passes
+// validate_rig.
 // `only`, when not empty: just the meshes whose node or mesh name it lists (a full-body
 // character's head and eyes); a name that matches none is an error listing the file's meshes.
-Result<Rig> read_gltf(const std::filesystem::path& path, const std::vector<std::string>& only = {});
-// The same from bytes in memory; `base_dir` is where external buffers are looked up.
+// `notes`, when given, receives what of the materials was left out (see Materials above).
+Result<Rig> read_gltf(const std::filesystem::path& path, const std::vector<std::string>& only = {},
+                      std::vector<std::string>* notes = nullptr);
+// The same from bytes in memory; `base_dir` is where external buffers and images are looked up.
 Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const std::filesystem::path& base_dir,
-                        const std::vector<std::string>& only = {});
+                        const std::vector<std::string>& only = {}, std::vector<std::string>* notes = nullptr);
 
 // For readers of the file's other parts (transfer::read_gltf_weights reads its animations), the
 // pieces read_gltf is made of:

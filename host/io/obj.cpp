@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "host/core/file_util.h"
+#include "host/io/mtl.h"
 
 namespace facexfer::io {
 
@@ -181,9 +182,80 @@ Status check_forward(const LineReader& lr, const std::vector<ForwardRef>& forwar
   return ok_status();
 }
 
+// The usemtl names as materials from the libraries (first definition wins). Materials only
+// where a library was found: a name alone says nothing of how the surface looks, and a mesh
+// without materials is drawn plainly (one primitive) as before. A library that cannot be read,
+// or a name no library defines, is left out with a note.
+Status attach_obj_materials(Mesh& m, const std::string& name, const std::filesystem::path& dir,
+                            const std::vector<std::string>& libraries, const std::vector<std::string>& used,
+                            std::vector<int32_t> face_material, std::vector<std::string>* notes) {
+  auto note = [&](const std::string& s) {
+    if (notes) notes->push_back(s);
+  };
+  std::map<std::string, std::pair<Material, bool>> defined;  // name -> material (its images re-indexed), used
+  bool any_library = false;
+  for (const std::string& lib_name : libraries) {
+    std::string file = lib_name;
+    std::replace(file.begin(), file.end(), '\\', '/');
+    Result<MtlLibrary> lib = read_mtl(dir / file, notes);
+    if (!lib.ok()) {
+      note(name + ": material library '" + lib_name + "' is left out: " + lib.status().message());
+      continue;
+    }
+    any_library = true;
+    const auto offset = static_cast<int32_t>(m.images.size());
+    for (TextureImage& img : lib->images) m.images.push_back(std::move(img));
+    for (Material& mat : lib->materials) {
+      for (TextureSlot* slot : {&mat.base_color_texture, &mat.metallic_roughness_texture, &mat.normal_texture,
+                                &mat.occlusion_texture, &mat.emissive_texture})
+        if (slot->image >= 0) slot->image += offset;
+      std::string key = mat.name;
+      defined.emplace(std::move(key), std::make_pair(std::move(mat), false));
+    }
+  }
+  if (!any_library) {
+    if (libraries.empty())
+      note(name + ": its " + std::to_string(used.size()) + " usemtl material(s) are left out: the file names no material library (mtllib)");
+    m.images.clear();
+    return ok_status();
+  }
+  std::string undefined;
+  for (const std::string& u : used) {
+    auto it = defined.find(u);
+    Material mat;
+    if (it != defined.end()) {
+      mat = it->second.first;
+    } else {
+      mat.name = u;
+      mat.metallic = 0.0f;
+      undefined += (undefined.empty() ? "" : ", ") + u;
+    }
+    m.materials.push_back(std::move(mat));
+  }
+  if (!undefined.empty()) note(name + ": no material library defines " + undefined + ": drawn in plain white");
+  // Images no used material refers to are dropped (a library shared by many models).
+  std::vector<int32_t> keep(m.images.size(), -1);
+  std::vector<TextureImage> images;
+  for (Material& mat : m.materials)
+    for (TextureSlot* slot : {&mat.base_color_texture, &mat.metallic_roughness_texture, &mat.normal_texture,
+                              &mat.occlusion_texture, &mat.emissive_texture})
+      if (slot->image >= 0) {
+        int32_t& k = keep[static_cast<size_t>(slot->image)];
+        if (k < 0) {
+          k = static_cast<int32_t>(images.size());
+          images.push_back(m.images[static_cast<size_t>(slot->image)]);
+        }
+        slot->image = k;
+      }
+  m.images = std::move(images);
+  m.face_material = std::move(face_material);
+  return ok_status();
+}
+
 }  // namespace
 
-Result<Mesh> parse_obj(std::string_view text, const std::string& name) {
+Result<Mesh> parse_obj(std::string_view text, const std::string& name, const std::filesystem::path& material_dir,
+                       std::vector<std::string>* notes) {
   LineReader lr(text, name);
   // Flat arrays, copied into Eigen at the end: push_back on a vector is the fastest append.
   std::vector<float> pos, col, uv;
@@ -198,6 +270,16 @@ Result<Mesh> parse_obj(std::string_view text, const std::string& name) {
   std::vector<VertexGroup> groups;
   std::map<std::string, int> group_index;
   int current_group = -1;
+
+  std::vector<std::string> libraries, material_names;  // mtllib files; usemtl names in first-use order
+  std::vector<int32_t> face_material;                   // per triangle, into material_names (-1: none)
+  std::map<std::string, int32_t> material_index;
+  int32_t current_material = -1;
+  auto rest_of_line = [](const char* b, const char* e) {
+    b = skip_blanks(b, e);
+    while (e > b && is_blank(e[-1])) --e;
+    return std::string(b, e);
+  };
 
   const char* b;
   const char* e;
@@ -259,6 +341,7 @@ Result<Mesh> parse_obj(std::string_view text, const std::string& name) {
         tri.insert(tri.end(), {cv[0], cv[k], cv[k + 1]});
         if (all_corners_have_uv) tri_uv.insert(tri_uv.end(), {cvt[0], cvt[k], cvt[k + 1]});
         face_polygon.push_back(poly);
+        face_material.push_back(current_material);
       }
       if (current_group >= 0) {
         auto& gv = groups[static_cast<size_t>(current_group)].vertices;
@@ -273,8 +356,15 @@ Result<Mesh> parse_obj(std::string_view text, const std::string& name) {
       auto [it, inserted] = group_index.emplace(gname, static_cast<int>(groups.size()));
       if (inserted) groups.push_back({gname, {}});
       current_group = it->second;
+    } else if (klen == 6 && std::memcmp(p, "usemtl", 6) == 0) {
+      const std::string mname = rest_of_line(ke, e);
+      auto [it, inserted] = material_index.emplace(mname, static_cast<int32_t>(material_names.size()));
+      if (inserted) material_names.push_back(mname);
+      current_material = it->second;
+    } else if (klen == 6 && std::memcmp(p, "mtllib", 6) == 0) {
+      if (std::string lib = rest_of_line(ke, e); !lib.empty()) libraries.push_back(std::move(lib));
     }
-    // Anything else (mtllib, usemtl, s, l, p, vp, curves...) says nothing about the geometry we keep.
+    // Anything else (s, l, p, vp, curves...) says nothing about the geometry we keep.
   }
 
   const int64_t nv = static_cast<int64_t>(pos.size() / 3);
@@ -301,12 +391,15 @@ Result<Mesh> parse_obj(std::string_view text, const std::string& name) {
     g.vertices.erase(std::unique(g.vertices.begin(), g.vertices.end()), g.vertices.end());
     m.groups.push_back(std::move(g));
   }
+  if (!material_names.empty() && !material_dir.empty())
+    FX_RETURN_IF_ERROR(attach_obj_materials(m, name, material_dir, libraries, material_names, std::move(face_material), notes));
   return m;
 }
 
-Result<Mesh> read_obj(const std::filesystem::path& path) {
+Result<Mesh> read_obj(const std::filesystem::path& path, std::vector<std::string>* notes) {
   FX_ASSIGN_OR_RETURN(std::string text, read_file(path));
-  return parse_obj(text, path.string());
+  return parse_obj(text, path.string(), path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path(),
+                   notes);
 }
 
 Result<MatrixX3f> parse_obj_positions(std::string_view text, const std::string& name) {

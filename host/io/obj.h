@@ -14,7 +14,12 @@
 //                          Mesh::face_polygon / polygon_sizes record the split.
 //   g name / o name        the following faces' vertices join the vertex group `name` (groups of
 //                          the same name merge; groups without faces are dropped)
-//   #, mtllib, usemtl, s, l, p, vp and unknown statements are ignored.
+//   mtllib FILE            material libraries (io/mtl.h), found relative to the OBJ's folder
+//   usemtl NAME            the following faces' material (Mesh::materials, face_material). Kept
+//                          only when a library could be read; a missing library, or a name no
+//                          library defines, is left out with a note (faces before any usemtl have
+//                          no material)
+//   #, s, l, p, vp and unknown statements are ignored.
 // Errors, each "FILE:LINE: problem": unreadable file, malformed number, NaN or infinite
 // coordinate, a vertex with < 3 coordinates, a face with < 3 corners or a cut-off corner
 // ("1/2/"), index 0, an index out of range, no vertices at all. An error on a last line without
@@ -24,17 +29,22 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "host/core/status.h"
 #include "host/mesh/mesh.h"
 
 namespace facexfer::io {
 
-// Reads a whole mesh (positions, triangles + polygon split, UVs, colours, groups). The result
-// passes validate_mesh. A file with vertices but no faces is a valid point set.
-Result<Mesh> read_obj(const std::filesystem::path& path);
-// The same from text in memory; `name` stands for the file in messages.
-Result<Mesh> parse_obj(std::string_view text, const std::string& name);
+// Reads a whole mesh (positions, triangles + polygon split, UVs, colours, groups, materials
+// with their textures). The result passes validate_mesh. A file with vertices but no faces is a
+// valid point set. `notes`, when given, receives what was left out (a missing material library
+// or texture); those are not errors.
+Result<Mesh> read_obj(const std::filesystem::path& path, std::vector<std::string>* notes = nullptr);
+// The same from text in memory; `name` stands for the file in messages. Material libraries are
+// looked up in `material_dir`; empty: none are read (so the mesh has no materials).
+Result<Mesh> parse_obj(std::string_view text, const std::string& name, const std::filesystem::path& material_dir = {},
+                       std::vector<std::string>* notes = nullptr);
 
 // Positions only (#V x 3, file order): what an expression OBJ of a known topology needs. Only
 // `v` lines are parsed and checked; everything else is skipped unread, so this is several times

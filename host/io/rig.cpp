@@ -164,7 +164,7 @@ Result<RigFolder> scan_rig_folder(const fs::path& folder) {
 }
 
 Result<Rig> load_obj_rig(const fs::path& neutral, const std::vector<std::string>& names,
-                         const std::vector<fs::path>& expressions, int threads) {
+                         const std::vector<fs::path>& expressions, int threads, std::vector<std::string>* notes) {
   if (names.size() != expressions.size())
     return error(neutral.string() + ": " + std::to_string(names.size()) + " names for " +
                  std::to_string(expressions.size()) + " expression files");
@@ -173,7 +173,7 @@ Result<Rig> load_obj_rig(const fs::path& neutral, const std::vector<std::string>
   std::vector<std::optional<Result<MatrixX3f>>> shapes(expressions.size());
   run_jobs(expressions.size() + 1, threads, [&](size_t i) {
     if (i == 0) {
-      base = read_obj(neutral);
+      base = read_obj(neutral, notes);
       return base->ok();
     }
     shapes[i - 1] = read_obj_positions(expressions[i - 1]);
@@ -253,15 +253,15 @@ Result<Rig> load_rig(const fs::path& path, const LoadRigOptions& options, RigSou
     return error(path.string() + ": meshes can be chosen by name in a .glb or .gltf only");
   if (is_folder) {
     FX_ASSIGN_OR_RETURN(RigFolder f, scan_rig_folder(path));
-    FX_ASSIGN_OR_RETURN(rig, load_obj_rig(f.neutral, f.names, f.expressions, options.threads));
+    FX_ASSIGN_OR_RETURN(rig, load_obj_rig(f.neutral, f.names, f.expressions, options.threads, options.notes));
     builtin_landmarks = f.landmarks;
     src = f.source;
   } else {
     if (ext == ".glb" || ext == ".gltf") {
-      FX_ASSIGN_OR_RETURN(rig, read_gltf(path, options.meshes));
+      FX_ASSIGN_OR_RETURN(rig, read_gltf(path, options.meshes, options.notes));
       src = RigSource::kGltf;
     } else if (ext == ".obj") {
-      FX_ASSIGN_OR_RETURN(rig.neutral, read_obj(path));
+      FX_ASSIGN_OR_RETURN(rig.neutral, read_obj(path, options.notes));
       src = RigSource::kObj;
     } else {
       return error(path.string() + ": unsupported input '" + ext +

@@ -56,6 +56,9 @@ struct LoadRigOptions {
   // glTF only: read just the meshes with these node or mesh names (read_gltf's `only`); set for
   // another input, an error.
   std::vector<std::string> meshes;
+  // Where load_rig says what of the input it left out without failing (an OBJ's missing material
+  // library or texture, a glTF material's extensions); null: not said.
+  std::vector<std::string>* notes = nullptr;
 };
 
 // Loads a rig from a .glb/.gltf, an .obj, or a folder (see scan_rig_folder). Landmarks, first
@@ -69,9 +72,11 @@ Result<Rig> load_rig(const std::filesystem::path& path, const LoadRigOptions& op
 
 // A neutral OBJ plus expression OBJs of the same topology (same vertex order); deltas are
 // expression - neutral. Expression files are read in `threads` parallel threads (0 = auto).
+// `notes` as LoadRigOptions::notes.
 // Precondition: names.size() == expressions.size(), names unique.
 Result<Rig> load_obj_rig(const std::filesystem::path& neutral, const std::vector<std::string>& names,
-                         const std::vector<std::filesystem::path>& expressions, int threads = 0);
+                         const std::vector<std::filesystem::path>& expressions, int threads = 0,
+                         std::vector<std::string>* notes = nullptr);
 
 // Named per-vertex displacements that are not expressions (ICT identity modes).
 struct ShapeSet {

@@ -65,6 +65,21 @@ Status validate_mesh(const Mesh& mesh, const std::string& what) {
   for (const auto& g : mesh.groups)
     for (int32_t v : g.vertices)
       if (v < 0 || v >= nv) return error(what + ": group '" + g.name + "' refers to vertex " + std::to_string(v));
+  if (!mesh.face_material.empty()) {
+    if (static_cast<int64_t>(mesh.face_material.size()) != mesh.num_faces())
+      return error(what + ": " + std::to_string(mesh.face_material.size()) + " triangle materials for " +
+                   std::to_string(mesh.num_faces()) + " triangles");
+    for (size_t t = 0; t < mesh.face_material.size(); ++t)
+      if (mesh.face_material[t] < -1 || mesh.face_material[t] >= static_cast<int32_t>(mesh.materials.size()))
+        return error(what + ": triangle " + std::to_string(t) + " has material " + std::to_string(mesh.face_material[t]) +
+                     ", out of range [-1, " + std::to_string(mesh.materials.size()) + ")");
+  }
+  for (const Material& mat : mesh.materials)
+    for (const TextureSlot* slot : {&mat.base_color_texture, &mat.metallic_roughness_texture, &mat.normal_texture,
+                                    &mat.occlusion_texture, &mat.emissive_texture})
+      if (slot->image < -1 || slot->image >= static_cast<int32_t>(mesh.images.size()))
+        return error(what + ": material '" + mat.name + "' refers to image " + std::to_string(slot->image) +
+                     ", out of range [0, " + std::to_string(mesh.images.size()) + ")");
   return ok_status();
 }
 

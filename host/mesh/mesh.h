@@ -23,6 +23,37 @@ struct VertexGroup {
   std::vector<int32_t> vertices;  // sorted, unique, each in [0, #V)
 };
 
+// A texture image as its file holds it: PNG or JPEG bytes, never decoded here (glTF's core
+// formats; an input's other formats are left out where it is read).
+struct TextureImage {
+  std::string name;       // the file's or the glTF image's name, for messages and the output
+  std::string mime_type;  // "image/png" or "image/jpeg"
+  std::string bytes;
+};
+
+// One texture slot of a material: an image of Mesh::images read through TEXCOORD_0 (the UVs),
+// with glTF's sampler settings (0 = unset: the viewer's default; wrap 10497 = REPEAT).
+struct TextureSlot {
+  int32_t image = -1;  // index into Mesh::images; -1 = no texture
+  int mag_filter = 0, min_filter = 0;
+  int wrap_s = 10497, wrap_t = 10497;
+  float scale = 1.0f;  // normal map: normal scale; occlusion: strength; otherwise unused
+  bool empty() const { return image < 0; }
+};
+
+// A surface material as glTF 2.0's metallic-roughness model describes it (defaults are glTF's).
+// OBJ/MTL materials are converted on read (io/obj.h says how).
+struct Material {
+  std::string name;
+  std::array<float, 4> base_color{1, 1, 1, 1};  // linear RGBA
+  float metallic = 1.0f, roughness = 1.0f;
+  std::array<float, 3> emissive{0, 0, 0};
+  TextureSlot base_color_texture, metallic_roughness_texture, normal_texture, occlusion_texture, emissive_texture;
+  std::string alpha_mode = "OPAQUE";  // OPAQUE, MASK or BLEND
+  float alpha_cutoff = 0.5f;
+  bool double_sided = false;
+};
+
 struct Mesh {
   MatrixX3f V;  // #V x 3 positions (file units; ICT FaceKit is in cm)
   MatrixX3i F;  // #F x 3 triangles, counter-clockwise seen from outside, indices into V
@@ -42,10 +73,17 @@ struct Mesh {
 
   std::vector<VertexGroup> groups;  // OBJ groups/objects, in file order
 
+  // Optional surface materials: triangle t is drawn with materials[face_material[t]] (-1: none).
+  // face_material is empty, or #F. The images are the materials' textures.
+  std::vector<Material> materials;
+  std::vector<int32_t> face_material;
+  std::vector<TextureImage> images;
+
   int64_t num_vertices() const { return V.rows(); }
   int64_t num_faces() const { return F.rows(); }
   bool has_uv() const { return FUV.rows() == F.rows() && F.rows() > 0 && UV.rows() > 0; }
   bool has_colors() const { return C.rows() == V.rows() && V.rows() > 0; }
+  bool has_materials() const { return !materials.empty() && face_material.size() == static_cast<size_t>(F.rows()); }
 };
 
 // The 68 points of the iBUG / Multi-PIE convention (jaw 0-16, brows 17-26, nose 27-35,

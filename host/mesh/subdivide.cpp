@@ -66,6 +66,12 @@ Mesh subdivide_midpoint(const Mesh& mesh, std::vector<MatrixX3f>* fields) {
   for (size_t t = 0; t < out.face_polygon.size(); ++t) out.face_polygon[t] = static_cast<int32_t>(t);
   out.polygon_sizes.assign(out.F.rows(), 3);
   out.groups = mesh.groups;  // original vertices keep their ids; new ones join no group
+  out.materials = mesh.materials;
+  out.images = mesh.images;
+  if (!mesh.face_material.empty()) {  // triangle t's four children keep its material
+    out.face_material.resize(mesh.face_material.size() * 4);
+    for (size_t t = 0; t < out.face_material.size(); ++t) out.face_material[t] = mesh.face_material[t / 4];
+  }
   if (fields)
     for (auto& f : *fields) f = extend(f, edges);
   return out;
