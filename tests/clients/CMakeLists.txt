@@ -24,6 +24,18 @@ list(SORT ict_names)
 list(LENGTH ict_names ict_count)
 list(JOIN ict_names "," ict_names_csv)
 
+# Materials: a mesh with two materials in three runs and PNG maps from its MTL library
+# (tests/data/materials), and the Jeeliz fox given its JPEG colour map with --texture.
+set(materials_glb ${CMAKE_CURRENT_BINARY_DIR}/two_materials.glb)
+set(fox_glb ${CMAKE_CURRENT_BINARY_DIR}/fox_textured.gltf)
+add_test(NAME clients.convert_materials
+  COMMAND facexfer convert ${CMAKE_SOURCE_DIR}/tests/data/materials/two_materials.obj -o ${materials_glb})
+add_test(NAME clients.convert_fox_textured
+  COMMAND facexfer convert ${FACEXFER_TEST_DATA_DIR}/jeeliz-fox --texture ${FACEXFER_TEST_DATA_DIR}/jeeliz-fox/diffuse_fox.jpg
+          -o ${fox_glb})
+set_tests_properties(clients.convert_materials clients.convert_fox_textured PROPERTIES
+  FIXTURES_SETUP clients_material_glbs TIMEOUT 120)
+
 find_program(FACEXFER_NODE node)
 if(FACEXFER_NODE)
   add_test(NAME clients.gltf_validator
@@ -31,8 +43,21 @@ if(FACEXFER_NODE)
   add_test(NAME clients.three_morph_targets
     COMMAND ${FACEXFER_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/three_load.mjs ${glb}
             --expect-count ${ict_count} --expect-names ${ict_names_csv} --expect-moving)
+  add_test(NAME clients.gltf_validator_materials
+    COMMAND ${FACEXFER_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/validate.mjs ${materials_glb})
+  add_test(NAME clients.gltf_validator_textured
+    COMMAND ${FACEXFER_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/validate.mjs ${fox_glb})
+  add_test(NAME clients.three_materials
+    COMMAND ${FACEXFER_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/three_load.mjs ${materials_glb}
+            --expect-materials skin,eyes --expect-textures 2)
+  add_test(NAME clients.three_textured_morphs
+    COMMAND ${FACEXFER_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/three_load.mjs ${fox_glb}
+            --expect-count 11 --expect-materials diffuse_fox --expect-textures 1 --expect-moving)
+  set_tests_properties(clients.gltf_validator_materials clients.gltf_validator_textured clients.three_materials
+    clients.three_textured_morphs PROPERTIES FIXTURES_REQUIRED clients_material_glbs TIMEOUT 120)
 else()
-  foreach(t clients.gltf_validator clients.three_morph_targets)
+  foreach(t clients.gltf_validator clients.three_morph_targets clients.gltf_validator_materials
+            clients.gltf_validator_textured clients.three_materials clients.three_textured_morphs)
     add_test(NAME ${t} COMMAND ${CMAKE_COMMAND}
       "-DMESSAGE=Node.js (node) was not found when configuring: install Node.js >= 18, then ${setup_hint}"
       -P ${CMAKE_CURRENT_SOURCE_DIR}/missing_tool.cmake)

@@ -1,13 +1,19 @@
 #!/usr/bin/env node
 // Loads a .glb/.gltf with three.js's GLTFLoader under Node (loader.parse on an ArrayBuffer, as a
 // web page would after fetch) and prints, as JSON, the first mesh's vertex count and its morph
-// targets: count, names by index, and how many vertices each moves. Exits 1 when loading fails
-// or an expectation below is not met, 2 when it cannot run.
+// targets: count, names by index, and how many vertices each moves; the meshes' materials and
+// the texture images three.js decoded. Exits 1 when loading fails or an expectation below is not
+// met, 2 when it cannot run.
 //   node tests/clients/three_load.mjs FILE.glb [--expect-count N] [--expect-names a,b,c]
-//                                              [--expect-moving]
-//   --expect-names   the names in target order (comma-separated)
-//   --expect-moving  every target moves at least one vertex (an all-zero target in three.js
-//                    means a sparse accessor was not understood)
+//                                              [--expect-moving] [--expect-materials a,b]
+//                                              [--expect-textures N]
+//   --expect-names      the names in target order (comma-separated)
+//   --expect-moving     every target moves at least one vertex (an all-zero target in three.js
+//                       means a sparse accessor was not understood)
+//   --expect-materials  the materials of the scene's meshes, one per primitive, in order; every
+//                       mesh has the morph targets
+//   --expect-textures   that many base colour maps, each an image three.js handed to the
+//                       browser's decoder as PNG or JPEG
 import { readFile } from 'node:fs/promises';
 import path from 'node:path';
 
@@ -15,11 +21,14 @@ const SETUP = 'the Node packages of the client tests are missing: run `npm ci --
   '(or bash scripts/setup.sh)';
 
 const args = process.argv.slice(2);
-let file = null, expectCount = null, expectNames = null, expectMoving = false;
+let file = null, expectCount = null, expectNames = null, expectMoving = false, expectMaterials = null,
+  expectTextures = null;
 for (let i = 0; i < args.length; i++) {
   if (args[i] === '--expect-count') expectCount = Number(args[++i]);
   else if (args[i] === '--expect-names') expectNames = args[++i].split(',');
   else if (args[i] === '--expect-moving') expectMoving = true;
+  else if (args[i] === '--expect-materials') expectMaterials = args[++i].split(',');
+  else if (args[i] === '--expect-textures') expectTextures = Number(args[++i]);
   else if (!file && !args[i].startsWith('--')) file = args[i];
   else { console.error(`three_load.mjs: unknown argument ${args[i]}`); process.exit(2); }
 }
@@ -38,6 +47,18 @@ if (typeof globalThis.ProgressEvent === 'undefined') {
       this.loaded = init.loaded ?? 0;
       this.total = init.total ?? 0;
     }
+  };
+}
+
+// Textures: three.js decodes images with the browser's createImageBitmap (and looks for `self`).
+// Node has neither; this stand-in records what three.js hands over (the image's type and size)
+// and returns a blank bitmap, which is what a test without a GPU can check.
+if (typeof globalThis.self === 'undefined') globalThis.self = globalThis;
+const decoded = [];
+if (typeof globalThis.createImageBitmap === 'undefined') {
+  globalThis.createImageBitmap = async (blob) => {
+    decoded.push({ type: blob.type, bytes: blob.size });
+    return { width: 1, height: 1, close() {} };
   };
 }
 
@@ -68,8 +89,13 @@ try {
 }
 
 let mesh = null;
-gltf.scene.traverse((o) => { if (!mesh && o.isMesh) mesh = o; });
+const meshes = [];
+gltf.scene.traverse((o) => { if (o.isMesh) meshes.push(o); });
+mesh = meshes[0] ?? null;
 if (!mesh) fail('no mesh in the scene');
+const materials = meshes.map((m) => m.material?.name ?? '');
+const maps = meshes.map((m) => m.material?.map ?? null).filter((t) => t !== null);
+const uniqueMaps = [...new Set(maps.map((t) => t.source ?? t))];
 const geometry = mesh.geometry;
 const targets = geometry.morphAttributes.position ?? [];
 const dict = mesh.morphTargetDictionary ?? {};
@@ -87,6 +113,9 @@ const out = {
   morphTargets: targets.length,
   names,
   movingVertices: moving,
+  materials,
+  textures: uniqueMaps.length,
+  decodedImages: decoded,
 };
 console.log(JSON.stringify(out, null, 1));
 
@@ -96,6 +125,18 @@ if (expectNames !== null) {
   if (names.length !== expectNames.length) fail(`three.js sees ${names.length} names, expected ${expectNames.length}`);
   for (let i = 0; i < names.length; i++)
     if (names[i] !== expectNames[i]) fail(`morph target ${i} is named '${names[i]}', expected '${expectNames[i]}'`);
+}
+if (expectMaterials !== null) {
+  if (materials.join(',') !== expectMaterials.join(','))
+    fail(`three.js sees meshes with materials [${materials}], expected [${expectMaterials}]`);
+  const without = meshes.filter((m) => (m.geometry.morphAttributes.position ?? []).length !== targets.length);
+  if (without.length) fail(`${without.length} of the ${meshes.length} meshes lack the morph targets`);
+}
+if (expectTextures !== null) {
+  if (uniqueMaps.length !== expectTextures) fail(`three.js sees ${uniqueMaps.length} base colour maps, expected ${expectTextures}`);
+  const bad = decoded.filter((d) => d.type !== 'image/png' && d.type !== 'image/jpeg');
+  if (decoded.length < expectTextures || bad.length)
+    fail(`images handed to the decoder: ${JSON.stringify(decoded)} (expected ${expectTextures}, PNG or JPEG)`);
 }
 if (expectMoving) {
   const still = moving.map((n, i) => (n === 0 ? names[i] ?? String(i) : null)).filter((x) => x !== null);

@@ -7,7 +7,9 @@
 #include <fstream>
 #include <iterator>
 #include <sstream>
+#include <tuple>
 
+#include "host/core/file_util.h"
 #include "host/core/instance.h"
 #include "host/io/gltf.h"
 #include "host/io/obj.h"
@@ -249,6 +251,75 @@ TEST(TransferCli, SaysWhichLipLandmarksLieOnOneLip) {
           (sidecars / "lee-perry-smith.landmarks.json").string() + " --shapes jawOpen -o " + (dir / "textured.glb").string());
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_EQ(r.output.find("lie on one lip"), std::string::npos) << r.output;
+}
+
+// The target's look reaches the output: --texture gives a scan its colour map, and a target
+// whose OBJ names a material library keeps its materials, here two whose runs interleave (150
+// runs: left and right halves of Lee Perry-Smith in file order) over one shared image. The
+// morphs and landmarks are the same as without materials; a --texture that is not an image,
+// or one for a mesh with materials, fails naming the file and leaves no output.
+TEST(TransferCli, TheTargetsMaterialsAndATextureReachTheOutput) {
+  const fs::path dir = testing::temp_dir("materials");
+  const fs::path lps = testing::data_path("lee-perry-smith/LeePerrySmith.obj");
+  const fs::path col = testing::data_path("lee-perry-smith/Map-COL.jpg");
+  const std::string lm = " --target-landmarks " + (testing::source_dir() / "tests/data/landmarks/lee-perry-smith.landmarks.json").string();
+  const std::string common = "--cpu --source " + ict() + " --shapes jawOpen,eyeBlink_L" + lm;
+  CliRun r = run(common + " --target " + lps.string() + " --texture " + col.string() + " -o " + (dir / "textured.glb").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("the output keeps the target's 1 material (Map-COL), 1 texture image"), std::string::npos) << r.output;
+  auto textured = io::load_rig(dir / "textured.glb");
+  ASSERT_TRUE(textured.ok()) << textured.status().message();
+  auto jpeg = io::read_file(col);
+  ASSERT_TRUE(jpeg.ok());
+  ASSERT_TRUE(textured->neutral.has_materials());
+  ASSERT_EQ(textured->neutral.images.size(), 1u);
+  EXPECT_EQ(textured->neutral.images[0].mime_type, "image/jpeg");
+  EXPECT_EQ(textured->neutral.images[0].bytes, *jpeg);
+  EXPECT_EQ(textured->neutral.materials[0].base_color_texture.image, 0);
+
+  // The same head as two materials in interleaved runs, from an MTL library.
+  auto text = io::read_file(lps);
+  ASSERT_TRUE(text.ok());
+  std::string obj = "mtllib head.mtl\n", line;
+  std::istringstream in(*text);
+  int faces = 0, runs = 0;
+  while (std::getline(in, line)) {
+    if (line.rfind("f ", 0) == 0 && faces++ % 300 == 0) obj += (runs++ % 2 ? "usemtl right\n" : "usemtl left\n");
+    obj += line + "\n";
+  }
+  std::ofstream(dir / "head.obj") << obj;
+  std::ofstream(dir / "head.mtl") << "newmtl left\nmap_Kd " << col.string() << "\nnewmtl right\nKd 1 0.8 0.8\nmap_Kd "
+                                  << col.string() << "\n";
+  r = run(common + " --target " + (dir / "head.obj").string() + " -o " + (dir / "two.glb").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("the output keeps the target's 2 materials (left, right), 1 texture image"), std::string::npos)
+      << r.output;
+  auto two = io::load_rig(dir / "two.glb");
+  ASSERT_TRUE(two.ok()) << two.status().message();
+  const Mesh& m = two->neutral;
+  ASSERT_EQ(m.materials.size(), 2u);
+  EXPECT_EQ(m.materials[1].name, "right");
+  EXPECT_FLOAT_EQ(m.materials[1].base_color[1], 0.8f);
+  ASSERT_EQ(m.images.size(), 1u);  // one image, shared
+  EXPECT_EQ(m.images[0].bytes, *jpeg);
+  EXPECT_EQ(m.num_faces(), textured->neutral.num_faces());
+  EXPECT_TRUE(std::is_sorted(m.face_material.begin(), m.face_material.end()));  // one primitive each
+  EXPECT_EQ(m.V, textured->neutral.V);
+  ASSERT_EQ(two->names, textured->names);
+  for (size_t k = 0; k < two->num_shapes(); ++k) EXPECT_EQ(two->deltas[k], textured->deltas[k]) << two->names[k];
+  EXPECT_TRUE(landmark_positions(m, two->landmarks).isApprox(landmark_positions(textured->neutral, textured->landmarks), 1e-6f));
+
+  // Bad --texture: not an image; a mesh with its own materials.
+  for (const auto& [texture, target, says] :
+       {std::tuple{lps.string(), lps.string(), std::string("not a PNG or JPEG")},
+        std::tuple{col.string(), (dir / "head.obj").string(), std::string("has materials of its own (left, right)")}}) {
+    const fs::path out = dir / "bad.glb";
+    r = run(common + " --target " + target + " --texture " + texture + " -o " + out.string());
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_NE(r.output.find("--texture"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(says), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out));
+  }
 }
 
 // The rigid parts are on by default and say so; --no-rigid-parts leaves the parts to bend, and
