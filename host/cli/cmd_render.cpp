@@ -2,6 +2,7 @@
 // with its texture or vertex colours, optionally with its landmarks drawn.
 #include <chrono>
 #include <iostream>
+#include <set>
 #include <sstream>
 
 #include "host/cli/cli.h"
@@ -65,6 +66,22 @@ int run_render(const Args& args) {
     auto tex = render::read_image(*t);
     if (!tex.ok()) return fail(kName, tex.status());
     texture = std::move(*tex);
+  } else if (mesh.has_materials() && mesh.has_uv()) {
+    // The mesh's own colour map, when every triangle's material shows the same one (the renderer
+    // lays one texture over the whole mesh).
+    std::set<int32_t> images;
+    for (int32_t k : mesh.face_material)
+      images.insert(k >= 0 ? mesh.materials[size_t(k)].base_color_texture.image : -1);
+    if (images.size() == 1 && *images.begin() >= 0) {
+      const TextureImage& img = mesh.images[size_t(*images.begin())];
+      auto tex = render::decode_image(img.bytes, img.name);
+      if (!tex.ok()) return fail(kName, tex.status());
+      texture = std::move(*tex);
+      std::cerr << "render: textured with the mesh's " << img.name << "\n";
+    } else if (images.size() > 1) {
+      std::cerr << "render: note: the mesh's materials show " << images.size()
+                << " different colour maps (or none); drawn without them (--texture IMG lays one over all)\n";
+    }
   }
 
   auto ctx = vk::Context::create(args.get_or("device", ""));
@@ -122,8 +139,9 @@ const Register reg({kName, "write PNG previews of a mesh (front and three-quarte
                     "usage: facexfer render MESH -o VIEW.png [options]\n\n"
                     "Renders MESH (an OBJ, a glTF/GLB or a rig folder; its neutral) offscreen on the Vulkan\n"
                     "device and writes the views side by side as one PNG. Shading: Lambert with a little\n"
-                    "ambient; the texture when --texture is given (the mesh needs UVs), else the vertex\n"
-                    "colours when the mesh has them, else a skin-like grey.\n\n"
+                    "ambient; the texture when --texture is given (the mesh needs UVs), else the mesh's own\n"
+                    "colour map when all its materials show one, else the vertex colours when the mesh has\n"
+                    "them, else a skin-like grey.\n\n"
                     "options:\n"
                     "  -o, --output FILE    the PNG to write (atomically)\n"
                     "  --views LIST         comma-separated: front, three-quarter (35 deg towards the mesh's\n"

@@ -39,6 +39,22 @@ Result<ImageRGBA8> read_image(const std::filesystem::path& path) {
   return img;
 }
 
+Result<ImageRGBA8> decode_image(std::string_view bytes, const std::string& name) {
+  int w = 0, h = 0, channels = 0;
+  stbi_uc* data = stbi_load_from_memory(reinterpret_cast<const stbi_uc*>(bytes.data()), static_cast<int>(bytes.size()),
+                                        &w, &h, &channels, 4);
+  if (!data) {
+    const char* why = stbi_failure_reason();
+    return error("decoding image " + name + ": " + (why ? why : "unknown error"));
+  }
+  ImageRGBA8 img;
+  img.width = w;
+  img.height = h;
+  img.pixels.assign(data, data + size_t{4} * static_cast<size_t>(w) * static_cast<size_t>(h));
+  stbi_image_free(data);
+  return img;
+}
+
 Status write_png(const ImageRGBA8& image, const std::filesystem::path& path) {
   if (image.width <= 0 || image.height <= 0 ||
       image.pixels.size() != size_t{4} * static_cast<size_t>(image.width) * static_cast<size_t>(image.height)) {

@@ -5,6 +5,8 @@
 #include <Eigen/Core>
 
 #include <filesystem>
+#include <string>
+#include <string_view>
 #include <span>
 #include <string>
 #include <vector>
@@ -17,6 +19,8 @@ namespace facexfer::render {
 // Reads a PNG, JPEG, BMP or TGA file into RGBA8 (alpha 255 where the file has none). Errors name
 // the file and stb's reason.
 Result<ImageRGBA8> read_image(const std::filesystem::path& path);
+// The same from a file's bytes in memory (a material's image); `name` stands for it in messages.
+Result<ImageRGBA8> decode_image(std::string_view bytes, const std::string& name);
 
 // Writes `image` as a PNG: to a temporary file in the same folder, then renamed over `path`, so
 // a failed write leaves no partial file (an old file stays as it was).

@@ -308,6 +308,12 @@ TEST(TransferCli, TheTargetsMaterialsAndATextureReachTheOutput) {
   ASSERT_EQ(two->names, textured->names);
   for (size_t k = 0; k < two->num_shapes(); ++k) EXPECT_EQ(two->deltas[k], textured->deltas[k]) << two->names[k];
   EXPECT_TRUE(landmark_positions(m, two->landmarks).isApprox(landmark_positions(textured->neutral, textured->landmarks), 1e-6f));
+  // `render` lays the output's own colour map over it (both materials show the one image).
+  for (const char* glb : {"textured.glb", "two.glb"}) {
+    const CliRun v = run_command("render " + (dir / glb).string() + " --size 64 -o " + (dir / (std::string(glb) + ".png")).string());
+    ASSERT_EQ(v.code, 0) << v.output;
+    EXPECT_NE(v.output.find("textured with the mesh's Map-COL.jpg"), std::string::npos) << v.output;
+  }
 
   // Bad --texture: not an image; a mesh with its own materials.
   for (const auto& [texture, target, says] :
