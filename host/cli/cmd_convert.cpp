@@ -56,9 +56,10 @@ int run_convert(const Args& args) {
   if (ext == ".obj") {
     if (Status s = io::write_obj(rig->neutral, out); !s.ok()) return fail(kName, s);
     written = "neutral mesh only";
-    if (rig->num_shapes() > 0 || !rig->landmarks.empty())
+    if (rig->num_shapes() > 0 || !rig->landmarks.empty() || !rig->neutral.materials.empty())
       std::cerr << "facexfer convert: note: OBJ holds one mesh: " << rig->num_shapes()
-                << " expressions and the landmarks are not written (use .glb to keep them)\n";
+                << " expressions, the landmarks and " << rig->neutral.materials.size()
+                << " materials are not written (use .glb to keep them)\n";
   } else {
     io::GltfWriteStats stats;
     if (Status s = io::write_gltf(*rig, out, {}, &stats); !s.ok()) return fail(kName, s);
