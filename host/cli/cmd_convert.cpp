@@ -56,10 +56,9 @@ int run_convert(const Args& args) {
   if (ext == ".obj") {
     if (Status s = io::write_obj(rig->neutral, out); !s.ok()) return fail(kName, s);
     written = "neutral mesh only";
-    if (rig->num_shapes() > 0 || !rig->landmarks.empty() || !rig->neutral.materials.empty())
+    if (rig->num_shapes() > 0 || !rig->landmarks.empty())
       std::cerr << "facexfer convert: note: OBJ holds one mesh: " << rig->num_shapes()
-                << " expressions, the landmarks and " << rig->neutral.materials.size()
-                << " materials are not written (use .glb to keep them)\n";
+                << " expressions and the landmarks are not written (use .glb to keep them)\n";
   } else {
     io::GltfWriteStats stats;
     if (Status s = io::write_gltf(*rig, out, {}, &stats); !s.ok()) return fail(kName, s);
@@ -93,7 +92,8 @@ const Register reg({kName, "convert a rig (OBJ folder, OBJ, glTF) to GLB/glTF wi
                     "          the materials (an OBJ's MTL, a glTF's) with their PNG/JPEG textures, one\n"
                     "          primitive per material\n"
                     "  .gltf   the same as JSON with embedded buffers\n"
-                    "  .obj    the neutral mesh only, with its original polygons\n"
+                    "  .obj    the neutral mesh only, with its original polygons, and its materials as an\n"
+                    "          MTL library and images beside it (OUT.mtl, skin.png)\n"
                     "The output is written atomically: after a failure no file (or temporary) is left.\n"
                     "A one-line summary with timings goes to stderr.\n\n"
                     "  -o, --output OUT   the file to write\n"

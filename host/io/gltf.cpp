@@ -333,8 +333,8 @@ Result<std::string> encode_gltf(const Rig& rig, bool binary, const std::string& 
   // One primitive per material, sharing the vertices and targets (an importer shows the
   // materials as the mesh's slots); without materials, one primitive.
   std::vector<int32_t> order;
-  std::vector<MaterialRun> runs;
-  material_order(rig.neutral, order, runs);
+  std::vector<MaterialRun> material_runs;
+  material_order(rig.neutral, order, material_runs);
   const bool reordered = !std::is_sorted(order.begin(), order.end());
   Mesh reordered_mesh;
   Landmarks reordered_landmarks;
@@ -365,7 +365,7 @@ Result<std::string> encode_gltf(const Rig& rig, bool binary, const std::string& 
   // Indices, per primitive: uint16 when every index fits below 65535 (65535 itself is the
   // primitive-restart value that glTF forbids in a triangle list).
   std::vector<int> run_indices;
-  for (const MaterialRun& run : runs) {
+  for (const MaterialRun& run : material_runs) {
     const int32_t* first = gv.F.data() + 3 * run.first;
     const size_t ni = run.count * 3;
     if (ng < 65535) {
@@ -463,10 +463,10 @@ Result<std::string> encode_gltf(const Rig& rig, bool binary, const std::string& 
   tinygltf::Mesh mesh;
   mesh.name = "face";
   const std::vector<int> materials = add_materials(model, m);
-  for (size_t r = 0; r < runs.size(); ++r) {
+  for (size_t r = 0; r < material_runs.size(); ++r) {
     tinygltf::Primitive p = prim;  // the same attributes and targets; its own triangles
     p.indices = run_indices[r];
-    p.material = runs[r].material >= 0 ? materials[size_t(runs[r].material)] : -1;
+    p.material = material_runs[r].material >= 0 ? materials[size_t(material_runs[r].material)] : -1;
     mesh.primitives.push_back(std::move(p));
   }
   nlohmann::json extras = nlohmann::json::object();

@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <map>
 #include <optional>
+#include <set>
 #include <vector>
 
 #include "host/core/file_util.h"
@@ -453,12 +455,20 @@ bool is_fan(const MatrixX3i& I, Eigen::Index t0, int n) {
 
 }  // namespace
 
-std::string format_obj(const Mesh& m) {
+std::string format_obj(const Mesh& m, const std::string& material_library) {
   std::string out;
   out.reserve(static_cast<size_t>(m.V.rows() * 40 + m.F.rows() * 30));
   out += "# written by facexfer: ";
   append_int(out, m.V.rows());
   out += " vertices\n";
+  const bool materials = !material_library.empty() && m.has_materials();
+  if (materials) out += "mtllib " + material_library + "\n";
+  int32_t current = -2;  // the material of the last face written
+  auto use_material = [&](Eigen::Index t) {
+    if (!materials || m.face_material[size_t(t)] == current) return;
+    current = m.face_material[size_t(t)];
+    out += "usemtl " + (current >= 0 ? m.materials[size_t(current)].name : std::string("none")) + "\n";
+  };
   const bool colors = m.has_colors(), uvs = m.has_uv();
   for (Eigen::Index i = 0; i < m.V.rows(); ++i) {
     out += 'v';
@@ -485,6 +495,7 @@ std::string format_obj(const Mesh& m) {
     }
   };
   auto write_triangle = [&](Eigen::Index t) {
+    use_material(t);
     out += 'f';
     for (int c = 0; c < 3; ++c) corner(t, c);
     out += '\n';
@@ -508,6 +519,7 @@ std::string format_obj(const Mesh& m) {
     if (!fan) {
       for (int k = 0; k < n - 2; ++k) write_triangle(t + k);
     } else {
+      use_material(t);
       out += 'f';
       corner(t, 0);
       corner(t, 1);
@@ -519,9 +531,66 @@ std::string format_obj(const Mesh& m) {
   return out;
 }
 
+Result<std::string> write_obj_materials(const Mesh& m, const std::filesystem::path& folder, const std::string& stem) {
+  // Image files: the name each came with when it is a plain file name of its type, else stem_N.
+  std::vector<std::string> files;
+  std::set<std::string> used;
+  for (size_t k = 0; k < m.images.size(); ++k) {
+    const TextureImage& img = m.images[k];
+    const std::string ext = img.mime_type == "image/jpeg" ? ".jpg" : ".png";
+    std::string name = std::filesystem::path(img.name).filename().string();
+    const std::string have = lower_extension(name);
+    const bool fits = ext == ".png" ? have == ".png" : (have == ".jpg" || have == ".jpeg");
+    const bool plain = !name.empty() && name.find_first_of(" \t\\/") == std::string::npos && name[0] != '-';
+    if (!fits || !plain || used.count(name)) name = stem + "_" + std::to_string(k) + ext;
+    for (int n = 2; used.count(name); ++n) name = stem + "_" + std::to_string(k) + "_" + std::to_string(n) + ext;
+    used.insert(name);
+    files.push_back(name);
+    FX_RETURN_IF_ERROR(write_file_atomically(folder / name, img.bytes));
+  }
+  std::string mtl = "# written by facexfer: " + std::to_string(m.materials.size()) + " materials\n";
+  auto number = [](double x) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", x);
+    return std::string(buf);
+  };
+  auto map = [&](const char* key, const TextureSlot& slot, bool with_scale) {
+    if (slot.image < 0) return;
+    mtl += std::string(key) + (with_scale && slot.scale != 1.0f ? " -bm " + number(slot.scale) : "") + " " +
+           files[size_t(slot.image)] + "\n";
+  };
+  std::vector<Material> all = m.materials;
+  if (std::find(m.face_material.begin(), m.face_material.end(), -1) != m.face_material.end()) {
+    all.push_back(Material{});
+    all.back().name = "none";
+    all.back().metallic = 0.0f;
+  }
+  for (const Material& mat : all) {
+    mtl += "\nnewmtl " + mat.name + "\n";
+    mtl += "Kd " + number(mat.base_color[0]) + " " + number(mat.base_color[1]) + " " + number(mat.base_color[2]) + "\n";
+    if (mat.base_color[3] < 1.0f) mtl += "d " + number(mat.base_color[3]) + "\n";
+    const double shine = (1.0 - std::clamp(double(mat.roughness), 0.0, 1.0));
+    mtl += "Ns " + number(1000.0 * shine * shine) + "\n";  // roughness = 1 - sqrt(Ns / 1000), as read
+    if (mat.metallic > 0.0f) mtl += "Pm " + number(mat.metallic) + "\n";
+    if (mat.emissive != std::array<float, 3>{0, 0, 0})
+      mtl += "Ke " + number(mat.emissive[0]) + " " + number(mat.emissive[1]) + " " + number(mat.emissive[2]) + "\n";
+    map("map_Kd", mat.base_color_texture, false);
+    map("map_Ke", mat.emissive_texture, false);
+    map("map_Bump", mat.normal_texture, true);
+  }
+  const std::string library = stem + ".mtl";
+  FX_RETURN_IF_ERROR(write_file_atomically(folder / library, mtl));
+  return library;
+}
+
 Status write_obj(const Mesh& mesh, const std::filesystem::path& path) {
   FX_RETURN_IF_ERROR(validate_mesh(mesh, path.string()));
-  return write_file_atomically(path, format_obj(mesh));
+  std::string library;
+  if (mesh.has_materials()) {
+    const std::filesystem::path folder = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
+    FX_ASSIGN_OR_RETURN(library, write_obj_materials(mesh, folder, path.stem().string()));
+  }
+  return write_file_atomically(path, format_obj(mesh, library));
 }
 
 }  // namespace facexfer::io

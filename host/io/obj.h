@@ -56,10 +56,19 @@ Result<MatrixX3f> parse_obj_positions(std::string_view text, const std::string& 
 // give back the original polygons from face_polygon/polygon_sizes (a polygon whose triangles are
 // no longer its fan split, e.g. after editing F, is written as its triangles). Floats are written
 // in the shortest form that reads back to the same float, so write_obj -> read_obj is exact.
-// Groups are not written (they are vertex sets, OBJ groups are face sets). Atomic: on failure
-// nothing is left at `path`. Precondition: validate_mesh(mesh) is ok.
+// Groups are not written (they are vertex sets, OBJ groups are face sets). A mesh with materials
+// also gets write_obj_materials' library and images beside it (written first, so the OBJ never
+// names a missing file), and usemtl lines. Atomic per file: on failure nothing is left at `path`.
+// Precondition: validate_mesh(mesh) is ok.
 Status write_obj(const Mesh& mesh, const std::filesystem::path& path);
-// The text write_obj writes.
-std::string format_obj(const Mesh& mesh);
+// The text write_obj writes; `material_library`, when not empty and the mesh has materials, is
+// named by mtllib and the faces get usemtl lines (a face without a material: "usemtl none").
+std::string format_obj(const Mesh& mesh, const std::string& material_library = "");
+
+// The mesh's materials as an MTL library `folder`/`stem`.mtl (the reverse of io/mtl.h: Kd and d
+// from the base colour, Ns from the roughness, Pm, Ke, map_Kd, map_Ke, map_Bump -bm) and its
+// images as files beside it, named as they came (skin.png), else `stem`_N.png/.jpg, each name
+// once. Returns the library's file name. Precondition: mesh.has_materials().
+Result<std::string> write_obj_materials(const Mesh& mesh, const std::filesystem::path& folder, const std::string& stem);
 
 }  // namespace facexfer::io

@@ -300,13 +300,18 @@ Status write_obj_sequence(const Mesh& mesh, const std::vector<MatrixX3f>& frame_
   fs::create_directories(folder, ec);
   if (ec) return error(folder.string() + ": cannot create the folder: " + ec.message());
   Mesh m = mesh;
+  // One material library (and its images) for all the frames.
+  std::string library;
+  if (mesh.has_materials()) {
+    FX_ASSIGN_OR_RETURN(library, io::write_obj_materials(mesh, folder, stem));
+  }
   for (size_t f = 0; f < frame_deltas.size(); ++f) {
     if (frame_deltas[f].rows() != mesh.num_vertices())
       return error("frame " + std::to_string(f) + " has " + std::to_string(frame_deltas[f].rows()) + " rows");
     m.V = mesh.V + frame_deltas[f];
     char name[64];
     std::snprintf(name, sizeof name, "_%05zu.obj", f);
-    FX_RETURN_IF_ERROR(io::write_obj(m, folder / (stem + name)));
+    FX_RETURN_IF_ERROR(io::write_file_atomically(folder / (stem + name), io::format_obj(m, library)));
   }
   return ok_status();
 }

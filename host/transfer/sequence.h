@@ -67,7 +67,8 @@ Eigen::MatrixXf solve_frame_weights(const MatrixX3f& neutral, const std::vector<
                                     const std::vector<MatrixX3f>& frames, std::vector<double>* residual = nullptr);
 
 // Writes frame f as folder/<stem>_<f, 5 digits>.obj: `mesh` with V = mesh.V + frame_deltas[f]
-// (polygons, UVs, colours kept). Creates the folder. Each file is written atomically.
+// (polygons, UVs, colours kept; materials as one folder/<stem>.mtl with its images, which every
+// frame names). Creates the folder. Each file is written atomically.
 Status write_obj_sequence(const Mesh& mesh, const std::vector<MatrixX3f>& frame_deltas,
                           const std::filesystem::path& folder, const std::string& stem = "frame");
 

@@ -249,6 +249,46 @@ TEST(ioMaterials, WhatCannotBeReadIsLeftOutWithANote) {
   }
 }
 
+// write_obj -> read_obj: the library and images beside the OBJ give back the materials (the
+// roughness through Ns), their image bytes and each triangle's material; triangles without a
+// material come back as "none"; a second image of the same name gets its own file.
+TEST(ioMaterials, ObjWritesItsMaterialLibraryAndImages) {
+  auto m = io::read_obj(materials_dir() / "two_materials.obj");
+  ASSERT_TRUE(m.ok()) << m.status().message();
+  Mesh mesh = *m;
+  mesh.face_material[14] = mesh.face_material[15] = -1;  // the last quad
+  TextureImage other = mesh.images[1];
+  other.name = "skin.png";  // the same name as image 0, other bytes
+  other.bytes += std::string(4, '\0');
+  mesh.images[1] = other;
+  const fs::path dir = testing::temp_dir("materials-obj");
+  ASSERT_TRUE(io::write_obj(mesh, dir / "grid.obj").ok());
+  EXPECT_TRUE(fs::exists(dir / "grid.mtl"));
+  EXPECT_EQ(file_bytes(dir / "skin.png"), mesh.images[0].bytes);
+  EXPECT_EQ(file_bytes(dir / "grid_1.png"), other.bytes);
+  std::vector<std::string> notes;
+  auto back = io::read_obj(dir / "grid.obj", &notes);
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_TRUE(notes.empty()) << joined(notes);
+  EXPECT_EQ(back->V, mesh.V);
+  EXPECT_EQ(back->F, mesh.F);
+  ASSERT_EQ(back->materials.size(), 3u);
+  EXPECT_EQ(back->materials[2].name, "none");
+  for (size_t k = 0; k < 2; ++k) {
+    const Material& x = mesh.materials[k];
+    const Material& y = back->materials[k];
+    EXPECT_EQ(y.name, x.name);
+    for (int c = 0; c < 4; ++c) EXPECT_NEAR(y.base_color[size_t(c)], x.base_color[size_t(c)], 1e-6);
+    EXPECT_NEAR(y.roughness, x.roughness, 1e-5);
+    EXPECT_EQ(y.alpha_mode, x.alpha_mode);
+    ASSERT_GE(y.base_color_texture.image, 0);
+    EXPECT_EQ(back->images[size_t(y.base_color_texture.image)].bytes, mesh.images[size_t(x.base_color_texture.image)].bytes);
+  }
+  std::vector<int32_t> want = mesh.face_material;
+  want[14] = want[15] = 2;
+  EXPECT_EQ(back->face_material, want);
+}
+
 TEST(ioMaterials, ATextureIsGivenOnlyToAMeshWithUvsAndNoMaterials) {
   const fs::path dir = testing::temp_dir("materials-texture");
   auto png = io::read_texture_image(materials_dir() / "skin.png");
