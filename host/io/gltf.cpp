@@ -217,10 +217,9 @@ void material_order(const Mesh& m, std::vector<int32_t>& order, std::vector<Mate
     return;
   }
   std::map<int32_t, size_t> rank;  // material -> its place by first appearance
-  for (int32_t mat : m.face_material) rank.emplace(mat, rank.size());
-  std::stable_sort(order.begin(), order.end(), [&](int32_t a, int32_t b) {
-    return rank[m.face_material[size_t(a)]] < rank[m.face_material[size_t(b)]];
-  });
+  std::vector<size_t> key(nf);     // per triangle, its material's place
+  for (size_t t = 0; t < nf; ++t) key[t] = rank.emplace(m.face_material[t], rank.size()).first->second;
+  std::stable_sort(order.begin(), order.end(), [&](int32_t a, int32_t b) { return key[size_t(a)] < key[size_t(b)]; });
   for (size_t t = 0; t < nf;) {
     const int32_t mat = m.face_material[size_t(order[t])];
     size_t u = t;

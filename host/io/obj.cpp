@@ -194,7 +194,7 @@ Status attach_obj_materials(Mesh& m, const std::string& name, const std::filesys
   auto note = [&](const std::string& s) {
     if (notes) notes->push_back(s);
   };
-  std::map<std::string, std::pair<Material, bool>> defined;  // name -> material (its images re-indexed), used
+  std::map<std::string, Material> defined;  // name -> material (its images re-indexed into m.images)
   bool any_library = false;
   for (const std::string& lib_name : libraries) {
     std::string file = lib_name;
@@ -211,8 +211,8 @@ Status attach_obj_materials(Mesh& m, const std::string& name, const std::filesys
       for (TextureSlot* slot : {&mat.base_color_texture, &mat.metallic_roughness_texture, &mat.normal_texture,
                                 &mat.occlusion_texture, &mat.emissive_texture})
         if (slot->image >= 0) slot->image += offset;
-      std::string key = mat.name;
-      defined.emplace(std::move(key), std::make_pair(std::move(mat), false));
+      std::string key = mat.name;  // before the move: argument order is unspecified
+      defined.emplace(std::move(key), std::move(mat));
     }
   }
   if (!any_library) {
@@ -226,7 +226,7 @@ Status attach_obj_materials(Mesh& m, const std::string& name, const std::filesys
     auto it = defined.find(u);
     Material mat;
     if (it != defined.end()) {
-      mat = it->second.first;
+      mat = it->second;
     } else {
       mat.name = u;
       mat.metallic = 0.0f;

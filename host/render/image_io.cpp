@@ -24,12 +24,12 @@ void append_bytes(void* context, void* data, int size) {
 }
 }  // namespace
 
-Result<ImageRGBA8> read_image(const std::filesystem::path& path) {
-  int w = 0, h = 0, channels = 0;
-  stbi_uc* data = stbi_load(path.c_str(), &w, &h, &channels, 4);
+namespace {
+// stb's RGBA8 pixels (or its failure, prefixed by `what`) as an image; frees them.
+Result<ImageRGBA8> take_stb_image(stbi_uc* data, int w, int h, const std::string& what) {
   if (!data) {
     const char* why = stbi_failure_reason();
-    return error("reading image " + path.string() + ": " + (why ? why : "unknown error"));
+    return error(what + ": " + (why ? why : "unknown error"));
   }
   ImageRGBA8 img;
   img.width = w;
@@ -38,21 +38,19 @@ Result<ImageRGBA8> read_image(const std::filesystem::path& path) {
   stbi_image_free(data);
   return img;
 }
+}  // namespace
+
+Result<ImageRGBA8> read_image(const std::filesystem::path& path) {
+  int w = 0, h = 0, channels = 0;
+  stbi_uc* data = stbi_load(path.c_str(), &w, &h, &channels, 4);
+  return take_stb_image(data, w, h, "reading image " + path.string());
+}
 
 Result<ImageRGBA8> decode_image(std::string_view bytes, const std::string& name) {
   int w = 0, h = 0, channels = 0;
   stbi_uc* data = stbi_load_from_memory(reinterpret_cast<const stbi_uc*>(bytes.data()), static_cast<int>(bytes.size()),
                                         &w, &h, &channels, 4);
-  if (!data) {
-    const char* why = stbi_failure_reason();
-    return error("decoding image " + name + ": " + (why ? why : "unknown error"));
-  }
-  ImageRGBA8 img;
-  img.width = w;
-  img.height = h;
-  img.pixels.assign(data, data + size_t{4} * static_cast<size_t>(w) * static_cast<size_t>(h));
-  stbi_image_free(data);
-  return img;
+  return take_stb_image(data, w, h, "decoding image " + name);
 }
 
 Status write_png(const ImageRGBA8& image, const std::filesystem::path& path) {
