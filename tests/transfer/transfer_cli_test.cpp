@@ -308,6 +308,23 @@ TEST(TransferCli, TheTargetsMaterialsAndATextureReachTheOutput) {
   ASSERT_EQ(two->names, textured->names);
   for (size_t k = 0; k < two->num_shapes(); ++k) EXPECT_EQ(two->deltas[k], textured->deltas[k]) << two->names[k];
   EXPECT_TRUE(landmark_positions(m, two->landmarks).isApprox(landmark_positions(textured->neutral, textured->landmarks), 1e-6f));
+  // A performance as OBJ frames: one library and image beside them, named by every frame.
+  std::ofstream(dir / "perf.csv") << "time,jawOpen,eyeBlink_L\n0,0,0\n0.1,1,0.5\n";
+  r = run(common + " --target " + (dir / "head.obj").string() + " --frames " + (dir / "perf.csv").string() +
+          " --sequence-obj " + (dir / "seq").string() + " -o " + (dir / "perf.glb").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  auto seq_jpeg = io::read_file(dir / "seq/Map-COL.jpg");
+  ASSERT_TRUE(seq_jpeg.ok()) << seq_jpeg.status().message();
+  EXPECT_EQ(*seq_jpeg, *jpeg);
+  auto head = io::read_obj(dir / "head.obj");
+  ASSERT_TRUE(head.ok());
+  for (const char* frame : {"seq/frame_00000.obj", "seq/frame_00001.obj"}) {
+    auto f = io::read_obj(dir / frame);
+    ASSERT_TRUE(f.ok()) << f.status().message();
+    ASSERT_EQ(f->materials.size(), 2u) << frame;
+    EXPECT_EQ(f->face_material, head->face_material) << frame;  // the target's own order
+    ASSERT_EQ(f->images.size(), 1u);
+  }
   // `render` lays the output's own colour map over it (both materials show the one image).
   for (const char* glb : {"textured.glb", "two.glb"}) {
     const CliRun v = run_command("render " + (dir / glb).string() + " --size 64 -o " + (dir / (std::string(glb) + ".png")).string());
