@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "host/io/texture.h"
+#include "host/render/image_io.h"
 
 namespace facexfer::cli {
 
@@ -167,6 +168,20 @@ std::string describe_materials(const Mesh& mesh) {
   const size_t n = mesh.materials.size(), t = mesh.images.size();
   return std::to_string(n) + (n == 1 ? " material (" : " materials (") + names + "), " + std::to_string(t) +
          (t == 1 ? " texture image" : " texture images");
+}
+
+Result<std::optional<render::ImageRGBA8>> own_colour_map(const Mesh& mesh, const std::string& command) {
+  bool several = false;
+  const TextureImage* own = io::shared_base_color_image(mesh, &several);
+  if (!own) {
+    if (several)
+      std::cerr << command << ": note: the mesh's materials show different colour maps (or some none); drawn "
+                << "without them (--texture IMG lays one over all)\n";
+    return std::optional<render::ImageRGBA8>();
+  }
+  FX_ASSIGN_OR_RETURN(render::ImageRGBA8 image, render::decode_image(own->bytes, own->name));
+  std::cerr << command << ": textured with the mesh's " << own->name << "\n";
+  return std::optional<render::ImageRGBA8>(std::move(image));
 }
 
 Status apply_texture_option(const Args& args, Mesh& mesh, const std::string& what) {

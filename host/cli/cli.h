@@ -16,6 +16,10 @@
 #include "host/core/status.h"
 #include "host/mapping/build_mapping.h"
 
+namespace facexfer::render {
+struct ImageRGBA8;
+}  // namespace facexfer::render
+
 namespace facexfer::cli {
 
 // Exit codes: 0 ok, 1 the work failed (bad input file, no device...), 2 bad usage.
@@ -115,6 +119,10 @@ std::string describe_materials(const Mesh& mesh);
 // --texture IMG: the PNG/JPEG that becomes `mesh`'s base colour (io::attach_base_color_texture),
 // named by its file. Errors name the option and the file. Without the option: nothing.
 Status apply_texture_option(const Args& args, Mesh& mesh, const std::string& what);
+// For the commands that render a mesh without --texture: the colour map all its materials show
+// (io::shared_base_color_image), decoded, with a line on stderr ("COMMAND: textured with the
+// mesh's skin.png"); a note when they show several; nullopt when there is none.
+Result<std::optional<render::ImageRGBA8>> own_colour_map(const Mesh& mesh, const std::string& command);
 inline const char* kTextureHelp =
     "  --texture IMG              a PNG or JPEG colour map for a target without materials (a scan's\n"
     "                             Map-COL.jpg, a rig's diffuse map): the output carries it as the\n"

@@ -176,6 +176,10 @@ int run_landmarks(const Args& args) {
     auto tex = render::read_image(*t);
     if (!tex.ok()) return fail(kName, tex.status());
     texture = std::move(*tex);
+  } else {
+    auto own = own_colour_map(mesh, kName);  // a scan's colour map helps dlib
+    if (!own.ok()) return fail(kName, own.status());
+    texture = std::move(*own);
   }
   std::optional<Landmarks> truth;
   if (auto c = args.get("compare")) {
@@ -435,7 +439,8 @@ const Register reg({kName, "find the 68 face landmarks of a mesh automatically (
                     "  --meshes a,b         of a .glb/.gltf, only these meshes (node or mesh names, as\n"
                     "                       `facexfer info` lists them; default every mesh of its scene):\n"
                     "                       the same as transfer's --target-meshes, for the same vertices\n"
-                    "  --texture IMG        a PNG/JPEG texture for the mesh's UVs (helps scans)\n"
+                    "  --texture IMG        a PNG/JPEG texture for the mesh's UVs (helps scans; default: the\n"
+                    "                       mesh's own colour map, when all its materials show one)\n"
                     "  --size PIXELS        render size, square (default 1024)\n"
                     "  --perspective        perspective camera (default orthographic)\n"
                     "  --no-snap            lift each point exactly where dlib put it; by default a point that\n"

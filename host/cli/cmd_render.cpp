@@ -2,7 +2,6 @@
 // with its texture or vertex colours, optionally with its landmarks drawn.
 #include <chrono>
 #include <iostream>
-#include <set>
 #include <sstream>
 
 #include "host/cli/cli.h"
@@ -66,22 +65,10 @@ int run_render(const Args& args) {
     auto tex = render::read_image(*t);
     if (!tex.ok()) return fail(kName, tex.status());
     texture = std::move(*tex);
-  } else if (mesh.has_materials() && mesh.has_uv()) {
-    // The mesh's own colour map, when every triangle's material shows the same one (the renderer
-    // lays one texture over the whole mesh).
-    std::set<int32_t> images;
-    for (int32_t k : mesh.face_material)
-      images.insert(k >= 0 ? mesh.materials[size_t(k)].base_color_texture.image : -1);
-    if (images.size() == 1 && *images.begin() >= 0) {
-      const TextureImage& img = mesh.images[size_t(*images.begin())];
-      auto tex = render::decode_image(img.bytes, img.name);
-      if (!tex.ok()) return fail(kName, tex.status());
-      texture = std::move(*tex);
-      std::cerr << "render: textured with the mesh's " << img.name << "\n";
-    } else if (images.size() > 1) {
-      std::cerr << "render: note: the mesh's materials show " << images.size()
-                << " different colour maps (or none); drawn without them (--texture IMG lays one over all)\n";
-    }
+  } else {
+    auto own = own_colour_map(mesh, kName);
+    if (!own.ok()) return fail(kName, own.status());
+    texture = std::move(*own);
   }
 
   auto ctx = vk::Context::create(args.get_or("device", ""));
@@ -147,7 +134,8 @@ const Register reg({kName, "write PNG previews of a mesh (front and three-quarte
                     "  --views LIST         comma-separated: front, three-quarter (35 deg towards the mesh's\n"
                     "                       left), profile, back (default front,three-quarter)\n"
                     "  --size N             pixels per view, square (default 768)\n"
-                    "  --texture IMG        a PNG/JPEG texture for the mesh's UVs\n"
+                    "  --texture IMG        a PNG/JPEG texture for the mesh's UVs (default: the mesh's own\n"
+                    "                       colour map, when all its materials show one)\n"
                     "  --meshes a,b         of a .glb/.gltf, only these meshes (node or mesh names)\n"
                     "  --landmarks          draw the mesh's landmarks (its sidecar MESH.landmarks.json or the\n"
                     "                       ones in the file); hidden ones are drawn dark\n"

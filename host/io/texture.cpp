@@ -1,6 +1,7 @@
 #include "host/io/texture.h"
 
 #include <cstring>
+#include <set>
 
 #include "host/core/file_util.h"
 
@@ -40,6 +41,15 @@ Result<TextureImage> read_texture_image(const std::filesystem::path& path) {
   img.name = path.filename().string();
   img.bytes = std::move(bytes);
   return img;
+}
+
+const TextureImage* shared_base_color_image(const Mesh& mesh, bool* several) {
+  if (several) *several = false;
+  if (!mesh.has_materials() || !mesh.has_uv()) return nullptr;
+  std::set<int32_t> images;
+  for (int32_t k : mesh.face_material) images.insert(k >= 0 ? mesh.materials[size_t(k)].base_color_texture.image : -1);
+  if (several) *several = images.size() > 1;
+  return images.size() == 1 && *images.begin() >= 0 ? &mesh.images[size_t(*images.begin())] : nullptr;
 }
 
 Status attach_base_color_texture(Mesh& mesh, TextureImage image, const std::string& name, const std::string& what) {

@@ -19,6 +19,11 @@ std::string image_mime_type(std::string_view bytes);
 // not a PNG or JPEG (what it looks like when known, e.g. a TGA or BMP: convert it first).
 Result<TextureImage> read_texture_image(const std::filesystem::path& path);
 
+// The colour map every triangle's material shows, when it is one image and the mesh has UVs (a
+// renderer that lays one texture over a whole mesh can use it); else null. `several`, when
+// given, says whether the materials show more than one (or some none).
+const TextureImage* shared_base_color_image(const Mesh& mesh, bool* several = nullptr);
+
 // Gives `mesh` one material named `name`, for every triangle, whose base colour is `image`
 // (a scan's or a rig's colour map that its OBJ does not name). Errors: the mesh has no UVs
 // (nothing to map the image with), or it already has materials (the texture would replace

@@ -253,11 +253,49 @@ TEST(TransferCli, SaysWhichLipLandmarksLieOnOneLip) {
   EXPECT_EQ(r.output.find("lie on one lip"), std::string::npos) << r.output;
 }
 
+// Lee Perry-Smith as dir/head.obj with two materials, left and right (Kd 1 0.8 0.8), in 30
+// interleaved runs of 300 faces, both showing Map-COL.jpg (dir/head.mtl).
+void write_two_material_head(const fs::path& dir) {
+  const fs::path col = testing::data_path("lee-perry-smith/Map-COL.jpg");
+  auto text = io::read_file(testing::data_path("lee-perry-smith/LeePerrySmith.obj"));
+  ASSERT_TRUE(text.ok()) << text.status().message();
+  std::string obj = "mtllib head.mtl\n", line;
+  std::istringstream in(*text);
+  int faces = 0, runs = 0;
+  while (std::getline(in, line)) {
+    if (line.rfind("f ", 0) == 0 && faces++ % 300 == 0) obj += (runs++ % 2 ? "usemtl right\n" : "usemtl left\n");
+    obj += line + "\n";
+  }
+  std::ofstream(dir / "head.obj") << obj;
+  std::ofstream(dir / "head.mtl") << "newmtl left\nmap_Kd " << col.string() << "\nnewmtl right\nKd 1 0.8 0.8\nmap_Kd "
+                                  << col.string() << "\n";
+}
+
+// `landmarks` renders a mesh with its own colour map: on the two-material head it finds what it
+// finds on Lee Perry-Smith given --texture Map-COL.jpg (the textured sidecar), within 1 % of the
+// eye-corner distance (measured here: the same points).
+TEST(TransferCli, LandmarksSeeTheMeshsOwnColourMap) {
+  const fs::path dir = testing::temp_dir("own-colour-map");
+  write_two_material_head(dir);
+  const CliRun r = run_command("landmarks " + (dir / "head.obj").string() + " -o " + (dir / "found.json").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("landmarks: textured with the mesh's Map-COL.jpg"), std::string::npos) << r.output;
+  auto mesh = io::read_obj(dir / "head.obj");
+  ASSERT_TRUE(mesh.ok());
+  auto found = io::read_landmarks_json(dir / "found.json", *mesh);
+  auto sidecar = io::read_landmarks_json(testing::source_dir() / "tests/data/landmarks/lee-perry-smith.landmarks.json", *mesh);
+  ASSERT_TRUE(found.ok()) << found.status().message();
+  ASSERT_TRUE(sidecar.ok()) << sidecar.status().message();
+  const MatrixX3f a = landmark_positions(*mesh, *found), b = landmark_positions(*mesh, *sidecar);
+  const float eyes = (b.row(36) - b.row(45)).norm();
+  EXPECT_LT((a - b).rowwise().norm().maxCoeff(), 0.01f * eyes);
+}
+
 // The target's look reaches the output: --texture gives a scan its colour map, and a target
-// whose OBJ names a material library keeps its materials, here two whose runs interleave (150
-// runs: left and right halves of Lee Perry-Smith in file order) over one shared image. The
-// morphs and landmarks are the same as without materials; a --texture that is not an image,
-// or one for a mesh with materials, fails naming the file and leaves no output.
+// whose OBJ names a material library keeps its materials, here two whose runs interleave (30
+// runs of 300 faces, write_two_material_head) over one shared image. The morphs and landmarks
+// are the same as without materials; a --texture that is not an image, or one for a mesh with
+// materials, fails naming the file and leaves no output.
 TEST(TransferCli, TheTargetsMaterialsAndATextureReachTheOutput) {
   const fs::path dir = testing::temp_dir("materials");
   const fs::path lps = testing::data_path("lee-perry-smith/LeePerrySmith.obj");
@@ -278,18 +316,7 @@ TEST(TransferCli, TheTargetsMaterialsAndATextureReachTheOutput) {
   EXPECT_EQ(textured->neutral.materials[0].base_color_texture.image, 0);
 
   // The same head as two materials in interleaved runs, from an MTL library.
-  auto text = io::read_file(lps);
-  ASSERT_TRUE(text.ok());
-  std::string obj = "mtllib head.mtl\n", line;
-  std::istringstream in(*text);
-  int faces = 0, runs = 0;
-  while (std::getline(in, line)) {
-    if (line.rfind("f ", 0) == 0 && faces++ % 300 == 0) obj += (runs++ % 2 ? "usemtl right\n" : "usemtl left\n");
-    obj += line + "\n";
-  }
-  std::ofstream(dir / "head.obj") << obj;
-  std::ofstream(dir / "head.mtl") << "newmtl left\nmap_Kd " << col.string() << "\nnewmtl right\nKd 1 0.8 0.8\nmap_Kd "
-                                  << col.string() << "\n";
+  write_two_material_head(dir);
   r = run(common + " --target " + (dir / "head.obj").string() + " -o " + (dir / "two.glb").string());
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("the output keeps the target's 2 materials (left, right), 1 texture image"), std::string::npos)
