@@ -126,8 +126,9 @@ int run_map(const Args& args) {
   // As transfer does: a face without landmarks gets them found, unless --no-find-landmarks.
   for (auto [what, in] : {std::pair{"source", &*source}, std::pair{"target", &*target}}) {
     if (!in->landmarks.empty()) continue;
+    const FindLandmarksOptions fo{args.get_or("device", ""), split_names(args.get_or(std::string(what) + "-meshes", "")), ""};
     auto found = landmarks_of_face_without("map", what, in->mesh_path.string(), in->mesh,
-                                           args.flag("no-find-landmarks"), args.get_or("device", ""));
+                                           args.flag("no-find-landmarks"), fo);
     if (!found.ok()) return fail("map", found.status());
     in->landmarks = std::move(*found);
     in->landmarks_path = "found by `facexfer landmarks`";

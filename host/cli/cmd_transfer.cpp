@@ -162,8 +162,10 @@ int run_transfer(const Args& args) {
   // --no-find-landmarks. Said here, where the file and the options are known.
   for (auto [what, path, rig] : {std::tuple{"source", *source_path, &*source}, std::tuple{"target", *target_path, &*target}}) {
     if (args.get("mapping") || !rig->landmarks.empty()) continue;
-    auto found = landmarks_of_face_without("transfer", what, path, rig->neutral, args.flag("no-find-landmarks"),
-                                           args.get_or("device", ""));
+    const bool is_target = std::string(what) == "target";
+    const FindLandmarksOptions fo{args.get_or("device", ""), is_target ? tl.meshes : sl.meshes,
+                                  is_target ? args.get_or("texture", "") : ""};
+    auto found = landmarks_of_face_without("transfer", what, path, rig->neutral, args.flag("no-find-landmarks"), fo);
     if (!found.ok()) return fail("transfer", found.status());
     rig->landmarks = std::move(*found);
   }

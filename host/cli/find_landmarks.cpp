@@ -11,7 +11,7 @@
 
 namespace facexfer::cli {
 
-Result<Landmarks> find_landmarks(const std::string& path, const Mesh& mesh, const std::string& device) {
+Result<Landmarks> find_landmarks(const std::string& path, const Mesh& mesh, const FindLandmarksOptions& options) {
   const Command& cmd = commands().at("landmarks");
   std::error_code ec;
   static int counter = 0;
@@ -21,7 +21,13 @@ Result<Landmarks> find_landmarks(const std::string& path, const Mesh& mesh, cons
   if (ec) return error("cannot make a temporary folder " + dir.string() + ": " + ec.message());
   const std::filesystem::path json = dir / "found.landmarks.json";
   std::vector<std::string> argv = {path, "-o", json.string()};
-  if (!device.empty()) argv.insert(argv.end(), {"--device", device});
+  if (!options.device.empty()) argv.insert(argv.end(), {"--device", options.device});
+  if (!options.texture.empty()) argv.insert(argv.end(), {"--texture", options.texture});
+  if (!options.meshes.empty()) {
+    std::string names;
+    for (const std::string& m : options.meshes) names += (names.empty() ? "" : ",") + m;
+    argv.insert(argv.end(), {"--meshes", names});
+  }
   Result<Landmarks> found = error("`facexfer landmarks` found none (its message is above)");
   if (auto a = Args::parse(argv, cmd.flags, cmd.options); !a.ok()) {
     found = a.status();
@@ -34,7 +40,7 @@ Result<Landmarks> find_landmarks(const std::string& path, const Mesh& mesh, cons
 
 Result<Landmarks> landmarks_of_face_without(const std::string& command, const std::string& what,
                                             const std::string& path, const Mesh& mesh, bool no_find,
-                                            const std::string& device) {
+                                            const FindLandmarksOptions& options) {
   auto none = [&](const std::string& failure) {
     return error("--" + what + " " + path + ": no landmarks found (no <stem>.landmarks.json beside it, none in the file" +
                  (failure.empty() ? std::string() : ", and finding them failed: " + failure) + "; give --" + what +
@@ -44,7 +50,7 @@ Result<Landmarks> landmarks_of_face_without(const std::string& command, const st
   std::cerr << "[" << command << "] " << path << " has no landmarks: finding them (render + dlib, as `facexfer "
             << "landmarks`; to keep or correct them: facexfer landmarks " << path << " -o FILE, then --" << what
             << "-landmarks FILE)\n";
-  auto found = find_landmarks(path, mesh, device);
+  auto found = find_landmarks(path, mesh, options);
   if (!found.ok()) return none(found.status().message());
   return found;
 }

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <tuple>
 
@@ -251,6 +252,37 @@ TEST(TransferCli, SaysWhichLipLandmarksLieOnOneLip) {
           (sidecars / "lee-perry-smith.landmarks.json").string() + " --shapes jawOpen -o " + (dir / "textured.glb").string());
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_EQ(r.output.find("lie on one lip"), std::string::npos) << r.output;
+}
+
+// A face chosen by --target-meshes out of a glTF with two meshes (Lee Perry-Smith and a moved
+// copy), without landmarks: `landmarks` is run on the chosen mesh too, so the points it finds
+// index that mesh's triangles (it had read both meshes, and the reply named triangle 29,810 of
+// the chosen mesh's 17,672). Both `transfer` and `map` find them.
+TEST(TransferCli, LandmarksAreFoundOnTheChosenMeshes) {
+  const fs::path dir = testing::temp_dir("chosen-meshes");
+  CliRun r = run_command("convert " + testing::data_path("lee-perry-smith/LeePerrySmith.obj").string() + " -o " +
+                         (dir / "one.gltf").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  auto text = io::read_file(dir / "one.gltf");
+  ASSERT_TRUE(text.ok());
+  nlohmann::json j = nlohmann::json::parse(*text);
+  nlohmann::json copy = j["meshes"][0];
+  copy["name"] = "copy";
+  j["meshes"].push_back(copy);
+  j["nodes"].push_back({{"name", "copy"}, {"mesh", 1}, {"translation", {0.5, 0, 0}}});
+  j["scenes"][0]["nodes"].push_back(1);
+  std::ofstream(dir / "two.gltf") << j.dump();
+  r = run("--cpu --source " + ict() + " --target " + (dir / "two.gltf").string() + " --target-meshes face --shapes jawOpen -o " +
+          (dir / "out.glb").string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("has no landmarks: finding them"), std::string::npos) << r.output;
+  auto out = io::load_rig(dir / "out.glb");
+  ASSERT_TRUE(out.ok()) << out.status().message();
+  EXPECT_EQ(out->neutral.num_vertices(), 8838);
+  EXPECT_EQ(out->landmarks.points.size(), size_t(kNumLandmarks));
+  r = run_command("map " + ict() + " " + (dir / "two.gltf").string() + " --target-meshes face -o " + (dir / "m.fxmap").string());
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "m.fxmap"));
 }
 
 // Lee Perry-Smith as dir/head.obj with two materials, left and right (Kd 1 0.8 0.8), in 30
