@@ -64,11 +64,10 @@ int run_info(const Args& args) {
     if (k >= 0) ++material_triangles[size_t(k)];
   auto textures_of = [&](const Material& mat) {
     std::vector<std::pair<std::string, const TextureImage*>> out;
-    for (auto [slot, tex] : {std::pair{"base colour", &mat.base_color_texture},
-                             std::pair{"metallic-roughness", &mat.metallic_roughness_texture},
-                             std::pair{"normal", &mat.normal_texture}, std::pair{"occlusion", &mat.occlusion_texture},
-                             std::pair{"emission", &mat.emissive_texture}})
-      if (tex->image >= 0) out.emplace_back(slot, &m.images[size_t(tex->image)]);
+    static constexpr const char* kSlotNames[5] = {"base colour", "metallic-roughness", "normal", "occlusion", "emission"};
+    const auto slots = mat.slots();
+    for (size_t k = 0; k < slots.size(); ++k)
+      if (slots[k]->image >= 0) out.emplace_back(kSlotNames[k], &m.images[size_t(slots[k]->image)]);
     return out;
   };
 

@@ -208,8 +208,7 @@ Status attach_obj_materials(Mesh& m, const std::string& name, const std::filesys
     const auto offset = static_cast<int32_t>(m.images.size());
     for (TextureImage& img : lib->images) m.images.push_back(std::move(img));
     for (Material& mat : lib->materials) {
-      for (TextureSlot* slot : {&mat.base_color_texture, &mat.metallic_roughness_texture, &mat.normal_texture,
-                                &mat.occlusion_texture, &mat.emissive_texture})
+      for (TextureSlot* slot : mat.slots())
         if (slot->image >= 0) slot->image += offset;
       std::string key = mat.name;  // before the move: argument order is unspecified
       defined.emplace(std::move(key), std::move(mat));
@@ -239,8 +238,7 @@ Status attach_obj_materials(Mesh& m, const std::string& name, const std::filesys
   std::vector<int32_t> keep(m.images.size(), -1);
   std::vector<TextureImage> images;
   for (Material& mat : m.materials)
-    for (TextureSlot* slot : {&mat.base_color_texture, &mat.metallic_roughness_texture, &mat.normal_texture,
-                              &mat.occlusion_texture, &mat.emissive_texture})
+    for (TextureSlot* slot : mat.slots())
       if (slot->image >= 0) {
         int32_t& k = keep[static_cast<size_t>(slot->image)];
         if (k < 0) {

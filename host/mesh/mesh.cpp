@@ -75,8 +75,7 @@ Status validate_mesh(const Mesh& mesh, const std::string& what) {
                      ", out of range [-1, " + std::to_string(mesh.materials.size()) + ")");
   }
   for (const Material& mat : mesh.materials)
-    for (const TextureSlot* slot : {&mat.base_color_texture, &mat.metallic_roughness_texture, &mat.normal_texture,
-                                    &mat.occlusion_texture, &mat.emissive_texture})
+    for (const TextureSlot* slot : mat.slots())
       if (slot->image < -1 || slot->image >= static_cast<int32_t>(mesh.images.size()))
         return error(what + ": material '" + mat.name + "' refers to image " + std::to_string(slot->image) +
                      ", out of range [0, " + std::to_string(mesh.images.size()) + ")");

@@ -52,6 +52,14 @@ struct Material {
   std::string alpha_mode = "OPAQUE";  // OPAQUE, MASK or BLEND
   float alpha_cutoff = 0.5f;
   bool double_sided = false;
+
+  // The five texture slots, in the order above, for code that treats them alike.
+  std::array<TextureSlot*, 5> slots() {
+    return {&base_color_texture, &metallic_roughness_texture, &normal_texture, &occlusion_texture, &emissive_texture};
+  }
+  std::array<const TextureSlot*, 5> slots() const {
+    return {&base_color_texture, &metallic_roughness_texture, &normal_texture, &occlusion_texture, &emissive_texture};
+  }
 };
 
 struct Mesh {
