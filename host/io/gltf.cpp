@@ -318,6 +318,15 @@ std::vector<int> add_materials(tinygltf::Model& model, const Mesh& m) {
     g.alphaMode = mat.alpha_mode;
     g.alphaCutoff = mat.alpha_cutoff;
     g.doubleSided = mat.double_sided;
+    if (!mat.gltf_extensions.empty()) {
+      const nlohmann::json ext = nlohmann::json::parse(mat.gltf_extensions, nullptr, false);
+      if (ext.is_object())
+        for (const auto& [k, v] : ext.items()) {
+          g.extensions[k] = to_value(v);
+          if (std::find(model.extensionsUsed.begin(), model.extensionsUsed.end(), k) == model.extensionsUsed.end())
+            model.extensionsUsed.push_back(k);
+        }
+    }
     model.materials.push_back(std::move(g));
     out.push_back(static_cast<int>(model.materials.size() - 1));
   }
@@ -854,6 +863,18 @@ std::vector<std::string> unique_target_names(const tinygltf::Mesh& mesh) {
   return out;
 }
 
+// Whether a material extension's JSON refers to a texture: an object with an "index" under a
+// key ending in "Texture" (glTF's textureInfo), at any depth.
+bool names_texture(const nlohmann::json& j) {
+  if (j.is_array()) return std::any_of(j.begin(), j.end(), [](const nlohmann::json& e) { return names_texture(e); });
+  if (!j.is_object()) return false;
+  for (const auto& [k, v] : j.items()) {
+    if (k.size() >= 7 && k.compare(k.size() - 7, 7, "Texture") == 0 && v.is_object() && v.contains("index")) return true;
+    if (names_texture(v)) return true;
+  }
+  return false;
+}
+
 // The file's materials as the mesh's, converted on first use (materials_of[glTF material]),
 // with the images they use. What a Material cannot hold is left out with a note: a texture read
 // through another UV set than TEXCOORD_0, an image that is not PNG or JPEG or not found, and
@@ -888,11 +909,17 @@ class MaterialReader {
     mat.occlusion_texture = slot(gm.occlusionTexture.index, gm.occlusionTexture.texCoord, gm.occlusionTexture.strength,
                                  what + "'s occlusion map");
     mat.emissive_texture = slot(gm.emissiveTexture.index, gm.emissiveTexture.texCoord, 1.0, what + "'s emission map");
-    if (!gm.extensions.empty()) {
-      std::string ext;
-      for (const auto& [k, v] : gm.extensions) ext += (ext.empty() ? "" : ", ") + k;
-      note(what + ": its extensions (" + ext + ") are left out");
+    // Extensions are kept as they are unless they name a texture (its index means nothing in
+    // the file written later).
+    nlohmann::json kept = nlohmann::json::object();
+    std::string dropped;
+    for (const auto& [k, v] : gm.extensions) {
+      nlohmann::json j = from_value(v);
+      if (names_texture(j)) dropped += (dropped.empty() ? "" : ", ") + k;
+      else kept[k] = std::move(j);
     }
+    if (!kept.empty()) mat.gltf_extensions = kept.dump();
+    if (!dropped.empty()) note(what + ": its extensions with textures (" + dropped + ") are left out");
     mine = static_cast<int32_t>(mesh_.materials.size());
     mesh_.materials.push_back(std::move(mat));
     return mine;

@@ -13,7 +13,8 @@
 //   indices             uint16 when they fit, else uint32; per primitive, its triangles of Mesh::F
 //   targets[k].POSITION blendshape k's deltas; a sparse accessor (only the moving vertices)
 //                       when that is smaller than the dense one
-//   materials           Mesh::materials (metallic-roughness, textures through TEXCOORD_0), their
+//   materials           Mesh::materials (metallic-roughness, textures through TEXCOORD_0, the
+//                       extensions a glTF input's material kept, listed in extensionsUsed), their
 //                       images embedded as they are (PNG, JPEG). The primitives share every
 //                       vertex attribute and target accessor and differ in indices and material.
 //                       Their triangles are the mesh's grouped by material in the order the
@@ -79,8 +80,10 @@ Result<std::string> encode_gltf(const Rig& rig, bool binary, const std::string& 
 //  - what write_gltf adds (polygons, landmarks), from a file of one mesh.
 //  - Materials: each primitive's material as Mesh::materials (face_material per triangle), with
 //    the PNG and JPEG images its textures use, kept encoded. Left out with a note: a texture
-//    through another UV set than TEXCOORD_0, an image in another format or not found, and the
-//    extensions of materials and textures (KHR_materials_*, KHR_texture_transform).
+//    through another UV set than TEXCOORD_0, an image in another format or not found, texture
+//    extensions (KHR_texture_transform) and material extensions that name a texture. A
+//    material's other extensions (KHR_materials_emissive_strength, _ior, ...) are kept as they
+//    are and written back.
 // Accessors may be float or (normalised) integers, interleaved or not. External .bin files and
 // images are read relative to the file's folder; images are not decoded. The result passes
 // validate_rig.

@@ -52,6 +52,9 @@ struct Material {
   std::string alpha_mode = "OPAQUE";  // OPAQUE, MASK or BLEND
   float alpha_cutoff = 0.5f;
   bool double_sided = false;
+  // A glTF material's extensions that name no texture (KHR_materials_emissive_strength, _ior,
+  // _specular factors), as JSON text {"NAME": {...}, ...}, written back as they came; "" = none.
+  std::string gltf_extensions;
 
   // The five texture slots, in the order above, for code that treats them alike.
   std::array<TextureSlot*, 5> slots() {

@@ -224,7 +224,8 @@ TEST(ioMaterials, WhatCannotBeReadIsLeftOutWithANote) {
     EXPECT_TRUE(m->materials.empty());
     EXPECT_TRUE(mentions(notes, "c.mtl:2: 'zero' is not a number")) << joined(notes);
   }
-  {  // glTF: a texture through TEXCOORD_1 and a material extension are notes
+  {  // glTF: a texture through TEXCOORD_1 and an extension naming a texture are notes; an
+     // extension of factors only is kept and written back
     const std::string json = R"({"asset": {"version": "2.0"},
       "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}],
       "bufferViews": [{"buffer": 0, "byteLength": 36}],
@@ -233,8 +234,9 @@ TEST(ioMaterials, WhatCannotBeReadIsLeftOutWithANote) {
       "materials": [{"name": "skin", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0, "texCoord": 1},
                                                               "baseColorFactor": [0.5, 0.5, 0.5, 1]},
                      "normalTexture": {"index": 0},
-                     "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 2}}}],
-      "extensionsUsed": ["KHR_materials_emissive_strength"],
+                     "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 2},
+                                    "KHR_materials_clearcoat": {"clearcoatFactor": 1, "clearcoatTexture": {"index": 0}}}}],
+      "extensionsUsed": ["KHR_materials_emissive_strength", "KHR_materials_clearcoat"],
       "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "material": 0}]}]})";
     std::vector<std::string> notes;
     auto rig = io::decode_gltf(json, "x.gltf", dir, {}, &notes);
@@ -245,7 +247,15 @@ TEST(ioMaterials, WhatCannotBeReadIsLeftOutWithANote) {
     EXPECT_TRUE(rig->neutral.materials[0].normal_texture.empty());
     EXPECT_TRUE(mentions(notes, "x.gltf: material 'skin''s base colour reads UV set 1")) << joined(notes);
     EXPECT_TRUE(mentions(notes, "its image 'not-there.png' could not be read")) << joined(notes);
-    EXPECT_TRUE(mentions(notes, "KHR_materials_emissive_strength")) << joined(notes);
+    EXPECT_TRUE(mentions(notes, "its extensions with textures (KHR_materials_clearcoat) are left out")) << joined(notes);
+    EXPECT_FALSE(mentions(notes, "KHR_materials_emissive_strength")) << joined(notes);
+    const nlohmann::json kept = nlohmann::json::parse(rig->neutral.materials[0].gltf_extensions);
+    EXPECT_EQ(kept, nlohmann::json::parse(R"({"KHR_materials_emissive_strength": {"emissiveStrength": 2}})"));
+    auto bytes = io::encode_gltf(*rig, false, "again.gltf");
+    ASSERT_TRUE(bytes.ok()) << bytes.status().message();
+    const nlohmann::json doc = nlohmann::json::parse(*bytes);
+    EXPECT_EQ(doc["extensionsUsed"], nlohmann::json::parse(R"(["KHR_materials_emissive_strength"])"));
+    EXPECT_EQ(doc["materials"][0]["extensions"], kept);
   }
 }
 
