@@ -80,24 +80,39 @@ int64_t label_by_nearest(std::vector<int32_t>& labels, const MatrixX3f& V) {
     const int cx = cell_of(p, 0), cy = cell_of(p, 1), cz = cell_of(p, 2);
     float best = std::numeric_limits<float>::infinity();
     int32_t best_v = -1;
+    auto visit = [&](int x, int y, int z) {
+      for (int32_t u : grid[index(x, y, z)]) {
+        const float d = (V.row(u) - V.row(v)).squaredNorm();
+        if (d < best || (d == best && u < best_v)) {  // ties: the lowest id, whatever the visit order
+          best = d;
+          best_v = u;
+        }
+      }
+    };
     for (int r = 0; r < res; ++r) {
+      // The cells at Chebyshev distance r from p's cell: whole rows where y or z is on the
+      // shell, else only its two x ends (walking the full cube and skipping the inside made a
+      // far point cost O(r^4) cells: 0.9 s for a head split into 8,839 pieces).
       for (int z = std::max(cz - r, 0); z <= std::min(cz + r, res - 1); ++z)
-        for (int y = std::max(cy - r, 0); y <= std::min(cy + r, res - 1); ++y)
-          for (int x = std::max(cx - r, 0); x <= std::min(cx + r, res - 1); ++x) {
-            if (std::max({std::abs(x - cx), std::abs(y - cy), std::abs(z - cz)}) != r) continue;
-            for (int32_t u : grid[index(x, y, z)]) {
-              const float d = (V.row(u) - V.row(v)).squaredNorm();
-              if (d < best || (d == best && u < best_v)) {
-                best = d;
-                best_v = u;
-              }
-            }
+        for (int y = std::max(cy - r, 0); y <= std::min(cy + r, res - 1); ++y) {
+          if (std::abs(z - cz) == r || std::abs(y - cy) == r) {
+            for (int x = std::max(cx - r, 0); x <= std::min(cx + r, res - 1); ++x) visit(x, y, z);
+          } else {
+            if (cx - r >= 0) visit(cx - r, y, z);
+            if (r > 0 && cx + r <= res - 1) visit(cx + r, y, z);
           }
-      // Every unvisited cell is at least r cells away from p's (clamped) cell along one axis;
-      // p inside the box is then at least r * cell away from it.
-      const Eigen::Vector3f outside = (lo - p).cwiseMax(p - hi).cwiseMax(0.0f);
-      const float reach = static_cast<float>(r) * cell - outside.norm();
-      if (best_v >= 0 && reach > 0 && reach * reach >= best) break;
+        }
+      // A lower bound on the distance from p to any cell not visited yet: such a cell lies past
+      // the visited cube on some axis, on a side where the grid goes on. (The bound r * cell -
+      // distance to the box was loose for points far outside the labelled box, such as a
+      // scalp behind a face, which then walked nearly every shell.)
+      float beyond = std::numeric_limits<float>::infinity();
+      const int c[3] = {cx, cy, cz};
+      for (int a = 0; a < 3; ++a) {
+        if (c[a] + r < res - 1) beyond = std::min(beyond, lo(a) + static_cast<float>(c[a] + r + 1) * cell - p(a));
+        if (c[a] - r > 0) beyond = std::min(beyond, p(a) - (lo(a) + static_cast<float>(c[a] - r) * cell));
+      }
+      if (best_v >= 0 && (std::isinf(beyond) || (beyond > 0 && beyond * beyond >= best))) break;
     }
     result[v] = labels[best_v];
     ++count;

@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+#include <random>
+
 #include "cpu_reference/classify.h"
 #include "host/mapping/canonical.h"
 #include "host/mapping/face_template.h"
@@ -59,6 +62,45 @@ TEST(KnnRelabel, DisconnectedPartTakesNearestLabel) {
   EXPECT_EQ(st.by_neighbors, 3);
   EXPECT_EQ(st.by_nearest, 3);
   EXPECT_GE(st.passes, 2);
+}
+
+// label_by_nearest against brute force (nearest labelled vertex, ties: the lowest id): labelled
+// points on a face-sized sheet, unlabelled ones on it, beside it and far behind it (a scalp's
+// points, whose shells reach across the grid), and exact ties on a lattice.
+TEST(KnnRelabel, NearestLabelIsTheBruteForceNearest) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  MatrixX3f V(3000, 3);
+  std::vector<int32_t> labels(3000, -1);
+  for (int i = 0; i < 3000; ++i) {
+    if (i < 1500) {  // the labelled sheet, z = 0
+      V.row(i) << u(rng) * 10, u(rng) * 12, 0.05f * u(rng);
+      labels[size_t(i)] = i % 97;
+    } else if (i < 2000) {  // on the sheet
+      V.row(i) << u(rng) * 10, u(rng) * 12, 0.05f * u(rng);
+    } else if (i < 2600) {  // far behind and around it
+      V.row(i) << -15 + u(rng) * 40, -15 + u(rng) * 42, -30 + u(rng) * 20;
+    } else {  // a lattice of labelled and unlabelled points: equal distances
+      const int k = i - 2600;
+      V.row(i) << 20 + float(k % 20), float(k / 20), 0;
+      if (k % 2 == 0) labels[size_t(i)] = 100 + k;
+    }
+  }
+  std::vector<int32_t> want = labels;
+  for (int v = 0; v < 3000; ++v) {
+    if (labels[size_t(v)] >= 0) continue;
+    float best = std::numeric_limits<float>::infinity();
+    int best_u = -1;
+    for (int w = 0; w < 3000; ++w) {
+      if (labels[size_t(w)] < 0) continue;
+      const float d = (V.row(w) - V.row(v)).squaredNorm();
+      if (d < best) best = d, best_u = w;  // w ascending: the first at the least distance is the lowest id
+    }
+    want[size_t(v)] = labels[size_t(best_u)];
+  }
+  std::vector<int32_t> got = labels;
+  EXPECT_EQ(ref::label_by_nearest(got, V), 1500 - 200);
+  EXPECT_EQ(got, want);
 }
 
 class KnnRelabelGpuTest : public VulkanTest {};
