@@ -49,70 +49,74 @@ int64_t knn_relabel_pass(const std::vector<int32_t>& in, std::vector<int32_t>& o
 
 int64_t label_by_nearest(std::vector<int32_t>& labels, const MatrixX3f& V) {
   const auto n = static_cast<int32_t>(labels.size());
-  std::vector<int32_t> labelled;
+  std::vector<int32_t> pts;  // the labelled vertices, reordered into a k-d tree's leaves
   for (int32_t v = 0; v < n; ++v)
-    if (labels[v] >= 0) labelled.push_back(v);
-  if (labelled.empty() || static_cast<int32_t>(labelled.size()) == n) return 0;
-  // A uniform grid over the labelled vertices, searched in growing shells of cells.
-  Eigen::Vector3f lo = V.row(labelled[0]), hi = lo;
-  for (int32_t v : labelled) {
-    lo = lo.cwiseMin(V.row(v).transpose());
-    hi = hi.cwiseMax(V.row(v).transpose());
-  }
-  const float extent = std::max((hi - lo).maxCoeff(), 1e-12f);
-  const int res = std::clamp(static_cast<int>(std::cbrt(static_cast<double>(labelled.size()))), 1, 128);
-  const float cell = extent / static_cast<float>(res) * 1.0001f;
-  auto cell_of = [&](const Eigen::Vector3f& p, int axis) {
-    return std::clamp(static_cast<int>(std::floor((p(axis) - lo(axis)) / cell)), 0, res - 1);
+    if (labels[v] >= 0) pts.push_back(v);
+  if (pts.empty() || static_cast<int32_t>(pts.size()) == n) return 0;
+  // A k-d tree (median splits on the widest axis, leaves of up to 8). A grid searched in
+  // growing shells cost O(distance^3) cells for a point far from every labelled one (a scalp
+  // behind a face, a mesh split into pieces that no edge joins): 0.9 s for 18k such points.
+  struct Node {
+    int32_t begin, end;        // its points: pts[begin, end)
+    int32_t left = -1, right = -1;  // children; -1: a leaf
+    int axis = 0;
+    float split = 0;           // left's points have coordinate <= split on `axis`, right's >= it
   };
-  std::vector<std::vector<int32_t>> grid(static_cast<size_t>(res) * res * res);
-  auto index = [&](int x, int y, int z) { return (static_cast<size_t>(z) * res + y) * res + x; };
-  for (int32_t v : labelled) {
-    const Eigen::Vector3f p = V.row(v);
-    grid[index(cell_of(p, 0), cell_of(p, 1), cell_of(p, 2))].push_back(v);
-  }
+  std::vector<Node> nodes;
+  nodes.reserve(2 * pts.size() / 4 + 2);
+  auto build = [&](auto&& self, int32_t begin, int32_t end) -> int32_t {
+    const auto id = static_cast<int32_t>(nodes.size());
+    nodes.push_back(Node{begin, end});
+    if (end - begin <= 8) return id;
+    Eigen::Vector3f lo = V.row(pts[size_t(begin)]), hi = lo;
+    for (int32_t i = begin; i < end; ++i) {
+      lo = lo.cwiseMin(V.row(pts[size_t(i)]).transpose());
+      hi = hi.cwiseMax(V.row(pts[size_t(i)]).transpose());
+    }
+    int axis = 0;
+    (hi - lo).maxCoeff(&axis);
+    const int32_t mid = begin + (end - begin) / 2;
+    std::nth_element(pts.begin() + begin, pts.begin() + mid, pts.begin() + end,
+                     [&](int32_t a, int32_t b) { return V(a, axis) < V(b, axis); });
+    nodes[size_t(id)].axis = axis;
+    nodes[size_t(id)].split = V(pts[size_t(mid)], axis);
+    const int32_t left = self(self, begin, mid);
+    const int32_t right = self(self, mid, end);
+    nodes[size_t(id)].left = left;
+    nodes[size_t(id)].right = right;
+    return id;
+  };
+  build(build, 0, static_cast<int32_t>(pts.size()));
+
   std::vector<int32_t> result = labels;
   int64_t count = 0;
+  std::vector<int32_t> stack;
   for (int32_t v = 0; v < n; ++v) {
     if (labels[v] >= 0) continue;
     const Eigen::Vector3f p = V.row(v);
-    // Distance from p to the grid box (p may lie outside it), in cells: shells before it are empty.
-    const int cx = cell_of(p, 0), cy = cell_of(p, 1), cz = cell_of(p, 2);
     float best = std::numeric_limits<float>::infinity();
     int32_t best_v = -1;
-    auto visit = [&](int x, int y, int z) {
-      for (int32_t u : grid[index(x, y, z)]) {
-        const float d = (V.row(u) - V.row(v)).squaredNorm();
-        if (d < best || (d == best && u < best_v)) {  // ties: the lowest id, whatever the visit order
-          best = d;
-          best_v = u;
-        }
-      }
-    };
-    for (int r = 0; r < res; ++r) {
-      // The cells at Chebyshev distance r from p's cell: whole rows where y or z is on the
-      // shell, else only its two x ends (walking the full cube and skipping the inside made a
-      // far point cost O(r^4) cells: 0.9 s for a head split into 8,839 pieces).
-      for (int z = std::max(cz - r, 0); z <= std::min(cz + r, res - 1); ++z)
-        for (int y = std::max(cy - r, 0); y <= std::min(cy + r, res - 1); ++y) {
-          if (std::abs(z - cz) == r || std::abs(y - cy) == r) {
-            for (int x = std::max(cx - r, 0); x <= std::min(cx + r, res - 1); ++x) visit(x, y, z);
-          } else {
-            if (cx - r >= 0) visit(cx - r, y, z);
-            if (r > 0 && cx + r <= res - 1) visit(cx + r, y, z);
+    stack.assign(1, 0);
+    while (!stack.empty()) {
+      const Node& node = nodes[size_t(stack.back())];
+      stack.pop_back();
+      if (node.left < 0) {
+        for (int32_t i = node.begin; i < node.end; ++i) {
+          const int32_t u = pts[size_t(i)];
+          const float d = (V.row(u) - V.row(v)).squaredNorm();
+          if (d < best || (d == best && u < best_v)) {  // ties: the lowest id, whatever the visit order
+            best = d;
+            best_v = u;
           }
         }
-      // A lower bound on the distance from p to any cell not visited yet: such a cell lies past
-      // the visited cube on some axis, on a side where the grid goes on. (The bound r * cell -
-      // distance to the box was loose for points far outside the labelled box, such as a
-      // scalp behind a face, which then walked nearly every shell.)
-      float beyond = std::numeric_limits<float>::infinity();
-      const int c[3] = {cx, cy, cz};
-      for (int a = 0; a < 3; ++a) {
-        if (c[a] + r < res - 1) beyond = std::min(beyond, lo(a) + static_cast<float>(c[a] + r + 1) * cell - p(a));
-        if (c[a] - r > 0) beyond = std::min(beyond, p(a) - (lo(a) + static_cast<float>(c[a] - r) * cell));
+        continue;
       }
-      if (best_v >= 0 && (std::isinf(beyond) || (beyond > 0 && beyond * beyond >= best))) break;
+      // The far side holds points at least |diff| away on the split axis; it is searched when
+      // that could reach the best so far, ties included (equal distance, lower id).
+      const float diff = p(node.axis) - node.split;
+      const int32_t near_side = diff < 0 ? node.left : node.right, far_side = diff < 0 ? node.right : node.left;
+      if (diff * diff <= best) stack.push_back(far_side);
+      stack.push_back(near_side);  // popped first
     }
     result[v] = labels[best_v];
     ++count;
