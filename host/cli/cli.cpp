@@ -170,7 +170,11 @@ std::string describe_materials(const Mesh& mesh) {
          (t == 1 ? " texture image" : " texture images");
 }
 
-Result<std::optional<render::ImageRGBA8>> own_colour_map(const Mesh& mesh, const std::string& command) {
+Result<std::optional<render::ImageRGBA8>> render_texture(const Args& args, const Mesh& mesh, const std::string& command) {
+  if (auto t = args.get("texture")) {
+    FX_ASSIGN_OR_RETURN(render::ImageRGBA8 image, render::read_image(*t));
+    return std::optional<render::ImageRGBA8>(std::move(image));
+  }
   bool several = false;
   const TextureImage* own = io::shared_base_color_image(mesh, &several);
   if (!own) {

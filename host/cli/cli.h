@@ -119,10 +119,11 @@ std::string describe_materials(const Mesh& mesh);
 // --texture IMG: the PNG/JPEG that becomes `mesh`'s base colour (io::attach_base_color_texture),
 // named by its file. Errors name the option and the file. Without the option: nothing.
 Status apply_texture_option(const Args& args, Mesh& mesh, const std::string& what);
-// For the commands that render a mesh without --texture: the colour map all its materials show
+// The texture a command that renders `mesh` (render, landmarks) lays over it: its --texture IMG
+// (PNG, JPEG, BMP or TGA), else the colour map all the mesh's materials show
 // (io::shared_base_color_image), decoded, with a line on stderr ("COMMAND: textured with the
-// mesh's skin.png"); a note when they show several; nullopt when there is none.
-Result<std::optional<render::ImageRGBA8>> own_colour_map(const Mesh& mesh, const std::string& command);
+// mesh's skin.png"), and a note when they show several; nullopt when there is none.
+Result<std::optional<render::ImageRGBA8>> render_texture(const Args& args, const Mesh& mesh, const std::string& command);
 inline const char* kTextureHelp =
     "  --texture IMG              a PNG or JPEG colour map for a target without materials (a scan's\n"
     "                             Map-COL.jpg, a rig's diffuse map): the output carries it as the\n"

@@ -171,16 +171,9 @@ int run_landmarks(const Args& args) {
   if (!mesh_or.ok()) return fail(kName, mesh_or.status());
   const Mesh& mesh = *mesh_or;
   if (mesh.num_faces() == 0) return fail(kName, error(mesh_path.string() + " has no faces to render"));
-  std::optional<render::ImageRGBA8> texture;
-  if (auto t = args.get("texture")) {
-    auto tex = render::read_image(*t);
-    if (!tex.ok()) return fail(kName, tex.status());
-    texture = std::move(*tex);
-  } else {
-    auto own = own_colour_map(mesh, kName);  // a scan's colour map helps dlib
-    if (!own.ok()) return fail(kName, own.status());
-    texture = std::move(*own);
-  }
+  auto texture_or = render_texture(args, mesh, kName);  // a scan's colour map helps dlib
+  if (!texture_or.ok()) return fail(kName, texture_or.status());
+  const std::optional<render::ImageRGBA8>& texture = *texture_or;
   std::optional<Landmarks> truth;
   if (auto c = args.get("compare")) {
     auto lm = io::read_landmarks_json(*c, mesh);

@@ -60,16 +60,9 @@ int run_render(const Args& args) {
   if (draw_landmarks && rig->landmarks.empty())
     return fail(kName, error("--landmarks: " + args.positional()[0] +
                              " has no landmarks (no sidecar, none in the file; give --landmarks-file)"));
-  std::optional<render::ImageRGBA8> texture;
-  if (auto t = args.get("texture")) {
-    auto tex = render::read_image(*t);
-    if (!tex.ok()) return fail(kName, tex.status());
-    texture = std::move(*tex);
-  } else {
-    auto own = own_colour_map(mesh, kName);
-    if (!own.ok()) return fail(kName, own.status());
-    texture = std::move(*own);
-  }
+  auto texture_or = render_texture(args, mesh, kName);
+  if (!texture_or.ok()) return fail(kName, texture_or.status());
+  const std::optional<render::ImageRGBA8>& texture = *texture_or;
 
   auto ctx = vk::Context::create(args.get_or("device", ""));
   if (!ctx.ok()) return fail(kName, ctx.status());
