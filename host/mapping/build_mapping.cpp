@@ -1,8 +1,12 @@
 #include "host/mapping/build_mapping.h"
 
+#include "host/mesh/weld.h"
+
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <array>
+#include <initializer_list>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -292,6 +296,107 @@ Result<Mapping> build_mapping(const Rig& source, const Mesh& target, const Landm
   return build_mapping(source.neutral, source.landmarks, target, target_landmarks, options, device, report);
 }
 
+std::vector<int8_t> opening_sides(const Mesh& mesh, const Landmarks& landmarks) {
+  std::vector<int8_t> out(static_cast<size_t>(mesh.num_vertices()), 0);
+  if (landmarks.points.size() != static_cast<size_t>(kNumLandmarks)) return out;
+  const MatrixX3f lm = landmark_positions(mesh, landmarks);
+  auto mean = [&](std::initializer_list<int> ids) {
+    Eigen::Vector3f m = Eigen::Vector3f::Zero();
+    for (int i : ids) m += lm.row(i).transpose();
+    return Eigen::Vector3f(m / float(ids.size()));
+  };
+  struct Loop {
+    std::vector<int> points;
+    float reach;         // a tenth of the opening's width
+    Eigen::Vector3f up;  // towards the upper lip or lid: nose over chin, brow over eye (closed or not)
+  };
+  auto unit = [](Eigen::Vector3f v) { return Eigen::Vector3f(v.norm() > 0 ? v.normalized() : v); };
+  const std::array<Loop, 3> loops{
+      Loop{{60, 61, 62, 63, 64, 65, 66, 67}, 0.1f * (lm.row(60) - lm.row(64)).norm(),
+           unit(mean({31, 32, 33, 34, 35}) - mean({7, 8, 9}))},
+      Loop{{36, 37, 38, 39, 40, 41}, 0.1f * (lm.row(36) - lm.row(39)).norm(),
+           unit(mean({17, 18, 19, 20, 21}) - mean({36, 37, 38, 39, 40, 41}))},
+      Loop{{42, 43, 44, 45, 46, 47}, 0.1f * (lm.row(42) - lm.row(45)).norm(),
+           unit(mean({22, 23, 24, 25, 26}) - mean({42, 43, 44, 45, 46, 47}))}};
+  // The point of a loop nearest p, and its distance.
+  auto nearest = [&](const Loop& loop, const Eigen::Vector3f& p, Eigen::Vector3f* q) {
+    float best = std::numeric_limits<float>::infinity();
+    for (size_t i = 0; i < loop.points.size(); ++i) {
+      const Eigen::Vector3f a = lm.row(loop.points[i]).transpose();
+      const Eigen::Vector3f b = lm.row(loop.points[(i + 1) % loop.points.size()]).transpose();
+      const Eigen::Vector3f ab = b - a;
+      const float len2 = ab.squaredNorm();
+      const float t = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0f, 1.0f) : 0.0f;
+      const Eigen::Vector3f x = a + t * ab;
+      if (const float d = (p - x).norm(); d < best) {
+        best = d;
+        *q = x;
+      }
+    }
+    return best;
+  };
+  std::vector<float> longest(out.size(), 0.0f);
+  for (Eigen::Index t = 0; t < mesh.F.rows(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const int32_t a = mesh.F(t, k), b = mesh.F(t, (k + 1) % 3);
+      const float l = (mesh.V.row(a) - mesh.V.row(b)).norm();
+      longest[size_t(a)] = std::max(longest[size_t(a)], l);
+      longest[size_t(b)] = std::max(longest[size_t(b)], l);
+    }
+  // Which loop each vertex is near (-1: none).
+  std::vector<int8_t> loop_of(out.size(), -1);
+  for (int32_t v = 0; v < mesh.num_vertices(); ++v) {
+    Eigen::Vector3f q;
+    for (size_t l = 0; l < loops.size() && loop_of[size_t(v)] < 0; ++l)
+      if (nearest(loops[l], mesh.V.row(v).transpose(), &q) <= loops[l].reach + longest[size_t(v)])
+        loop_of[size_t(v)] = static_cast<int8_t>(l);
+  }
+  // The side of a vertex near a loop: where its triangles lie, summed (above or below the loop).
+  std::vector<float> side(out.size(), 0.0f);
+  for (Eigen::Index t = 0; t < mesh.F.rows(); ++t) {
+    const Eigen::Vector3f c = (mesh.V.row(mesh.F(t, 0)) + mesh.V.row(mesh.F(t, 1)) + mesh.V.row(mesh.F(t, 2))).transpose() / 3.0f;
+    for (int k = 0; k < 3; ++k) {
+      const int32_t v = mesh.F(t, k);
+      if (loop_of[size_t(v)] < 0) continue;
+      const Loop& loop = loops[size_t(loop_of[size_t(v)])];
+      Eigen::Vector3f q;
+      nearest(loop, c, &q);
+      side[size_t(v)] += (c - q).dot(loop.up);
+    }
+  }
+  for (size_t v = 0; v < out.size(); ++v)
+    if (loop_of[v] >= 0) out[v] = static_cast<int8_t>(2 * loop_of[v] + (side[v] > 0 ? 1 : 2));
+  return out;
+}
+
+namespace {
+// MappingOptions::weld_seams: the mapping of the welded target, given to every copy.
+Mapping expand_mapping(const Mapping& welded, const Weld& weld, const Mesh& target, const Landmarks& landmarks) {
+  Mapping m = welded;
+  const auto n = static_cast<Eigen::Index>(weld.to_welded.size());
+  m.num_target_vertices = n;
+  m.target_topology_hash = topology_hash(target);
+  m.region.resize(size_t(n));
+  m.source_triangle.resize(size_t(n));
+  m.offset.resize(size_t(n));
+  m.bary.resize(n, 3);
+  for (Eigen::Index v = 0; v < n; ++v) {
+    const int32_t w = weld.to_welded[size_t(v)];
+    m.region[size_t(v)] = welded.region[size_t(w)];
+    m.source_triangle[size_t(v)] = welded.source_triangle[size_t(w)];
+    m.offset[size_t(v)] = welded.offset[size_t(w)];
+    m.bary.row(v) = welded.bary.row(w);
+  }
+  // A pinned landmark names the vertex its landmark names, else its welded vertex's first copy.
+  for (size_t k = 0; k < m.landmark_target_vertex.size(); ++k) {
+    const int32_t w = welded.landmark_target_vertex[k];
+    const int32_t own = landmarks.points[size_t(welded.landmark_index[k])].vertex;
+    m.landmark_target_vertex[k] = own >= 0 && weld.to_welded[size_t(own)] == w ? own : weld.first[size_t(w)];
+  }
+  return m;
+}
+}  // namespace
+
 Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landmarks, const Mesh& target,
                               const Landmarks& target_landmarks, const MappingOptions& options,
                               const vk::Device* device, MappingReport* report_out) {
@@ -302,6 +407,57 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   Timer timer(&report.steps);
   FX_RETURN_IF_ERROR(validate_mesh(source, "source"));
   FX_RETURN_IF_ERROR(validate_mesh(target, "target"));
+  if (options.weld_seams && target_landmarks.points.size() == static_cast<size_t>(kNumLandmarks)) {
+    FX_RETURN_IF_ERROR(validate_landmarks(target, target_landmarks, "target"));
+    std::vector<int8_t> side = opening_sides(target, target_landmarks);
+    for (int32_t v : options.unwelded)
+      if (v >= 0 && v < target.num_vertices()) side[size_t(v)] = -1;
+    // Copies on two sides of an opening stay apart only where one piece of the mesh holds both,
+    // as a cut's do: a mesh written piece by piece (one per face, as Blender writes a flat-shaded
+    // import) had its lips joined before it was split, and is welded as it was.
+    const std::vector<int32_t> piece = connected_components(target, nullptr);
+    const Weld weld = weld_coincident(target, [&](int32_t a, int32_t b) {
+      if (side[size_t(a)] < 0 || side[size_t(b)] < 0) return false;
+      return side[size_t(a)] == side[size_t(b)] || piece[size_t(a)] != piece[size_t(b)];
+    });
+    if (weld.copies() > 0) {
+      const Mesh welded = weld.welded(target);
+      Landmarks wl = target_landmarks;
+      for (SurfacePoint& p : wl.points)
+        if (p.vertex >= 0) p.vertex = weld.to_welded[size_t(p.vertex)];
+      MappingOptions wo = options;
+      wo.weld_seams = false;
+      FX_ASSIGN_OR_RETURN(const Mapping m,
+                          build_mapping(source, source_landmarks, welded, wl, wo, device, &report));
+      const auto t0 = Clock::now();
+      Mapping out = expand_mapping(m, weld, target, target_landmarks);
+      if (options.keep_detail) {
+        // The target's intermediate results on every vertex too, each copy its welded vertex's.
+        MappingDetail& d = report.detail;
+        auto ints = [&](std::vector<int32_t>& x) {
+          std::vector<int32_t> y(weld.to_welded.size());
+          for (size_t v = 0; v < y.size(); ++v) y[v] = x[size_t(weld.to_welded[v])];
+          x = std::move(y);
+        };
+        auto floats = [&](std::vector<float>& x) {
+          std::vector<float> y(weld.to_welded.size());
+          for (size_t v = 0; v < y.size(); ++v) y[v] = x[size_t(weld.to_welded[v])];
+          x = std::move(y);
+        };
+        for (auto* x : {&d.target_classified, &d.target_labels, &d.target_class, &d.problem.list, &d.problem.near_map,
+                        &d.problem.far_map, &d.projection.triangle})
+          ints(*x);
+        for (auto* x : {&d.problem.blend, &d.projection.offset, &d.projection.distance}) floats(*x);
+        for (auto* x : {&d.target_classify_bary, &d.target_canonical, &d.problem.points, &d.problem.normals,
+                        &d.projection.bary})
+          *x = weld.expand(*x);
+      }
+      report.target_seam_copies = weld.copies();  // the counts above are of the welded vertices
+      report.steps.push_back({"seam copies", std::chrono::duration<double, std::milli>(Clock::now() - t0).count()});
+      report.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+      return out;
+    }
+  }
   if (source_landmarks.points.size() != static_cast<size_t>(kNumLandmarks))
     return error("source: the mapping needs the 68 landmarks of the source (none given)");
   if (target_landmarks.points.size() != static_cast<size_t>(kNumLandmarks))
@@ -763,7 +919,11 @@ std::string MappingReport::format(bool per_region) const {
   auto pct = [](int64_t a, int64_t b) { return b ? 100.0 * double(a) / double(b) : 0.0; };
   add("device: %s\n", device.c_str());
   add("source: %lld vertices, %lld triangles; target: %lld vertices (%lld in inner parts)\n",
-      (long long)source_vertices, (long long)source_triangles, (long long)target_vertices, (long long)target_inner);
+      (long long)source_vertices, (long long)source_triangles, (long long)(target_vertices + target_seam_copies),
+      (long long)target_inner);
+  if (target_seam_copies > 0)
+    add("target seam copies welded: %lld (the target's counts here are of its %lld welded vertices)\n",
+        (long long)target_seam_copies, (long long)target_vertices);
   add("coverage (target vertices inside a super-triangle): %.1f %% (%lld)\n", 100 * coverage(),
       (long long)target_classified);
   add("target labelled by KNN: %lld (%.1f %%, %d passes), by nearest labelled point: %lld (%.1f %%)\n",

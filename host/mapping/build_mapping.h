@@ -171,7 +171,20 @@ struct MappingOptions {
   // displacement (tests/transfer/mouth_cut_test.cpp); every other figure of `facexfer evaluate`
   // unchanged. 0: off.
   double lip_sides_by_surface = 2.0;
-  // Keep intermediate results in the report (MappingReport::detail), for tests.
+  // Seam copies (host/mesh/weld.h): target vertices at one position are mapped as one vertex
+  // of the welded mesh, and every copy takes its vertex's entry. Without it each piece of a
+  // mesh split along its seams is labelled and projected on its own: Lee Perry-Smith as
+  // Blender writes it (35,350 vertices at 8,838 places, one piece per face) took half its
+  // points' labels from the nearest labelled point instead of along the surface, each copy
+  // projected with its own face's normal, and the transferred morphs tore it open along every
+  // edge (copies of one point up to 0.91 of a shape's largest displacement apart). Kept apart:
+  // copies on the two sides of the inner lips or an eye's rim (opening_sides) that one piece of
+  // the mesh holds both of (a cut there, as transfer --cut-mouth makes, is an opening, not a
+  // seam), and `unwelded`.
+  bool weld_seams = true;
+  std::vector<int32_t> unwelded;  // target vertices never welded to their copies
+  // Keep intermediate results in the report (MappingReport::detail), for tests (per target
+  // vertex; with seams welded, each copy its welded vertex's).
   bool keep_detail = false;
 };
 
@@ -206,6 +219,7 @@ struct MappingReport {
   int64_t target_lip_points_on_other_lip = 0;
   // MappingOptions::lip_sides_by_surface: vertices relabelled onto the other lip.
   int64_t target_lip_sides_by_surface = 0, source_lip_sides_by_surface = 0;
+  int64_t target_seam_copies = 0;  // MappingOptions::weld_seams: target vertices welded to a copy
   int64_t carry_fallbacks = 0;     // points Carry::kThinPlate could not invert (carried one way)
   int64_t source_classified = 0, source_by_knn = 0, source_by_nearest = 0;
   int32_t target_knn_passes = 0, source_knn_passes = 0;
@@ -260,6 +274,16 @@ struct LipSeeds {
   bool parted = false;
 };
 LipSeeds lip_seeds(const Mesh& mesh, const Landmarks& landmarks, const Csr& neighbors);
+
+// Which side of an opening each vertex lies on, for MappingOptions::weld_seams: copies weld
+// only with copies of the same code. 0 away from the openings; near the mouth's inner lips
+// (60-67, within a tenth of the mouth's width 60-64, plus the longest edge at the vertex: a cut
+// runs along the edges between the landmarks) or an eye's rim (36-41 / 42-47, a tenth of its
+// width), 2l + 1 or 2l + 2 (l: mouth 0, right eye 1, left eye 2) by whether the vertex's
+// triangles lie above or below the loop (towards the nose or the brow). So the two sides of a
+// cut along the inner lips (transfer --cut-mouth) or of a slit lid stay apart while a seam
+// beside them welds. All 0 without 68 landmarks.
+std::vector<int8_t> opening_sides(const Mesh& mesh, const Landmarks& landmarks);
 
 // Where target vertex v lands on the source: sum_k bary_k * source.V[F(t, k)] (t its triangle).
 MatrixX3f mapped_positions(const Mapping& mapping, const Mesh& source);

@@ -8,6 +8,7 @@
 #include "cpu_reference/transfer.h"
 #include "kernels/transfer.h"
 #include "kernels/tv_smooth.h"
+#include "host/mesh/weld.h"
 #include "host/transfer/transfer_map.h"
 
 namespace facexfer::transfer {
@@ -151,17 +152,59 @@ Result<FieldsResult> transfer_fields(const Mesh& source, const Landmarks& source
   // Rigid parts before the tear fill, which leaves them alone: their anchors' motion is the
   // mapping's own, and a part has no edge to the rest of the mesh.
   apply_rigid_parts(options.rigid, target.V, r.fields);
+  // Seam copies (host/mesh/weld.h): coincident vertices the mapping maps alike (as
+  // MappingOptions::weld_seams maps them) are one vertex for the steps that follow the edges,
+  // the tear fill and the smoothing, and every copy ends with its vertex's field.
+  const Weld weld = options.mapping.weld_seams ? weld_coincident(target, [&](int32_t a, int32_t b) {
+    return mapping.source_triangle[size_t(a)] == mapping.source_triangle[size_t(b)] &&
+           mapping.bary.row(a) == mapping.bary.row(b) && mapping.offset[size_t(a)] == mapping.offset[size_t(b)] &&
+           mapping.region[size_t(a)] == mapping.region[size_t(b)];
+  })
+                                               : Weld{};
+  const bool welded = weld.copies() > 0;
+  const Mesh welded_target = welded ? weld.welded(target) : Mesh{};
+  const Mesh& along = welded ? welded_target : target;  // the mesh whose edges are followed
+  auto to_along = [&](int32_t v) { return welded ? weld.to_welded[size_t(v)] : v; };
+  auto restrict_all = [&](std::vector<MatrixX3f>& f) {
+    if (welded)
+      for (MatrixX3f& x : f) x = weld.restrict(x);
+  };
+  auto expand_all = [&](std::vector<MatrixX3f>& f) {
+    if (welded)
+      for (MatrixX3f& x : f) x = weld.expand(x);
+  };
   if (options.fill_tears) {
-    const Csr neighbors = vertex_neighbors(target.F, target.num_vertices());
-    std::vector<int32_t> torn = torn_vertices(mapping, source, src_lm, target, neighbors, options.tear_fill);
+    const Csr neighbors = vertex_neighbors(along.F, along.num_vertices());
+    Mapping along_mapping;
+    if (welded) {
+      along_mapping = mapping;
+      const auto nw = static_cast<Eigen::Index>(weld.first.size());
+      along_mapping.num_target_vertices = nw;
+      along_mapping.bary.resize(nw, 3);
+      along_mapping.region.resize(size_t(nw));
+      along_mapping.source_triangle.resize(size_t(nw));
+      along_mapping.offset.resize(size_t(nw));
+      for (Eigen::Index w = 0; w < nw; ++w) {
+        const int32_t v = weld.first[size_t(w)];
+        along_mapping.region[size_t(w)] = mapping.region[size_t(v)];
+        along_mapping.source_triangle[size_t(w)] = mapping.source_triangle[size_t(v)];
+        along_mapping.offset[size_t(w)] = mapping.offset[size_t(v)];
+        along_mapping.bary.row(w) = mapping.bary.row(v);
+      }
+      for (int32_t& v : along_mapping.landmark_target_vertex) v = to_along(v);
+    }
+    std::vector<int32_t> torn = torn_vertices(welded ? along_mapping : mapping, source, src_lm, along, neighbors,
+                                              options.tear_fill);
     // The lid fit's vertices keep what the fit gave them, and the rigid parts their motion.
-    std::vector<char> fitted(static_cast<size_t>(target.num_vertices()), 0);
+    std::vector<char> fitted(static_cast<size_t>(along.num_vertices()), 0);
     for (const auto* list : {&options.lid_fit.vertex, &options.lid_fit.move_vertex})
-      for (int32_t v : *list) fitted[v] = 1;
+      for (int32_t v : *list) fitted[size_t(to_along(v))] = 1;
     for (const RigidParts::Part& p : options.rigid.parts)
-      for (int32_t v : p.vertices) fitted[v] = 1;
+      for (int32_t v : p.vertices) fitted[size_t(to_along(v))] = 1;
     std::erase_if(torn, [&](int32_t v) { return fitted[v] != 0; });
+    restrict_all(r.fields);
     fill_torn(r.fields, torn, neighbors, options.tear_fill.iterations);
+    expand_all(r.fields);
     r.torn_vertices = static_cast<int64_t>(torn.size());
   }
   if (options.lids_in_front && !options.target_eyes.empty())
@@ -172,18 +215,26 @@ Result<FieldsResult> transfer_fields(const Mesh& source, const Landmarks& source
         r.lid_vertices_moved += n;
         ++r.lid_shapes_moved;
       }
+  // From here on the fields are of the welded vertices: every copy ends with its vertex's field
+  // (the lid fit and the lids in front work vertex by vertex and may treat two copies apart).
+  restrict_all(r.fields);
+  if (options.keep_unsmoothed) {
+    r.unsmoothed = r.fields;
+    expand_all(r.unsmoothed);
+  }
   r.transfer_ms = ms_since(t0);
   if (progress) progress("transfer", fields.size(), fields.size());
-  if (options.keep_unsmoothed) r.unsmoothed = r.fields;
   if (options.smooth) {
     t0 = Clock::now();
-    std::vector<int32_t> fixed = mapping.landmark_target_vertex;
+    std::vector<int32_t> fixed;
+    for (int32_t v : mapping.landmark_target_vertex) fixed.push_back(to_along(v));
     std::sort(fixed.begin(), fixed.end());
     fixed.erase(std::unique(fixed.begin(), fixed.end()), fixed.end());
-    FX_RETURN_IF_ERROR(smooth_fields(target, fixed, r.fields, options.smoothing, device, r.energy_before,
+    FX_RETURN_IF_ERROR(smooth_fields(along, fixed, r.fields, options.smoothing, device, r.energy_before,
                                      r.energy_after, progress));
     r.smooth_ms = ms_since(t0);
   }
+  expand_all(r.fields);
   return r;
 }
 
