@@ -115,6 +115,7 @@ int run_map(const Args& args) {
   options.displacement_map = disp->affine ? mapping::DisplacementMap::kAffine : mapping::DisplacementMap::kSimilarity;
   options.displacement_scale = disp->scale;
   options.carry = disp->carry;
+  options.weld_seams = !args.flag("no-weld-seams");
 
   std::cerr << "[map] reading " << args.positional()[0] << " and " << args.positional()[1] << "\n";
   auto source = load_input(args.positional()[0], args.get_or("source-landmarks", ""),
@@ -184,13 +185,15 @@ const Register reg({"map", "map every target vertex onto the source surface (the
                                 "                             names; default every mesh);  --target-meshes a,b  for TARGET\n"
                                 "  --knn K                    KNN relabel: labelled neighbours needed (default 2)\n"
                                 "  --normal-cos C             normal agreement of the projection, cos of the largest\n"
-                                "                             angle (default 0.3)\n") +
+                                "                             angle (default 0.3)\n"
+                                "  --no-weld-seams            map each copy of a seam's vertices on its own (by\n"
+                                "                             default copies at one place are mapped as one vertex)\n") +
                         kMappingChoiceHelp +
                         std::string(
                                 "  --compare                  also run the CPU reference: times side by side and parity\n"
                                 "  --brief                    leave the per-region counts out of the report\n") +
                         kDeviceHelp,
-                    {"cpu", "compare", "brief", "no-find-landmarks"},
+                    {"cpu", "compare", "brief", "no-find-landmarks", "no-weld-seams"},
                     {"output", "device", "knn", "normal-cos", "source-landmarks", "target-landmarks", "source-meshes",
                      "target-meshes", "carry", "displacement-map", "displacement-scale"},
                     run_map});

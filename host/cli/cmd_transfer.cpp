@@ -108,6 +108,7 @@ int run_transfer(const Args& args) {
   options.fill_tears = !args.flag("no-fill-tears");
   options.rigid_parts = !args.flag("no-rigid-parts");
   options.lids_in_front = !args.flag("no-lids-in-front");
+  options.mapping.weld_seams = !args.flag("no-weld-seams");
   auto disp = parse_mapping_choice(args);
   if (!disp.ok()) return usage_error(self, disp.status().message());
   options.mapping.displacement_map =
@@ -180,6 +181,12 @@ int run_transfer(const Args& args) {
                 << target->neutral.num_vertices() << " before)"
                 << (cut->uncut.empty() ? std::string() : "; " + std::to_string(cut->uncut.size()) + " left whole on a hole's edge")
                 << "\n";
+      // The cut's two sides sit at one place: not seam copies to weld (MappingOptions::unwelded).
+      const auto before = static_cast<int32_t>(target->neutral.num_vertices());
+      for (size_t i = 0; i < cut->copied_from.size(); ++i) {
+        options.mapping.unwelded.push_back(cut->copied_from[i]);
+        options.mapping.unwelded.push_back(before + static_cast<int32_t>(i));
+      }
       target->neutral = std::move(cut->mesh);
       target->landmarks = std::move(cut->landmarks);
       target->deltas.clear();  // the target's own morphs are not carried over
@@ -300,6 +307,13 @@ int run_transfer(const Args& args) {
     std::cerr << "[transfer] lids in front of the eyes: " << r->lid_vertices_moved << " lid vertex moves in "
               << r->lid_shapes_moved << " shape" << (r->lid_shapes_moved == 1 ? "" : "s")
               << " that took a lid behind an eyeball deeper than the source's (--no-lids-in-front: as carried)\n";
+  if (r->mapping_built && r->mapping_report.target_seam_copies > 0)
+    // A mesh in pieces (its seams' vertices copied per piece): said, so that a user who counts
+    // vertices knows why the copies move alike.
+    std::cerr << "[transfer] seams: " << r->mapping_report.target_seam_copies << " of the target's "
+              << r->rig.neutral.num_vertices() << " vertices are copies at the place of another (the pieces of "
+              << "its UV seams, hard edges or materials), welded: each moves with its vertex "
+                 "(--no-weld-seams: on its own)\n";
   if (!r->rigid.empty()) {
     // Which separate parts moved as rigid bodies, so a user who wanted them to bend knows.
     size_t vertices = 0, anchors = 0;
@@ -385,6 +399,10 @@ const Register reg(
                  "                             default a part that lands mostly on source parts moving as\n"
                  "                             one rigid body (ICT FaceKit's upper or lower teeth) moves\n"
                  "                             rigidly with them\n"
+                 "  --no-weld-seams            move each copy of a seam's vertices (a glTF's pieces along its\n"
+                 "                             UV seams, hard edges and materials) on its own; by default the\n"
+                 "                             copies at one place are one vertex to the mapping, tear fill,\n"
+                 "                             smoothing and lid fit, and move alike (the mesh stays closed)\n"
                  "  --cut-mouth                cut a closed mouth open along the inner lips first, so that\n"
                  "                             the lips part as the source's do (for a scan or sculpt whose\n"
                  "                             lips are one surface: without it an opening jaw stretches it);\n"
@@ -412,7 +430,7 @@ const Register reg(
                  "                             transferred frame by frame, CSV frames mixed from the morphs)\n") +
          kDeviceHelp,
      {"cpu", "smooth", "no-smooth", "fit-lids", "no-fit-lids", "no-fill-tears", "no-rigid-parts", "no-lids-in-front", "no-find-landmarks",
-      "cut-mouth", "arkit-names"},
+      "cut-mouth", "arkit-names", "no-weld-seams"},
      {"source", "target", "output", "mapping", "shapes", "source-landmarks", "target-landmarks", "source-meshes",
       "target-meshes", "report", "texture",
       "smooth-levels", "smooth-sigma", "smooth-lambda", "smooth-iterations", "frames", "fps", "sequence-obj", "device",

@@ -43,6 +43,33 @@ Status validate_mapping(const Mapping& m, const Mesh& source, const Mesh& target
   return ok_status();
 }
 
+Weld seam_weld(const Mesh& target, const Mapping& mapping) {
+  return weld_coincident(target, [&](int32_t a, int32_t b) {
+    return mapping.source_triangle[size_t(a)] == mapping.source_triangle[size_t(b)] &&
+           mapping.bary.row(a) == mapping.bary.row(b) && mapping.offset[size_t(a)] == mapping.offset[size_t(b)] &&
+           mapping.region[size_t(a)] == mapping.region[size_t(b)];
+  });
+}
+
+Mapping restrict_mapping(const Mapping& mapping, const Weld& weld) {
+  Mapping m = mapping;
+  const auto nw = static_cast<Eigen::Index>(weld.first.size());
+  m.num_target_vertices = nw;
+  m.bary.resize(nw, 3);
+  m.region.resize(size_t(nw));
+  m.source_triangle.resize(size_t(nw));
+  m.offset.resize(size_t(nw));
+  for (Eigen::Index w = 0; w < nw; ++w) {
+    const int32_t v = weld.first[size_t(w)];
+    m.region[size_t(w)] = mapping.region[size_t(v)];
+    m.source_triangle[size_t(w)] = mapping.source_triangle[size_t(v)];
+    m.offset[size_t(w)] = mapping.offset[size_t(v)];
+    m.bary.row(w) = mapping.bary.row(v);
+  }
+  for (int32_t& v : m.landmark_target_vertex) v = weld.to_welded[size_t(v)];
+  return m;
+}
+
 Result<ref::TransferMap> pack_transfer_map(const Mapping& m, const Mesh& source, const Landmarks& source_landmarks) {
   ref::TransferMap t;
   const int64_t nt = m.num_target_vertices;

@@ -4,6 +4,7 @@
 
 #include "cpu_reference/transfer.h"
 #include "host/mapping/mapping.h"
+#include "host/mesh/weld.h"
 
 namespace facexfer::transfer {
 
@@ -11,6 +12,15 @@ namespace facexfer::transfer {
 // target's, every per-vertex array has #Vt entries, triangle ids lie in the source's F, regions
 // in region_maps, landmark entries in range. `what` names the mapping (a file) in messages.
 Status validate_mapping(const Mapping& mapping, const Mesh& source, const Mesh& target, const std::string& what);
+
+// The target's seam copies as the mapping sees them (host/mesh/weld.h): vertices at one
+// position with the same entry (region, triangle, barycentrics, offset), as
+// MappingOptions::weld_seams maps a seam's copies, weld; those it keeps apart (a cut's sides)
+// map apart. The transfer stage follows the edges of the welded mesh (tear fill, smoothing,
+// lid fit, rigid parts, eyes) and gives every copy its welded vertex's field.
+Weld seam_weld(const Mesh& target, const Mapping& mapping);
+// The mapping on the welded vertices (each its `first` copy's entry; landmark vertices welded).
+Mapping restrict_mapping(const Mapping& mapping, const Weld& weld);
 
 // The kernel's map: target vertex p reads the corners of source_triangle[p] with bary[p]
 // through region_maps[region[p]]; a landmark target vertex (landmark_target_vertex[k]) instead

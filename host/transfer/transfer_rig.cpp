@@ -8,7 +8,6 @@
 #include "cpu_reference/transfer.h"
 #include "kernels/transfer.h"
 #include "kernels/tv_smooth.h"
-#include "host/mesh/weld.h"
 #include "host/transfer/transfer_map.h"
 
 namespace facexfer::transfer {
@@ -152,15 +151,9 @@ Result<FieldsResult> transfer_fields(const Mesh& source, const Landmarks& source
   // Rigid parts before the tear fill, which leaves them alone: their anchors' motion is the
   // mapping's own, and a part has no edge to the rest of the mesh.
   apply_rigid_parts(options.rigid, target.V, r.fields);
-  // Seam copies (host/mesh/weld.h): coincident vertices the mapping maps alike (as
-  // MappingOptions::weld_seams maps them) are one vertex for the steps that follow the edges,
-  // the tear fill and the smoothing, and every copy ends with its vertex's field.
-  const Weld weld = options.mapping.weld_seams ? weld_coincident(target, [&](int32_t a, int32_t b) {
-    return mapping.source_triangle[size_t(a)] == mapping.source_triangle[size_t(b)] &&
-           mapping.bary.row(a) == mapping.bary.row(b) && mapping.offset[size_t(a)] == mapping.offset[size_t(b)] &&
-           mapping.region[size_t(a)] == mapping.region[size_t(b)];
-  })
-                                               : Weld{};
+  // Seam copies (transfer_map.h seam_weld): the tear fill and the smoothing follow the edges of
+  // the welded mesh, and every copy ends with its vertex's field.
+  const Weld weld = options.mapping.weld_seams ? seam_weld(target, mapping) : Weld{};
   const bool welded = weld.copies() > 0;
   const Mesh welded_target = welded ? weld.welded(target) : Mesh{};
   const Mesh& along = welded ? welded_target : target;  // the mesh whose edges are followed
@@ -175,24 +168,7 @@ Result<FieldsResult> transfer_fields(const Mesh& source, const Landmarks& source
   };
   if (options.fill_tears) {
     const Csr neighbors = vertex_neighbors(along.F, along.num_vertices());
-    Mapping along_mapping;
-    if (welded) {
-      along_mapping = mapping;
-      const auto nw = static_cast<Eigen::Index>(weld.first.size());
-      along_mapping.num_target_vertices = nw;
-      along_mapping.bary.resize(nw, 3);
-      along_mapping.region.resize(size_t(nw));
-      along_mapping.source_triangle.resize(size_t(nw));
-      along_mapping.offset.resize(size_t(nw));
-      for (Eigen::Index w = 0; w < nw; ++w) {
-        const int32_t v = weld.first[size_t(w)];
-        along_mapping.region[size_t(w)] = mapping.region[size_t(v)];
-        along_mapping.source_triangle[size_t(w)] = mapping.source_triangle[size_t(v)];
-        along_mapping.offset[size_t(w)] = mapping.offset[size_t(v)];
-        along_mapping.bary.row(w) = mapping.bary.row(v);
-      }
-      for (int32_t& v : along_mapping.landmark_target_vertex) v = to_along(v);
-    }
+    const Mapping along_mapping = welded ? restrict_mapping(mapping, weld) : Mapping{};
     std::vector<int32_t> torn = torn_vertices(welded ? along_mapping : mapping, source, src_lm, along, neighbors,
                                               options.tear_fill);
     // The lid fit's vertices keep what the fit gave them, and the rigid parts their motion.
@@ -253,18 +229,71 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
   TransferOptions topt = options;
   const Landmarks target_landmarks = result_landmarks(mapping, target.landmarks);
   const Landmarks& source_landmarks = mapping.source_landmarks.empty() ? source.landmarks : mapping.source_landmarks;
+  // Seam copies (transfer_map.h seam_weld): the lid fit, the rigid parts and the eyes are found
+  // on the welded mesh, whose edges they follow, and name every copy of their vertices (a rigid
+  // fit's anchors one copy each, so that the fit does not depend on how the mesh is split).
+  const Weld weld = options.mapping.weld_seams ? seam_weld(target.neutral, mapping) : Weld{};
+  const bool welded = weld.copies() > 0;
+  const Mesh welded_mesh = welded ? weld.welded(target.neutral) : Mesh{};
+  const Mapping welded_mapping = welded ? restrict_mapping(mapping, weld) : Mapping{};
+  Landmarks welded_landmarks = target_landmarks;
+  if (welded)
+    for (SurfacePoint& p : welded_landmarks.points)
+      if (p.vertex >= 0) p.vertex = weld.to_welded[size_t(p.vertex)];
+  const Mesh& tmesh = welded ? welded_mesh : target.neutral;
+  const Mapping& tmap = welded ? welded_mapping : mapping;
+  // A list of welded vertices (ascending) as every copy of them (ascending); `from`, when given,
+  // receives for each the position in `list` it stands for (to copy parallel arrays).
+  auto all_copies = [&](std::vector<int32_t>& list, std::vector<size_t>* from) {
+    if (!welded) return;
+    std::vector<int32_t> at(weld.first.size(), -1);
+    for (size_t i = 0; i < list.size(); ++i) at[size_t(list[i])] = static_cast<int32_t>(i);
+    std::vector<int32_t> out;
+    if (from) from->clear();
+    for (size_t v = 0; v < weld.to_welded.size(); ++v)
+      if (const int32_t i = at[size_t(weld.to_welded[v])]; i >= 0) {
+        out.push_back(static_cast<int32_t>(v));
+        if (from) from->push_back(size_t(i));
+      }
+    list = std::move(out);
+  };
+  auto pick = [](auto& values, const std::vector<size_t>& from) {
+    std::remove_reference_t<decltype(values)> out;
+    for (size_t i : from) out.push_back(values[i]);
+    values = std::move(out);
+  };
   if (options.fit_lids && options.lid_fit.empty() && !source_landmarks.empty() && !target_landmarks.empty()) {
-    FX_ASSIGN_OR_RETURN(topt.lid_fit, fit_lids(source.neutral, source_landmarks, source.deltas, target.neutral,
-                                               target_landmarks, mapping));
+    FX_ASSIGN_OR_RETURN(topt.lid_fit, fit_lids(source.neutral, source_landmarks, source.deltas, tmesh,
+                                               welded_landmarks, tmap));
+    if (welded) {
+      LidFit& f = topt.lid_fit;
+      std::vector<size_t> from;
+      all_copies(f.vertex, &from);
+      pick(f.factor, from);
+      all_copies(f.move_vertex, &from);
+      pick(f.move_eye, from);
+      pick(f.move_weight, from);
+      pick(f.move_outer, from);
+    }
   }
   if (options.rigid_parts && options.rigid.empty()) {
-    FX_ASSIGN_OR_RETURN(topt.rigid, find_rigid_parts(source.neutral, source_landmarks, source.deltas, target.neutral,
-                                                     target_landmarks, mapping));
+    FX_ASSIGN_OR_RETURN(topt.rigid, find_rigid_parts(source.neutral, source_landmarks, source.deltas, tmesh,
+                                                     welded_landmarks, tmap));
+    for (RigidParts::Part& p : topt.rigid.parts) {
+      all_copies(p.vertices, nullptr);
+      if (welded)
+        for (int32_t& v : p.anchors) v = weld.first[size_t(v)];
+    }
   }
   // The eyes, for the lids (when kept in front) and the quality report.
-  if ((options.lids_in_front || options.quality) && options.target_eyes.empty())
-    find_eye_parts_of_both(source.neutral, source_landmarks, target.neutral, target_landmarks, &topt.source_eyes,
+  if ((options.lids_in_front || options.quality) && options.target_eyes.empty()) {
+    find_eye_parts_of_both(source.neutral, source_landmarks, tmesh, welded_landmarks, &topt.source_eyes,
                            &topt.target_eyes);
+    for (EyeParts::Eye& e : topt.target_eyes.eyes) {
+      all_copies(e.vertices, nullptr);
+      all_copies(e.lid, nullptr);
+    }
+  }
   FX_ASSIGN_OR_RETURN(FieldsResult f, transfer_fields(source.neutral, source.landmarks, target.neutral, mapping, deltas,
                                                       topt, device, progress));
   TransferResult r;

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <tuple>
@@ -425,6 +426,46 @@ TEST(TransferCli, SaysWhichPartsMovedRigidlyAndNoRigidPartsTurnsThemOff) {
   EXPECT_EQ(bent.output.find("rigid parts:"), std::string::npos) << bent.output;
   ASSERT_GE(flips(rigid.output), 0) << rigid.output;
   EXPECT_GT(flips(bent.output), 2 * flips(rigid.output)) << bent.output;
+}
+
+TEST(TransferCli, SeamCopiesMoveAlikeAndNoWeldSeamsLetsThemPart) {
+  // The Jeeliz boy comes in 655 pieces cut along its UV seams: 2,108 of its 13,087 vertices are
+  // copies at the place of another. Welded, every copy moves as its vertex does; each on its
+  // own, the copies part (the mesh opens along its seams).
+  const fs::path dir = testing::temp_dir("seams");
+  const std::string boy = testing::data_path("jeeliz-boy").string();
+  const std::string sidecar = (testing::source_dir() / "tests/data/landmarks/jeeliz-boy.landmarks.json").string();
+  // The largest distance between two copies of one point in any shape, over the largest displacement.
+  auto parting = [](const fs::path& glb) {
+    auto r = io::load_rig(glb);
+    EXPECT_TRUE(r.ok()) << r.status().message();
+    if (!r.ok()) return -1.0;
+    std::map<std::tuple<float, float, float>, int32_t> first;
+    double apart = 0, largest = 0;
+    for (const MatrixX3f& d : r->deltas) {
+      largest = std::max(largest, double(d.rowwise().norm().maxCoeff()));
+      first.clear();
+      for (Eigen::Index v = 0; v < r->neutral.V.rows(); ++v) {
+        const auto key = std::make_tuple(r->neutral.V(v, 0), r->neutral.V(v, 1), r->neutral.V(v, 2));
+        const auto [it, fresh] = first.emplace(key, static_cast<int32_t>(v));
+        if (!fresh) apart = std::max(apart, double((d.row(v) - d.row(it->second)).norm()));
+      }
+    }
+    return largest > 0 ? apart / largest : -1.0;
+  };
+  const std::string common = "--source " + ict() + " --target " + boy + " --target-landmarks " + sidecar +
+                             " --shapes jawOpen,eyeBlink_L,mouthSmile_L --smooth";
+  const CliRun welded = run(common + " -o " + (dir / "welded.glb").string());
+  ASSERT_EQ(welded.code, 0) << welded.output;
+  EXPECT_NE(welded.output.find("[transfer] seams: 2108 of the target's 13087 vertices are copies"), std::string::npos)
+      << welded.output;
+  const CliRun apart = run(common + " --no-weld-seams -o " + (dir / "apart.glb").string());
+  ASSERT_EQ(apart.code, 0) << apart.output;
+  EXPECT_EQ(apart.output.find("seams:"), std::string::npos) << apart.output;
+  const double w = parting(dir / "welded.glb"), a = parting(dir / "apart.glb");
+  std::printf("Jeeliz boy: copies of one point apart by %.4f of the largest displacement welded, %.4f not\n", w, a);
+  EXPECT_EQ(w, 0.0);
+  EXPECT_GT(a, 0.01);  // measured: 0.0951 without smoothing (jawOpen, eyeBlink_L)
 }
 
 TEST(TransferCli, SaysWhereLidsWereBroughtInFrontOfTheEyesAndNoLidsInFrontLeavesThem) {

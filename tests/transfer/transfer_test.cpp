@@ -354,5 +354,96 @@ TEST(Quality, DisplacementScaleIsTheMapsMedianScale) {
   EXPECT_NEAR(transfer::displacement_scale(m), 2.0, 1e-6);
 }
 
+
+// Lee Perry-Smith written one piece per triangle (each triangle with its own three vertices, as
+// Blender writes a flat-shaded import; the mesh's own vertices first, in their order, then the
+// copies): with the seams welded (MappingOptions::weld_seams) every copy moves exactly as the
+// unsplit mesh's vertex does, in every shape, smoothed or not; without, the copies of one point
+// part (the mesh tears open along its edges).
+TEST(TransferRig, AMeshInOnePiecePerTriangleMovesAsTheMeshItself) {
+  const Rig& ict = shared_rig(kIct);
+  const Rig plain = testing::rig_with_sidecar("lee-perry-smith/LeePerrySmith.obj", "lee-perry-smith.landmarks.json");
+  ASSERT_FALSE(plain.landmarks.empty());
+  const auto n = plain.neutral.num_vertices();
+  Rig split;
+  split.landmarks = plain.landmarks;
+  split.neutral.F = plain.neutral.F;
+  std::vector<int32_t> original;  // of each split vertex
+  std::vector<char> used(static_cast<size_t>(n), 0);
+  for (int32_t v = 0; v < n; ++v) original.push_back(v);
+  for (Eigen::Index t = 0; t < split.neutral.F.rows(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const int32_t p = plain.neutral.F(t, k);
+      if (!used[size_t(p)]) {
+        used[size_t(p)] = 1;
+        continue;
+      }
+      split.neutral.F(t, k) = static_cast<int32_t>(original.size());
+      original.push_back(p);
+    }
+  split.neutral.V.resize(static_cast<Eigen::Index>(original.size()), 3);
+  for (size_t v = 0; v < original.size(); ++v) split.neutral.V.row(Eigen::Index(v)) = plain.neutral.V.row(original[v]);
+  ASSERT_GT(split.neutral.num_vertices(), 3 * n);  // about six copies of a point
+  for (bool smooth : {false, true}) {
+    transfer::TransferOptions o;
+    o.smooth = smooth;
+    o.shapes = {"jawOpen", "eyeBlink_L", "mouthSmile_R", "browInnerUp_L", "mouthClose"};
+    auto a = transfer::transfer_rig(ict, plain, o, nullptr);
+    auto b = transfer::transfer_rig(ict, split, o, nullptr);
+    ASSERT_TRUE(a.ok()) << a.status().message();
+    ASSERT_TRUE(b.ok()) << b.status().message();
+    EXPECT_EQ(b->mapping_report.target_seam_copies, split.neutral.num_vertices() - n);
+    int64_t entries_differ = 0;
+    for (size_t v = 0; v < original.size(); ++v) {
+      const int32_t p = original[v];
+      entries_differ += b->mapping.source_triangle[v] != a->mapping.source_triangle[size_t(p)] ||
+                        b->mapping.bary.row(Eigen::Index(v)) != a->mapping.bary.row(p) ||
+                        b->mapping.offset[v] != a->mapping.offset[size_t(p)];
+    }
+    EXPECT_EQ(entries_differ, 0);
+    // The lid fit names the vertices of the unsplit mesh's fit, each with all its copies.
+    auto originals = [&](const std::vector<int32_t>& list) {
+      std::vector<int32_t> out;
+      for (int32_t v : list) out.push_back(original[size_t(v)]);
+      std::sort(out.begin(), out.end());
+      out.erase(std::unique(out.begin(), out.end()), out.end());
+      return out;
+    };
+    auto sorted = [](std::vector<int32_t> list) {  // the moves come eye by eye
+      std::sort(list.begin(), list.end());
+      return list;
+    };
+    EXPECT_EQ(originals(b->lid_fit.vertex), a->lid_fit.vertex);
+    EXPECT_EQ(originals(b->lid_fit.move_vertex), sorted(a->lid_fit.move_vertex));
+    EXPECT_GT(b->lid_fit.vertex.size(), a->lid_fit.vertex.size());
+    EXPECT_EQ(b->torn_vertices, a->torn_vertices);
+    for (size_t k = 0; k < o.shapes.size(); ++k) {
+      double worst = 0;
+      for (size_t v = 0; v < original.size(); ++v)
+        worst = std::max(worst, double((b->rig.deltas[k].row(Eigen::Index(v)) -
+                                        a->rig.deltas[k].row(original[v])).cwiseAbs().maxCoeff()));
+      EXPECT_EQ(worst, 0.0) << o.shapes[k] << (smooth ? " smoothed" : "");
+    }
+  }
+  // Without the weld the pieces go their own ways.
+  transfer::TransferOptions o;
+  o.shapes = {"jawOpen"};
+  o.mapping.weld_seams = false;
+  auto c = transfer::transfer_rig(ict, split, o, nullptr);
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  const MatrixX3f& d = c->rig.deltas[0];
+  double apart = 0;
+  std::vector<int32_t> first_copy(static_cast<size_t>(n), -1);
+  for (size_t v = 0; v < original.size(); ++v) {
+    int32_t& f = first_copy[size_t(original[v])];
+    if (f < 0) f = static_cast<int32_t>(v);
+    apart = std::max(apart, double((d.row(Eigen::Index(v)) - d.row(f)).norm()));
+  }
+  const double largest = d.rowwise().norm().maxCoeff();
+  std::cerr << "one piece per triangle, unwelded: copies of one point up to " << apart << " apart (largest "
+            << "displacement " << largest << ")\n";
+  EXPECT_GT(apart, 0.05 * largest);
+}
+
 }  // namespace
 }  // namespace facexfer
