@@ -465,7 +465,7 @@ TEST(TransferCli, SeamCopiesMoveAlikeAndNoWeldSeamsLetsThemPart) {
   const double w = parting(dir / "welded.glb"), a = parting(dir / "apart.glb");
   std::printf("Jeeliz boy: copies of one point apart by %.4f of the largest displacement welded, %.4f not\n", w, a);
   EXPECT_EQ(w, 0.0);
-  EXPECT_GT(a, 0.01);  // measured: 0.0951 without smoothing (jawOpen, eyeBlink_L)
+  EXPECT_GT(a, 0.01);  // measured: 0.1878
 }
 
 TEST(TransferCli, SaysWhereLidsWereBroughtInFrontOfTheEyesAndNoLidsInFrontLeavesThem) {
