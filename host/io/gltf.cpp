@@ -116,6 +116,54 @@ class ModelBuilder {
   tinygltf::Model& m_;
 };
 
+void min_max3(const std::vector<float>& xyz, std::vector<double>& mn, std::vector<double>& mx);
+
+// A morph target's POSITION deltas `d` (#ng x 3 floats) as an accessor: sparse (only the moving
+// vertices) when that is smaller and allowed, else dense; min/max over all #ng values. Returns
+// the accessor; *sparse tells which.
+int add_target_accessor(ModelBuilder& b, const std::vector<float>& d, size_t ng, bool allow_sparse, bool* sparse) {
+  std::vector<uint32_t> moving;
+  for (size_t i = 0; i < ng; ++i)
+    if (d[3 * i] != 0.0f || d[3 * i + 1] != 0.0f || d[3 * i + 2] != 0.0f) moving.push_back(static_cast<uint32_t>(i));
+  std::vector<double> mn, mx;
+  min_max3(d, mn, mx);  // over all #V values, zeros of a sparse accessor included
+  // glTF needs at least one sparse entry; an all-zero target lists vertex 0 with a zero delta.
+  if (moving.empty()) moving.push_back(0);
+  const size_t index_bytes = ng <= 256 ? 1 : ng <= 65536 ? 2 : 4;
+  const size_t sparse_bytes = (moving.size() * index_bytes + 3) / 4 * 4 + moving.size() * 12;
+  const size_t dense_bytes = ng * 12;
+  *sparse = allow_sparse && sparse_bytes < dense_bytes;
+  if (!*sparse)
+    return b.accessor(b.view(d.data(), d.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER), TINYGLTF_COMPONENT_TYPE_FLOAT,
+                      TINYGLTF_TYPE_VEC3, ng, mn, mx);
+  std::vector<unsigned char> idx(moving.size() * index_bytes);
+  std::vector<float> val(moving.size() * 3);
+  for (size_t j = 0; j < moving.size(); ++j) {
+    const uint32_t i = moving[j];
+    if (index_bytes == 1) idx[j] = static_cast<unsigned char>(i);
+    if (index_bytes == 2) {
+      const auto x = static_cast<uint16_t>(i);
+      std::memcpy(&idx[2 * j], &x, 2);
+    }
+    if (index_bytes == 4) std::memcpy(&idx[4 * j], &i, 4);
+    for (int c = 0; c < 3; ++c) val[3 * j + static_cast<size_t>(c)] = d[3 * i + static_cast<size_t>(c)];
+  }
+  const int iv = b.view(idx.data(), idx.size(), 0);  // sparse views have no target
+  const int vv = b.view(val.data(), val.size() * 4, 0);
+  const int acc = b.accessor(-1, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, ng, mn, mx);
+  tinygltf::Accessor* a = &b.get(acc);
+  a->sparse.isSparse = true;
+  a->sparse.count = static_cast<int>(moving.size());
+  a->sparse.indices.bufferView = iv;
+  a->sparse.indices.byteOffset = 0;
+  a->sparse.indices.componentType = index_bytes == 1   ? TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE
+                                    : index_bytes == 2 ? TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT
+                                                       : TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
+  a->sparse.values.bufferView = vv;
+  a->sparse.values.byteOffset = 0;
+  return acc;
+}
+
 void min_max3(const std::vector<float>& xyz, std::vector<double>& mn, std::vector<double>& mx) {
   mn.assign(3, std::numeric_limits<double>::infinity());
   mx.assign(3, -std::numeric_limits<double>::infinity());
@@ -335,6 +383,61 @@ std::vector<int> add_materials(tinygltf::Model& model, const Mesh& m) {
 
 }  // namespace
 
+// The model's file: GLB when `binary` (buffer 0 as its BIN chunk), else .gltf JSON with the
+// buffers embedded. Images are written as the model holds them (a bufferView, or the uri). The
+// model's buffer 0 is moved out.
+Result<std::string> serialize_gltf(tinygltf::Model& model, bool binary, const std::string& name) {
+  std::string bytes;
+  tinygltf::TinyGLTF writer;
+  writer.SetImageWriter(nullptr, nullptr);  // images stay as they are: never re-encoded
+  if (!binary) {
+    std::ostringstream out;
+    if (!writer.WriteGltfSceneToStream(&model, out, /*prettyPrint=*/true, false) || !out)
+      return error(name + ": the glTF writer failed");
+    bytes = std::move(out).str();
+  } else {
+    // tinygltf writes the JSON only; the GLB container (glTF 2.0 §4.4) is put together here
+    // around it. Its own GLB path copies the binary buffer into a vector and then into the
+    // stream (growing), three copies of ~25 MB for 57 shapes on 40k vertices, 0.3-0.45 s of
+    // page faults on the machine of bench/README.md; now the buffer is copied once, into the
+    // file's bytes.
+    std::vector<unsigned char> bin = std::move(model.buffers[0].data);
+    model.buffers[0].data.clear();
+    std::ostringstream out;
+    if (!writer.WriteGltfSceneToStream(&model, out, /*prettyPrint=*/false, true) || !out)
+      return error(name + ": the glTF writer failed");
+    const std::string shell = std::move(out).str();  // header, JSON chunk, no BIN chunk
+    uint32_t json_length = 0;
+    if (shell.size() < 20) return error(name + ": the glTF writer failed (short GLB)");
+    std::memcpy(&json_length, shell.data() + 12, 4);
+    if (shell.size() < 20 + size_t(json_length)) return error(name + ": the glTF writer failed (short JSON chunk)");
+    nlohmann::json doc = nlohmann::json::parse(shell.begin() + 20, shell.begin() + 20 + json_length, nullptr, false);
+    if (doc.is_discarded() || !doc.contains("buffers") || doc["buffers"].empty())
+      return error(name + ": the glTF writer failed (no buffer in its JSON)");
+    doc["buffers"][0]["byteLength"] = bin.size();
+    std::string json = doc.dump();
+    json.append((4 - json.size() % 4) % 4, ' ');
+    const size_t bin_padded = bin.size() + (4 - bin.size() % 4) % 4;
+    const size_t total = 12 + 8 + json.size() + (bin.empty() ? 0 : 8 + bin_padded);
+    if (total > 0xffffffffu) return error(name + ": the GLB would exceed 4 GiB, the format's limit");
+    auto put32 = [&bytes](uint32_t v) { bytes.append(reinterpret_cast<const char*>(&v), 4); };
+    bytes.reserve(total);
+    put32(0x46546C67u);  // "glTF"
+    put32(2);
+    put32(uint32_t(total));
+    put32(uint32_t(json.size()));
+    put32(0x4E4F534Au);  // "JSON"
+    bytes += json;
+    if (!bin.empty()) {
+      put32(uint32_t(bin_padded));
+      put32(0x004E4942u);  // "BIN\0"
+      bytes.append(reinterpret_cast<const char*>(bin.data()), bin.size());
+      bytes.append(bin_padded - bin.size(), '\0');
+    }
+  }
+  return bytes;
+}
+
 Result<std::string> encode_gltf(const Rig& rig, bool binary, const std::string& name, const GltfWriteOptions& options,
                                 GltfWriteStats* stats) {
   FX_RETURN_IF_ERROR(validate_rig(rig, name));
@@ -421,51 +524,9 @@ Result<std::string> encode_gltf(const Rig& rig, bool binary, const std::string& 
 
   int sparse_targets = 0;
   for (size_t k = 0; k < rig.deltas.size(); ++k) {
-    std::vector<float> d = gather3(rig.deltas[k]);
-    std::vector<uint32_t> moving;
-    for (size_t i = 0; i < ng; ++i)
-      if (d[3 * i] != 0.0f || d[3 * i + 1] != 0.0f || d[3 * i + 2] != 0.0f) moving.push_back(static_cast<uint32_t>(i));
-    std::vector<double> mn, mx;
-    min_max3(d, mn, mx);  // over all #V values, zeros of a sparse accessor included
-    // glTF needs at least one sparse entry; an all-zero target lists vertex 0 with a zero delta.
-    if (moving.empty()) moving.push_back(0);
-    const size_t index_bytes = ng <= 256 ? 1 : ng <= 65536 ? 2 : 4;
-    const size_t sparse_bytes = (moving.size() * index_bytes + 3) / 4 * 4 + moving.size() * 12;
-    const size_t dense_bytes = ng * 12;
-    tinygltf::Accessor* a;
-    if (options.allow_sparse && sparse_bytes < dense_bytes) {
-      std::vector<unsigned char> idx(moving.size() * index_bytes);
-      std::vector<float> val(moving.size() * 3);
-      for (size_t j = 0; j < moving.size(); ++j) {
-        const uint32_t i = moving[j];
-        if (index_bytes == 1) idx[j] = static_cast<unsigned char>(i);
-        if (index_bytes == 2) {
-          const auto x = static_cast<uint16_t>(i);
-          std::memcpy(&idx[2 * j], &x, 2);
-        }
-        if (index_bytes == 4) std::memcpy(&idx[4 * j], &i, 4);
-        for (int c = 0; c < 3; ++c) val[3 * j + static_cast<size_t>(c)] = d[3 * i + static_cast<size_t>(c)];
-      }
-      const int iv = b.view(idx.data(), idx.size(), 0);  // sparse views have no target
-      const int vv = b.view(val.data(), val.size() * 4, 0);
-      const int acc = b.accessor(-1, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, ng, mn, mx);
-      a = &b.get(acc);
-      a->sparse.isSparse = true;
-      a->sparse.count = static_cast<int>(moving.size());
-      a->sparse.indices.bufferView = iv;
-      a->sparse.indices.byteOffset = 0;
-      a->sparse.indices.componentType = index_bytes == 1   ? TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE
-                                        : index_bytes == 2 ? TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT
-                                                           : TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
-      a->sparse.values.bufferView = vv;
-      a->sparse.values.byteOffset = 0;
-      ++sparse_targets;
-      prim.targets.push_back({{"POSITION", acc}});
-    } else {
-      const int acc = b.accessor(b.view(d.data(), d.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER),
-                                 TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, ng, mn, mx);
-      prim.targets.push_back({{"POSITION", acc}});
-    }
+    bool sparse = false;
+    prim.targets.push_back({{"POSITION", add_target_accessor(b, gather3(rig.deltas[k]), ng, options.allow_sparse, &sparse)}});
+    sparse_targets += sparse ? 1 : 0;
   }
 
   tinygltf::Mesh mesh;
@@ -496,53 +557,7 @@ Result<std::string> encode_gltf(const Rig& rig, bool binary, const std::string& 
   model.scenes.push_back(std::move(scene));
   model.defaultScene = 0;
 
-  std::string bytes;
-  tinygltf::TinyGLTF writer;
-  if (!binary) {
-    std::ostringstream out;
-    if (!writer.WriteGltfSceneToStream(&model, out, /*prettyPrint=*/true, false) || !out)
-      return error(name + ": the glTF writer failed");
-    bytes = std::move(out).str();
-  } else {
-    // tinygltf writes the JSON only; the GLB container (glTF 2.0 §4.4) is put together here
-    // around it. Its own GLB path copies the binary buffer into a vector and then into the
-    // stream (growing), three copies of ~25 MB for 57 shapes on 40k vertices, 0.3-0.45 s of
-    // page faults on the machine of bench/README.md; now the buffer is copied once, into the
-    // file's bytes.
-    std::vector<unsigned char> bin = std::move(model.buffers[0].data);
-    model.buffers[0].data.clear();
-    std::ostringstream out;
-    if (!writer.WriteGltfSceneToStream(&model, out, /*prettyPrint=*/false, true) || !out)
-      return error(name + ": the glTF writer failed");
-    const std::string shell = std::move(out).str();  // header, JSON chunk, no BIN chunk
-    uint32_t json_length = 0;
-    if (shell.size() < 20) return error(name + ": the glTF writer failed (short GLB)");
-    std::memcpy(&json_length, shell.data() + 12, 4);
-    if (shell.size() < 20 + size_t(json_length)) return error(name + ": the glTF writer failed (short JSON chunk)");
-    nlohmann::json doc = nlohmann::json::parse(shell.begin() + 20, shell.begin() + 20 + json_length, nullptr, false);
-    if (doc.is_discarded() || !doc.contains("buffers") || doc["buffers"].empty())
-      return error(name + ": the glTF writer failed (no buffer in its JSON)");
-    doc["buffers"][0]["byteLength"] = bin.size();
-    std::string json = doc.dump();
-    json.append((4 - json.size() % 4) % 4, ' ');
-    const size_t bin_padded = bin.size() + (4 - bin.size() % 4) % 4;
-    const size_t total = 12 + 8 + json.size() + (bin.empty() ? 0 : 8 + bin_padded);
-    if (total > 0xffffffffu) return error(name + ": the GLB would exceed 4 GiB, the format's limit");
-    auto put32 = [&bytes](uint32_t v) { bytes.append(reinterpret_cast<const char*>(&v), 4); };
-    bytes.reserve(total);
-    put32(0x46546C67u);  // "glTF"
-    put32(2);
-    put32(uint32_t(total));
-    put32(uint32_t(json.size()));
-    put32(0x4E4F534Au);  // "JSON"
-    bytes += json;
-    if (!bin.empty()) {
-      put32(uint32_t(bin_padded));
-      put32(0x004E4942u);  // "BIN\0"
-      bytes.append(reinterpret_cast<const char*>(bin.data()), bin.size());
-      bytes.append(bin_padded - bin.size(), '\0');
-    }
-  }
+  FX_ASSIGN_OR_RETURN(std::string bytes, serialize_gltf(model, binary, name));
   if (stats) {
     stats->gltf_vertices = static_cast<int64_t>(ng);
     stats->sparse_targets = sparse_targets;
