@@ -135,6 +135,13 @@ int run_transfer(const Args& args) {
   if (args.get("sequence-obj") && !args.get("frames")) return usage_error(self, "--sequence-obj needs --frames");
   if (args.flag("cut-mouth") && args.get("mapping"))
     return usage_error(self, "--cut-mouth with --mapping: a saved mapping is of the mesh before the cut");
+  if (args.flag("keep-scene") && args.flag("no-keep-scene")) return usage_error(self, "--keep-scene and --no-keep-scene together");
+  // What a kept scene cannot hold: a cut mouth (new vertices), a texture given here (a new
+  // material), a performance (its animation is written into a file of the face alone).
+  std::string scene_conflict = args.flag("cut-mouth") ? "--cut-mouth" : args.get("texture") ? "--texture" : args.get("frames") ? "--frames" : "";
+  if (args.flag("keep-scene") && !scene_conflict.empty())
+    return usage_error(self, "--keep-scene with " + scene_conflict + ": the target's file is written back as it was, "
+                             "with morph targets only (--no-keep-scene writes the face alone)");
 
   // Inputs.
   io::LoadRigOptions sl, tl;
@@ -151,8 +158,24 @@ int run_transfer(const Args& args) {
   std::cerr << "[transfer] loading target " << *target_path << "\n";
   std::vector<std::string> target_notes;  // what of the target's materials was left out
   tl.notes = &target_notes;
+  io::GltfOrigin origin;  // a glTF target's, for writing its file back whole
+  tl.gltf_origin = &origin;
   auto target = io::load_rig(*target_path, tl);
   if (!target.ok()) return fail("transfer", target.status().with_context("--target " + *target_path));
+  // A glTF target with a skin, or with meshes left out of the transfer (a body beside the head),
+  // is written back whole: the character keeps its skeleton, skin and the rest of itself.
+  const bool gltf_target = !origin.blocks.empty();
+  if (args.flag("keep-scene") && !gltf_target)
+    return fail("transfer", error("--keep-scene: --target " + *target_path + " is not a glTF file (.glb, .gltf)"));
+  bool keep_scene = args.flag("keep-scene");
+  if (!keep_scene && !args.flag("no-keep-scene") && gltf_target && (origin.skins > 0 || origin.left_out > 0)) {
+    if (scene_conflict.empty()) {
+      keep_scene = true;
+    } else {
+      std::cerr << "[transfer] note: with " << scene_conflict << " the output holds the face alone, not the rest of "
+                << *target_path << " (its skin and other meshes)\n";
+    }
+  }
   for (const std::string& n : target_notes) std::cerr << "[transfer] note: " << n << "\n";
   if (Status s = apply_texture_option(args, target->neutral, "--target " + *target_path); !s.ok())
     return fail("transfer", s);
@@ -245,14 +268,24 @@ int run_transfer(const Args& args) {
       arkit_weights.leftCols(perf->weights.cols()) = perf->weights;
     }
   }
-  Status written = perf ? transfer::write_gltf_animation(*written_rig, perf->times,
-                                                         arkit ? arkit_weights : perf->weights, *out)
-                        : io::save_rig(*written_rig, *out);
+  io::GltfSceneStats scene_stats;
+  Status written = perf       ? transfer::write_gltf_animation(*written_rig, perf->times,
+                                                               arkit ? arkit_weights : perf->weights, *out)
+                   : keep_scene ? io::write_gltf_scene(*target_path, origin, *written_rig, *out, {}, &scene_stats)
+                                : io::save_rig(*written_rig, *out);
   const double write_ms = 1000 * seconds_since(t_write);
   if (!written.ok()) return fail("transfer", written.with_context("-o"));
   if (arkit) std::cerr << "[transfer] ARKit names: " << transfer::describe(*arkit) << "\n";
+  if (keep_scene)
+    std::cerr << "[transfer] kept the scene of " << *target_path << ": " << scene_stats.meshes << " mesh"
+              << (scene_stats.meshes == 1 ? "" : "es") << " given the morph targets; nodes, skins ("
+              << origin.skins << "), materials, animations and the other meshes as they were"
+              << (scene_stats.dropped_channels > 0
+                      ? "; " + std::to_string(scene_stats.dropped_channels) + " animation channels of the old morph weights dropped"
+                      : std::string())
+              << " (--no-keep-scene: the face alone)\n";
   std::cerr << "[transfer] wrote " << *out << " (" << written_rig->num_shapes() << " morph targets"
-            << (r->rig.landmarks.empty() ? "" : ", 68 landmarks") << (perf ? ", 1 animation" : "") << ")\n";
+            << (r->rig.landmarks.empty() || keep_scene ? "" : ", 68 landmarks") << (perf ? ", 1 animation" : "") << ")\n";
   if (auto dir = args.get("sequence-obj")) {
     std::vector<MatrixX3f> frame_deltas;
     if (!perf->source_frames.empty()) {
@@ -403,6 +436,12 @@ const Register reg(
                  "                             UV seams, hard edges and materials) on its own; by default the\n"
                  "                             copies at one place are one vertex to the mapping, tear fill,\n"
                  "                             smoothing and lid fit, and move alike (the mesh stays closed)\n"
+                 "  --keep-scene               write a glTF target back whole: its file as it was (nodes,\n"
+                 "                             skins, materials, animations, other meshes) with the morph\n"
+                 "                             targets on the meshes transferred (the landmarks are not\n"
+                 "                             written into it); the default for a target with a skin or\n"
+                 "                             with meshes left out by --target-meshes\n"
+                 "  --no-keep-scene            write the face alone (the transferred meshes as one)\n"
                  "  --cut-mouth                cut a closed mouth open along the inner lips first, so that\n"
                  "                             the lips part as the source's do (for a scan or sculpt whose\n"
                  "                             lips are one surface: without it an opening jaw stretches it);\n"
@@ -430,7 +469,7 @@ const Register reg(
                  "                             transferred frame by frame, CSV frames mixed from the morphs)\n") +
          kDeviceHelp,
      {"cpu", "smooth", "no-smooth", "fit-lids", "no-fit-lids", "no-fill-tears", "no-rigid-parts", "no-lids-in-front", "no-find-landmarks",
-      "cut-mouth", "arkit-names", "no-weld-seams"},
+      "cut-mouth", "arkit-names", "no-weld-seams", "keep-scene", "no-keep-scene"},
      {"source", "target", "output", "mapping", "shapes", "source-landmarks", "target-landmarks", "source-meshes",
       "target-meshes", "report", "texture",
       "smooth-levels", "smooth-sigma", "smooth-lambda", "smooth-iterations", "frames", "fps", "sequence-obj", "device",

@@ -576,6 +576,141 @@ Status write_gltf(const Rig& rig, const std::filesystem::path& path, const GltfW
   return write_file_atomically(path, bytes);
 }
 
+Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& origin, const Rig& rig,
+                        const std::filesystem::path& output, const GltfWriteOptions& options, GltfSceneStats* stats) {
+  const std::string ext = lower_extension(output);
+  if (ext != ".glb" && ext != ".gltf")
+    return error(output.string() + ": a glTF file must end in .glb (binary) or .gltf (JSON), not '" + ext + "'");
+  const std::string name = input.string();
+  tinygltf::Model model;
+  FX_RETURN_IF_ERROR(load_gltf_model(input, model));
+  // The rig must be the one read from this file: every block's vertices among its rows.
+  for (const GltfOrigin::Block& b : origin.blocks) {
+    if (b.mesh < 0 || b.mesh >= int(model.meshes.size()) || b.position < 0 || b.position >= int(model.accessors.size()) ||
+        model.accessors[size_t(b.position)].count != b.vertex.size())
+      return error(name + ": the file does not hold the meshes the rig was read from");
+    for (int32_t v : b.vertex)
+      if (v < 0 || v >= rig.neutral.num_vertices())
+        return error(name + ": the rig (" + std::to_string(rig.neutral.num_vertices()) +
+                     " vertices) is not the one read from this file");
+  }
+  for (const MatrixX3f& d : rig.deltas)
+    if (d.rows() != rig.neutral.num_vertices()) return error(name + ": a shape does not have a row per vertex");
+  std::map<int, std::map<int, size_t>> block_of;  // mesh -> POSITION accessor -> block
+  for (size_t i = 0; i < origin.blocks.size(); ++i) {
+    const GltfOrigin::Block& b = origin.blocks[i];
+    if (!block_of[b.mesh].emplace(b.position, i).second)
+      return error(name + ": mesh " + std::to_string(b.mesh) + " is placed by two nodes; one set of morph targets "
+                   "cannot serve both (pick one with --target-meshes)");
+  }
+
+  // One buffer (a GLB holds one) and images inside it: external .bin files and image files are
+  // embedded, so the output stands on its own wherever it is written.
+  if (model.buffers.empty()) model.buffers.resize(1);
+  std::vector<size_t> base(model.buffers.size(), 0);
+  for (size_t i = 1; i < model.buffers.size(); ++i) {
+    auto& b0 = model.buffers[0].data;
+    while (b0.size() % 4) b0.push_back(0);
+    base[i] = b0.size();
+    b0.insert(b0.end(), model.buffers[i].data.begin(), model.buffers[i].data.end());
+  }
+  for (tinygltf::BufferView& v : model.bufferViews) {
+    v.byteOffset += base[size_t(v.buffer)];
+    v.buffer = 0;
+  }
+  model.buffers.resize(1);
+  model.buffers[0].uri.clear();
+  for (tinygltf::Image& im : model.images) {
+    if (im.bufferView >= 0 || im.uri.rfind("data:", 0) == 0) {
+      im.image.clear();  // the bytes stay where they are in the file
+      continue;
+    }
+    const std::string bytes(im.image.begin(), im.image.end());
+    if (bytes.empty()) continue;  // not found on reading: the reference stays as it was
+    im.mimeType = image_mime_type(bytes);
+    im.bufferView = append_gltf_buffer_view(model, bytes.data(), bytes.size());
+    im.uri.clear();
+    im.image.clear();
+  }
+
+  // The morph targets, one accessor per shape and block (the primitives of a block share them),
+  // in each mesh's own frame.
+  ModelBuilder b(model);
+  std::vector<std::vector<int>> accessors(origin.blocks.size());
+  for (size_t i = 0; i < origin.blocks.size(); ++i) {
+    const GltfOrigin::Block& blk = origin.blocks[i];
+    const Eigen::Matrix3d to_local = blk.linear.inverse();
+    const bool turned = !blk.linear.isIdentity(0.0);
+    const size_t ng = blk.vertex.size();
+    for (const MatrixX3f& D : rig.deltas) {
+      std::vector<float> d(3 * ng);
+      for (size_t g = 0; g < ng; ++g) {
+        Eigen::Vector3d q = D.row(blk.vertex[g]).cast<double>().transpose();
+        if (turned) q = to_local * q;
+        for (int c = 0; c < 3; ++c) d[3 * g + size_t(c)] = static_cast<float>(q[c]);
+      }
+      bool sparse = false;
+      accessors[i].push_back(add_target_accessor(b, d, ng, options.allow_sparse, &sparse));
+    }
+  }
+  for (const auto& [mesh_index, blocks] : block_of) {
+    tinygltf::Mesh& mesh = model.meshes[size_t(mesh_index)];
+    for (tinygltf::Primitive& prim : mesh.primitives) {
+      const auto it = blocks.find(prim.attributes.count("POSITION") ? prim.attributes.at("POSITION") : -1);
+      if (it == blocks.end()) return error(name + ": mesh " + std::to_string(mesh_index) + " has a primitive the rig was not read from");
+      prim.targets.clear();
+      for (int acc : accessors[it->second]) prim.targets.push_back({{"POSITION", acc}});
+      nlohmann::json pe = from_value(prim.extras);
+      if (pe.is_object() && pe.contains("targetNames")) {
+        pe.erase("targetNames");
+        prim.extras = pe.empty() ? tinygltf::Value() : to_value(pe);
+      }
+    }
+    mesh.weights.assign(rig.deltas.size(), 0.0);
+    nlohmann::json extras = from_value(mesh.extras);
+    if (!extras.is_object()) extras = nlohmann::json::object();
+    extras["targetNames"] = rig.names;
+    mesh.extras = to_value(extras);
+  }
+
+  // Animations of those meshes' old weights go: their targets are not there any more.
+  std::set<int> changed_nodes;
+  for (size_t n = 0; n < model.nodes.size(); ++n)
+    if (block_of.count(model.nodes[n].mesh)) changed_nodes.insert(static_cast<int>(n));
+  int dropped = 0;
+  for (tinygltf::Animation& anim : model.animations) {
+    const size_t before = anim.channels.size();
+    std::erase_if(anim.channels, [&](const tinygltf::AnimationChannel& c) {
+      return c.target_path == "weights" && changed_nodes.count(c.target_node);
+    });
+    dropped += static_cast<int>(before - anim.channels.size());
+    // Samplers no channel uses any more go too (renumbered).
+    std::vector<int> keep(anim.samplers.size(), -1);
+    for (const tinygltf::AnimationChannel& c : anim.channels)
+      if (c.sampler >= 0 && c.sampler < int(keep.size())) keep[size_t(c.sampler)] = 0;
+    std::vector<tinygltf::AnimationSampler> samplers;
+    for (size_t i = 0; i < anim.samplers.size(); ++i)
+      if (keep[i] == 0) {
+        keep[i] = static_cast<int>(samplers.size());
+        samplers.push_back(anim.samplers[i]);
+      }
+    for (tinygltf::AnimationChannel& c : anim.channels)
+      if (c.sampler >= 0 && c.sampler < int(keep.size())) c.sampler = keep[size_t(c.sampler)];
+    anim.samplers = std::move(samplers);
+  }
+  std::erase_if(model.animations, [](const tinygltf::Animation& a) { return a.channels.empty(); });
+  if (model.asset.generator.find("facexfer") == std::string::npos)
+    model.asset.generator = model.asset.generator.empty() ? "facexfer" : model.asset.generator + " + facexfer";
+
+  FX_ASSIGN_OR_RETURN(std::string bytes, serialize_gltf(model, ext == ".glb", output.string()));
+  if (stats) {
+    stats->meshes = static_cast<int>(block_of.size());
+    stats->dropped_channels = dropped;
+    stats->bytes = static_cast<int64_t>(bytes.size());
+  }
+  return write_file_atomically(output, bytes);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Reading
 
@@ -1007,7 +1142,7 @@ class MaterialReader {
 }  // namespace
 
 Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const std::filesystem::path& base_dir,
-                        const std::vector<std::string>& only, std::vector<std::string>* notes) {
+                        const std::vector<std::string>& only, std::vector<std::string>* notes, GltfOrigin* origin) {
   tinygltf::Model model;
   FX_RETURN_IF_ERROR(parse_model(bytes, name, base_dir, model));
   if (model.meshes.empty()) return error(name + ": the file contains no mesh");
@@ -1020,6 +1155,7 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
   // vertices (after our seam map, when the block has one). Morph targets are matched across
   // meshes by name; a mesh without one of them does not move under it.
   std::vector<MeshInstance> instances = mesh_instances(model);
+  const size_t placed = instances.size();
   if (!only.empty()) {
     // Only the meshes named (by node or mesh name): a full-body character's head, say.
     auto named = [&](const MeshInstance& in, const std::string& n) {
@@ -1053,6 +1189,7 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
   // Morph targets are read after the vertices, one target at a time (a 1M-vertex rig with 52
   // targets held at once as doubles would take 1.2 GB): per block, where its targets are.
   struct TargetBlock {
+    int mesh = -1, accessor = -1;      // its mesh and POSITION accessor (GltfOrigin)
     size_t g0 = 0, ng = 0;             // its glTF vertices
     std::vector<int> position;          // per union target: the POSITION accessor, or -1 (zero)
     std::vector<int> index;             // per union target: its index in the mesh (messages)
@@ -1148,6 +1285,8 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
         FX_RETURN_IF_ERROR(append_attribute("TEXCOORD_0", 2, false, 0.0, T, any_uv));
         FX_RETURN_IF_ERROR(append_attribute("COLOR_0", 3, true, 1.0, C, any_colour));
         TargetBlock tb;
+        tb.mesh = inst.mesh;
+        tb.accessor = attr("POSITION");
         tb.g0 = g0;
         tb.ng = ng;
         tb.where = where;
@@ -1288,13 +1427,27 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
     FX_RETURN_IF_ERROR(internal::check_landmarks(rig.landmarks, m, name + ": extras.facexfer.landmarks"));
   }
   FX_RETURN_IF_ERROR(validate_rig(rig, name));
+  if (origin) {
+    origin->skins = static_cast<int>(model.skins.size());
+    origin->left_out = static_cast<int>(placed - instances.size());
+    origin->blocks.clear();
+    for (const TargetBlock& b : target_blocks) {
+      GltfOrigin::Block o;
+      o.mesh = b.mesh;
+      o.position = b.accessor;
+      o.linear = b.linear;
+      o.vertex.assign(src.begin() + static_cast<std::ptrdiff_t>(b.g0),
+                      src.begin() + static_cast<std::ptrdiff_t>(b.g0 + b.ng));
+      origin->blocks.push_back(std::move(o));
+    }
+  }
   return rig;
 }
 
 Result<Rig> read_gltf(const std::filesystem::path& path, const std::vector<std::string>& only,
-                      std::vector<std::string>* notes) {
+                      std::vector<std::string>* notes, GltfOrigin* origin) {
   FX_ASSIGN_OR_RETURN(std::string bytes, read_file(path));
-  return decode_gltf(bytes, path.string(), path.parent_path(), only, notes);
+  return decode_gltf(bytes, path.string(), path.parent_path(), only, notes, origin);
 }
 
 Status load_gltf_model(const std::filesystem::path& path, tinygltf::Model& model) {

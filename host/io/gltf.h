@@ -33,6 +33,8 @@
 #include <string_view>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "host/core/status.h"
 #include "host/mesh/mesh.h"
 
@@ -90,11 +92,42 @@ Result<std::string> encode_gltf(const Rig& rig, bool binary, const std::string& 
 // `only`, when not empty: just the meshes whose node or mesh name it lists (a full-body
 // character's head and eyes); a name that matches none is an error listing the file's meshes.
 // `notes`, when given, receives what of the materials was left out (see Materials above).
+// `origin`, when given, receives where the rig's vertices came from (for write_gltf_scene).
+struct GltfOrigin {
+  struct Block {  // the primitives of one placed mesh that share a POSITION accessor
+    int mesh = -1;      // index into the file's meshes
+    int position = -1;  // the POSITION accessor
+    Eigen::Matrix3d linear = Eigen::Matrix3d::Identity();  // its node's world transform's linear part
+    std::vector<int32_t> vertex;  // per glTF vertex of the accessor: the rig's vertex
+  };
+  std::vector<Block> blocks;
+  int skins = 0;       // the file's skins
+  int left_out = 0;    // meshes the scene places that were not read (`only`)
+};
 Result<Rig> read_gltf(const std::filesystem::path& path, const std::vector<std::string>& only = {},
-                      std::vector<std::string>* notes = nullptr);
+                      std::vector<std::string>* notes = nullptr, GltfOrigin* origin = nullptr);
 // The same from bytes in memory; `base_dir` is where external buffers and images are looked up.
 Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const std::filesystem::path& base_dir,
-                        const std::vector<std::string>& only = {}, std::vector<std::string>* notes = nullptr);
+                        const std::vector<std::string>& only = {}, std::vector<std::string>* notes = nullptr,
+                        GltfOrigin* origin = nullptr);
+
+// What write_gltf_scene did, for messages and tests.
+struct GltfSceneStats {
+  int meshes = 0;               // meshes given the morph targets
+  int dropped_channels = 0;     // animation channels of their old morph weights, dropped
+  int64_t bytes = 0;            // file size
+};
+// The glTF file `input` written back whole to `output` (.glb or .gltf): its nodes, skins,
+// materials, animations and other meshes as they were, and on the meshes `rig` was read from
+// (read_gltf's `origin` of that file, the rig's vertices) the rig's morph targets (names and
+// deltas, turned back into each mesh's own frame) in place of their own. Animations of those
+// meshes' old morph weights are dropped (their targets are gone). For a game engine or
+// Blender, the character comes back with its skeleton, skin and the rest of its body. External
+// buffers and images are embedded. Errors: the rig does not fit `origin`, a mesh placed by two
+// nodes (its one set of targets would have to serve both), `output`'s extension. Atomic.
+Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& origin, const Rig& rig,
+                        const std::filesystem::path& output, const GltfWriteOptions& options = {},
+                        GltfSceneStats* stats = nullptr);
 
 // For readers of the file's other parts (transfer::read_gltf_weights reads its animations), the
 // pieces read_gltf is made of:

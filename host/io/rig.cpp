@@ -251,6 +251,7 @@ Result<Rig> load_rig(const fs::path& path, const LoadRigOptions& options, RigSou
   const std::string ext = is_folder ? std::string() : lower_extension(path);
   if (!options.meshes.empty() && ext != ".glb" && ext != ".gltf")
     return error(path.string() + ": meshes can be chosen by name in a .glb or .gltf only");
+  if (options.gltf_origin) *options.gltf_origin = GltfOrigin{};
   if (is_folder) {
     FX_ASSIGN_OR_RETURN(RigFolder f, scan_rig_folder(path));
     FX_ASSIGN_OR_RETURN(rig, load_obj_rig(f.neutral, f.names, f.expressions, options.threads, options.notes));
@@ -258,7 +259,7 @@ Result<Rig> load_rig(const fs::path& path, const LoadRigOptions& options, RigSou
     src = f.source;
   } else {
     if (ext == ".glb" || ext == ".gltf") {
-      FX_ASSIGN_OR_RETURN(rig, read_gltf(path, options.meshes, options.notes));
+      FX_ASSIGN_OR_RETURN(rig, read_gltf(path, options.meshes, options.notes, options.gltf_origin));
       src = RigSource::kGltf;
     } else if (ext == ".obj") {
       FX_ASSIGN_OR_RETURN(rig.neutral, read_obj(path, options.notes));

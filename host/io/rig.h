@@ -8,6 +8,7 @@
 
 #include "host/core/status.h"
 #include "host/io/landmarks_json.h"
+#include "host/io/gltf.h"
 #include "host/mesh/mesh.h"
 
 namespace facexfer::io {
@@ -59,6 +60,9 @@ struct LoadRigOptions {
   // Where load_rig says what of the input it left out without failing (an OBJ's missing material
   // library or texture, a glTF material's extensions); null: not said.
   std::vector<std::string>* notes = nullptr;
+  // glTF only: where the rig's vertices came from (read_gltf's `origin`, for write_gltf_scene);
+  // null: not kept. Cleared for another input.
+  GltfOrigin* gltf_origin = nullptr;
 };
 
 // Loads a rig from a .glb/.gltf, an .obj, or a folder (see scan_rig_folder). Landmarks, first

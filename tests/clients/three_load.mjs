@@ -6,7 +6,7 @@
 // met, 2 when it cannot run.
 //   node tests/clients/three_load.mjs FILE.glb [--expect-count N] [--expect-names a,b,c]
 //                                              [--expect-moving] [--expect-materials a,b]
-//                                              [--expect-textures N]
+//                                              [--expect-textures N] [--expect-skinned N]
 //   --expect-names      the names in target order (comma-separated)
 //   --expect-moving     every target moves at least one vertex (an all-zero target in three.js
 //                       means a sparse accessor was not understood)
@@ -14,6 +14,8 @@
 //                       mesh has the morph targets
 //   --expect-textures   that many base colour maps, each an image three.js handed to the
 //                       browser's decoder as PNG or JPEG
+//   --expect-skinned    the mesh with the morph targets (the first mesh when none has them) is a
+//                       SkinnedMesh whose skeleton has that many bones
 import { readFile } from 'node:fs/promises';
 import path from 'node:path';
 
@@ -22,13 +24,14 @@ const SETUP = 'the Node packages of the client tests are missing: run `npm ci --
 
 const args = process.argv.slice(2);
 let file = null, expectCount = null, expectNames = null, expectMoving = false, expectMaterials = null,
-  expectTextures = null;
+  expectTextures = null, expectSkinned = null;
 for (let i = 0; i < args.length; i++) {
   if (args[i] === '--expect-count') expectCount = Number(args[++i]);
   else if (args[i] === '--expect-names') expectNames = args[++i].split(',');
   else if (args[i] === '--expect-moving') expectMoving = true;
   else if (args[i] === '--expect-materials') expectMaterials = args[++i].split(',');
   else if (args[i] === '--expect-textures') expectTextures = Number(args[++i]);
+  else if (args[i] === '--expect-skinned') expectSkinned = Number(args[++i]);
   else if (!file && !args[i].startsWith('--')) file = args[i];
   else { console.error(`three_load.mjs: unknown argument ${args[i]}`); process.exit(2); }
 }
@@ -91,7 +94,8 @@ try {
 let mesh = null;
 const meshes = [];
 gltf.scene.traverse((o) => { if (o.isMesh) meshes.push(o); });
-mesh = meshes[0] ?? null;
+// The mesh with the morph targets (a character's head beside its body), else the first.
+mesh = meshes.find((m) => (m.geometry.morphAttributes.position ?? []).length > 0) ?? meshes[0] ?? null;
 if (!mesh) fail('no mesh in the scene');
 const materials = meshes.map((m) => m.material?.name ?? '');
 const maps = meshes.map((m) => m.material?.map ?? null).filter((t) => t !== null);
@@ -116,6 +120,8 @@ const out = {
   materials,
   textures: uniqueMaps.length,
   decodedImages: decoded,
+  meshes: meshes.length,
+  skinned: mesh.isSkinnedMesh ? { bones: mesh.skeleton?.bones.length ?? 0 } : null,
 };
 console.log(JSON.stringify(out, null, 1));
 
@@ -137,6 +143,11 @@ if (expectTextures !== null) {
   const bad = decoded.filter((d) => d.type !== 'image/png' && d.type !== 'image/jpeg');
   if (decoded.length < expectTextures || bad.length)
     fail(`images handed to the decoder: ${JSON.stringify(decoded)} (expected ${expectTextures}, PNG or JPEG)`);
+}
+if (expectSkinned !== null) {
+  if (!mesh.isSkinnedMesh) fail('the mesh with the morph targets is not a SkinnedMesh');
+  if ((mesh.skeleton?.bones.length ?? 0) !== expectSkinned)
+    fail(`its skeleton has ${mesh.skeleton?.bones.length ?? 0} bones, expected ${expectSkinned}`);
 }
 if (expectMoving) {
   const still = moving.map((n, i) => (n === 0 ? names[i] ?? String(i) : null)).filter((x) => x !== null);

@@ -1,8 +1,9 @@
 facexfer_add_test(transfer_test SOURCES transfer_test.cpp LIBS facexfer_transfer facexfer_io TIMEOUT 300)
 facexfer_add_test(tv_smooth_test SOURCES tv_smooth_test.cpp LIBS facexfer_transfer facexfer_io TIMEOUT 300)
 facexfer_add_test(lid_fit_test SOURCES lid_fit_test.cpp LIBS facexfer_transfer facexfer_eval facexfer_io TIMEOUT 300)
+find_package(TinyGLTF REQUIRED)
 facexfer_add_test(transfer_cli_test SOURCES transfer_cli_test.cpp LIBS facexfer_transfer facexfer_mapping facexfer_eval facexfer_io
-  TIMEOUT 300)
+  TinyGLTF::TinyGLTF TIMEOUT 300)
 
 # Real clients read what `facexfer transfer` writes (the pattern of tests/clients): the fixture
 # test builds the mapping of ICT FaceKit onto its own neutral with the mapping stage, transfers

@@ -17,6 +17,7 @@
 #include "host/io/obj.h"
 #include "host/io/landmarks_json.h"
 #include "host/io/rig.h"
+#include "tests/common/skinned_character.h"
 #include "tests/common/test_data.h"
 #include "tests/transfer/far_person.h"
 #include "host/mapping/mapping_io.h"
@@ -273,8 +274,9 @@ TEST(TransferCli, LandmarksAreFoundOnTheChosenMeshes) {
   j["nodes"].push_back({{"name", "copy"}, {"mesh", 1}, {"translation", {0.5, 0, 0}}});
   j["scenes"][0]["nodes"].push_back(1);
   std::ofstream(dir / "two.gltf") << j.dump();
-  r = run("--cpu --source " + ict() + " --target " + (dir / "two.gltf").string() + " --target-meshes face --shapes jawOpen -o " +
-          (dir / "out.glb").string());
+  // The face alone (by default the file would come back whole, the copy beside it).
+  r = run("--cpu --source " + ict() + " --target " + (dir / "two.gltf").string() +
+          " --target-meshes face --no-keep-scene --shapes jawOpen -o " + (dir / "out.glb").string());
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("has no landmarks: finding them"), std::string::npos) << r.output;
   auto out = io::load_rig(dir / "out.glb");
@@ -466,6 +468,56 @@ TEST(TransferCli, SeamCopiesMoveAlikeAndNoWeldSeamsLetsThemPart) {
   std::printf("Jeeliz boy: copies of one point apart by %.4f of the largest displacement welded, %.4f not\n", w, a);
   EXPECT_EQ(w, 0.0);
   EXPECT_GT(a, 0.01);  // measured: 0.1878
+}
+
+TEST(TransferCli, ACharactersFileComesBackWholeUnlessAskedNot) {
+  // Lee Perry-Smith skinned to a neck joint beside a body mesh (tests/common/skinned_character.h).
+  const fs::path dir = testing::temp_dir("keep-scene");
+  auto face = io::load_rig(data_path("lee-perry-smith/LeePerrySmith.obj"));
+  ASSERT_TRUE(face.ok()) << face.status().message();
+  const fs::path character = dir / "character.glb";
+  ASSERT_EQ(testing::write_skinned_character(*face, character), "");
+  const std::string common = "--source " + ict() + " --target " + character.string() +
+                             " --target-meshes head --target-landmarks " +
+                             (testing::source_dir() / "tests/data/landmarks/lee-perry-smith.landmarks.json").string() +
+                             " --shapes jawOpen,eyeBlink_L";
+  const CliRun kept = run(common + " -o " + (dir / "kept.glb").string());
+  ASSERT_EQ(kept.code, 0) << kept.output;
+  EXPECT_NE(kept.output.find("kept the scene of " + character.string() + ": 1 mesh given the morph targets"),
+            std::string::npos) << kept.output;
+  tinygltf::Model m;
+  ASSERT_TRUE(io::load_gltf_model(dir / "kept.glb", m).ok());
+  EXPECT_EQ(m.skins.size(), 1u);
+  EXPECT_EQ(m.meshes.size(), 2u);
+  EXPECT_EQ(m.animations.size(), 1u);
+  EXPECT_EQ(m.meshes[0].primitives[0].targets.size(), 2u);
+  EXPECT_TRUE(m.meshes[0].primitives[0].attributes.count("JOINTS_0"));
+  // Its head moves as the face alone does (the same transfer, the same vertices).
+  const CliRun alone = run(common + " --no-keep-scene -o " + (dir / "alone.glb").string());
+  ASSERT_EQ(alone.code, 0) << alone.output;
+  EXPECT_EQ(alone.output.find("kept the scene"), std::string::npos) << alone.output;
+  auto a = io::read_gltf(dir / "kept.glb", {"head"}), b = io::read_gltf(dir / "alone.glb");
+  ASSERT_TRUE(a.ok() && b.ok());
+  tinygltf::Model m2;
+  ASSERT_TRUE(io::load_gltf_model(dir / "alone.glb", m2).ok());
+  EXPECT_TRUE(m2.skins.empty());
+  EXPECT_EQ(m2.meshes.size(), 1u);
+  ASSERT_EQ(a->deltas.size(), b->deltas.size());
+  for (size_t k = 0; k < a->deltas.size(); ++k) EXPECT_EQ((a->deltas[k] - b->deltas[k]).cwiseAbs().maxCoeff(), 0.0f);
+  // What a kept scene cannot hold is said, and nothing is written.
+  const CliRun cut = run(common + " --keep-scene --cut-mouth -o " + (dir / "cut.glb").string());
+  EXPECT_EQ(cut.code, 2) << cut.output;
+  EXPECT_NE(cut.output.find("--keep-scene with --cut-mouth"), std::string::npos) << cut.output;
+  EXPECT_FALSE(fs::exists(dir / "cut.glb"));
+  const CliRun obj = run("--source " + ict() + " --target " + ict_neutral() + " --shapes jawOpen --keep-scene -o " +
+                         (dir / "obj.glb").string());
+  EXPECT_NE(obj.code, 0) << obj.output;
+  EXPECT_NE(obj.output.find("is not a glTF file"), std::string::npos) << obj.output;
+  EXPECT_FALSE(fs::exists(dir / "obj.glb"));
+  // --cut-mouth without --keep-scene: the face alone, and the user is told.
+  const CliRun cut_alone = run(common + " --cut-mouth -o " + (dir / "cut_alone.glb").string());
+  ASSERT_EQ(cut_alone.code, 0) << cut_alone.output;
+  EXPECT_NE(cut_alone.output.find("with --cut-mouth the output holds the face alone"), std::string::npos) << cut_alone.output;
 }
 
 TEST(TransferCli, SaysWhereLidsWereBroughtInFrontOfTheEyesAndNoLidsInFrontLeavesThem) {

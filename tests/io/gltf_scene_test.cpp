@@ -1,0 +1,101 @@
+// io::write_gltf_scene: a glTF target written back whole, with new morph targets on the meshes
+// it was read from, everything else as it was (tests/common/skinned_character.h).
+#include <gtest/gtest.h>
+
+#include "host/io/gltf.h"
+#include "host/io/rig.h"
+#include "tests/common/skinned_character.h"
+#include "tests/common/test_data.h"
+
+namespace facexfer {
+namespace {
+
+namespace fs = std::filesystem;
+
+tinygltf::Model load(const fs::path& p) {
+  tinygltf::Model m;
+  EXPECT_TRUE(io::load_gltf_model(p, m).ok()) << p;
+  return m;
+}
+
+std::vector<double> accessor(const tinygltf::Model& m, int index, int n) {
+  std::vector<double> out;
+  EXPECT_TRUE(io::read_gltf_accessor(m, index, n, out, "accessor").ok());
+  return out;
+}
+
+// Two shapes on the face read from `path`: one moves every vertex, one a few.
+Rig with_shapes(Rig rig) {
+  const Eigen::RowVector3f c = rig.neutral.V.colwise().mean();
+  rig.names = {"grow", "poke"};
+  rig.deltas = {0.01f * (rig.neutral.V.rowwise() - c), MatrixX3f::Zero(rig.neutral.num_vertices(), 3)};
+  for (Eigen::Index v = 0; v < rig.neutral.num_vertices(); v += 97) rig.deltas[1].row(v) = Eigen::RowVector3f(0.1f, 0.2f, 0.3f);
+  return rig;
+}
+
+TEST(ioGltfScene, ASkinnedCharacterComesBackWholeWithTheMorphTargetsOnItsHead) {
+  auto face = io::load_rig(testing::data_path("lee-perry-smith/LeePerrySmith.obj"));
+  ASSERT_TRUE(face.ok()) << face.status().message();
+  const fs::path dir = testing::temp_dir("gltf-scene");
+  for (bool turned : {false, true}) {
+    const fs::path in = dir / (turned ? "turned.glb" : "skinned.glb"), out = dir / (turned ? "turned_out.glb" : "skinned_out.glb");
+    ASSERT_EQ(testing::write_skinned_character(*face, in, turned), "");
+    io::GltfOrigin origin;
+    auto head = io::read_gltf(in, {"head"}, nullptr, &origin);
+    ASSERT_TRUE(head.ok()) << head.status().message();
+    EXPECT_EQ(head->neutral.num_vertices(), face->neutral.num_vertices());  // its seam map read
+    EXPECT_EQ(origin.skins, turned ? 0 : 1);
+    EXPECT_EQ(origin.left_out, 1);  // the body
+    ASSERT_EQ(origin.blocks.size(), 1u);
+    const Rig shaped = with_shapes(*head);
+    io::GltfSceneStats stats;
+    ASSERT_TRUE(io::write_gltf_scene(in, origin, shaped, out, {}, &stats).ok());
+    EXPECT_EQ(stats.meshes, 1);
+
+    const tinygltf::Model a = load(in), b = load(out);
+    ASSERT_EQ(b.nodes.size(), a.nodes.size());
+    for (size_t n = 0; n < a.nodes.size(); ++n) {
+      EXPECT_EQ(b.nodes[n].name, a.nodes[n].name);
+      EXPECT_EQ(b.nodes[n].children, a.nodes[n].children);
+      EXPECT_EQ(b.nodes[n].skin, a.nodes[n].skin);
+      EXPECT_EQ(b.nodes[n].rotation, a.nodes[n].rotation);
+    }
+    EXPECT_EQ(b.skins.size(), a.skins.size());
+    ASSERT_EQ(b.animations.size(), 1u);  // the neck's turn, kept
+    EXPECT_EQ(b.animations[0].channels[0].target_path, "rotation");
+    const tinygltf::Primitive &pa = a.meshes[0].primitives[0], &pb = b.meshes[0].primitives[0];
+    for (const char* attr : {"POSITION", "TEXCOORD_0", "JOINTS_0", "WEIGHTS_0"}) {
+      if (!pa.attributes.count(attr)) continue;
+      EXPECT_EQ(accessor(b, pb.attributes.at(attr), attr[0] == 'J' || attr[0] == 'W' ? 4 : attr[0] == 'T' ? 2 : 3),
+                accessor(a, pa.attributes.at(attr), attr[0] == 'J' || attr[0] == 'W' ? 4 : attr[0] == 'T' ? 2 : 3))
+          << attr;
+    }
+    EXPECT_EQ(pb.targets.size(), 2u);
+    EXPECT_EQ(b.meshes[0].weights.size(), 2u);
+    EXPECT_TRUE(b.meshes[1].primitives[0].targets.empty());  // the body: no morphs
+    EXPECT_EQ(io::gltf_target_names(b.meshes[0]), shaped.names);
+    // Read back, the head's morphs are the shapes written (turned back into the head's frame
+    // for the file and out again on reading).
+    auto back = io::read_gltf(out, {"head"});
+    ASSERT_TRUE(back.ok()) << back.status().message();
+    ASSERT_EQ(back->deltas.size(), 2u);
+    for (size_t k = 0; k < 2; ++k) {
+      const double scale = shaped.deltas[k].cwiseAbs().maxCoeff();
+      EXPECT_LT((back->deltas[k] - shaped.deltas[k]).cwiseAbs().maxCoeff(), (turned ? 1e-6 : 0.0) * scale + 1e-12)
+          << k << (turned ? " turned" : "");
+    }
+    // A rig that is not the one read is refused, and nothing is written.
+    Rig other = shaped;
+    other.neutral.V.conservativeResize(10, 3);
+    other.neutral.F.resize(0, 3);
+    for (MatrixX3f& d : other.deltas) d.conservativeResize(10, 3);
+    const fs::path bad = dir / "bad.glb";
+    const Status s = io::write_gltf_scene(in, origin, other, bad);
+    EXPECT_FALSE(s.ok());
+    EXPECT_NE(s.message().find("is not the one read from this file"), std::string::npos) << s.message();
+    EXPECT_FALSE(fs::exists(bad));
+  }
+}
+
+}  // namespace
+}  // namespace facexfer
