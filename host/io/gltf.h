@@ -25,7 +25,8 @@
 //   mesh.extras.facexfer.landmarks     the 68 landmarks, the sidecar format of landmarks_json.h
 //   mesh.extras.facexfer.polygons      the polygon split, run-length: [size, count, size, ...]
 // Groups are not written (they come back as one per material). Skins, cameras, lights and
-// animations of third-party files are not read here (transfer/gltf_animation.h reads weights).
+// animations of third-party files are not read into the rig (transfer/gltf_animation.h reads
+// weights); write_gltf_scene writes such a file back whole with new morph targets.
 #pragma once
 
 #include <filesystem>
