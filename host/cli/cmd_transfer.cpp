@@ -137,8 +137,8 @@ int run_transfer(const Args& args) {
     return usage_error(self, "--cut-mouth with --mapping: a saved mapping is of the mesh before the cut");
   if (args.flag("keep-scene") && args.flag("no-keep-scene")) return usage_error(self, "--keep-scene and --no-keep-scene together");
   // What a kept scene cannot hold: a cut mouth (new vertices), a texture given here (a new
-  // material), a performance (its animation is written into a file of the face alone).
-  std::string scene_conflict = args.flag("cut-mouth") ? "--cut-mouth" : args.get("texture") ? "--texture" : args.get("frames") ? "--frames" : "";
+  // material).
+  const std::string scene_conflict = args.flag("cut-mouth") ? "--cut-mouth" : args.get("texture") ? "--texture" : "";
   if (args.flag("keep-scene") && !scene_conflict.empty())
     return usage_error(self, "--keep-scene with " + scene_conflict + ": the target's file is written back as it was, "
                              "with morph targets only (--no-keep-scene writes the face alone)");
@@ -269,10 +269,15 @@ int run_transfer(const Args& args) {
     }
   }
   io::GltfSceneStats scene_stats;
-  Status written = perf       ? transfer::write_gltf_animation(*written_rig, perf->times,
-                                                               arkit ? arkit_weights : perf->weights, *out)
-                   : keep_scene ? io::write_gltf_scene(*target_path, origin, *written_rig, *out, {}, &scene_stats)
-                                : io::save_rig(*written_rig, *out);
+  Status written = ok_status();
+  if (keep_scene) {
+    std::optional<io::GltfMorphAnimation> anim;
+    if (perf) anim = io::GltfMorphAnimation{"performance", perf->times, arkit ? arkit_weights : perf->weights};
+    written = io::write_gltf_scene(*target_path, origin, *written_rig, *out, {}, &scene_stats, anim ? &*anim : nullptr);
+  } else {
+    written = perf ? transfer::write_gltf_animation(*written_rig, perf->times, arkit ? arkit_weights : perf->weights, *out)
+                   : io::save_rig(*written_rig, *out);
+  }
   const double write_ms = 1000 * seconds_since(t_write);
   if (!written.ok()) return fail("transfer", written.with_context("-o"));
   if (arkit) std::cerr << "[transfer] ARKit names: " << transfer::describe(*arkit) << "\n";
@@ -439,7 +444,8 @@ const Register reg(
                  "  --keep-scene               write a glTF target back whole: its file as it was (nodes,\n"
                  "                             skins, materials, animations, other meshes) with the morph\n"
                  "                             targets on the meshes transferred (the landmarks are not\n"
-                 "                             written into it); the default for a target with a skin or\n"
+                 "                             written into it; a --frames performance is its animation of\n"
+                 "                             those meshes' weights); the default for a target with a skin or\n"
                  "                             with meshes left out by --target-meshes\n"
                  "  --no-keep-scene            write the face alone (the transferred meshes as one)\n"
                  "  --cut-mouth                cut a closed mouth open along the inner lips first, so that\n"

@@ -576,8 +576,52 @@ Status write_gltf(const Rig& rig, const std::filesystem::path& path, const GltfW
   return write_file_atomically(path, bytes);
 }
 
+Status add_gltf_morph_animation(tinygltf::Model& model, const std::vector<int>& nodes, const GltfMorphAnimation& animation,
+                                size_t shapes, const std::string& what) {
+  const std::vector<float>& times = animation.times;
+  const Eigen::MatrixXf& weights = animation.weights;
+  if (times.empty()) return error(what + ": an animation needs at least one frame");
+  if (weights.rows() != static_cast<Eigen::Index>(times.size()) || weights.cols() != static_cast<Eigen::Index>(shapes))
+    return error(what + ": animation weights are " + std::to_string(weights.rows()) + " x " +
+                 std::to_string(weights.cols()) + ", expected " + std::to_string(times.size()) + " frames x " +
+                 std::to_string(shapes) + " shapes");
+  if (shapes == 0) return error(what + ": an animation of morph weights needs morph targets");
+  for (size_t f = 0; f < times.size(); ++f)
+    if (!std::isfinite(times[f]) || (f && times[f] <= times[f - 1]))
+      return error(what + ": frame times must be finite and increasing (frame " + std::to_string(f) + ")");
+  if (!weights.allFinite()) return error(what + ": animation weights must be finite");
+  if (model.buffers.empty()) model.buffers.resize(1);
+  ModelBuilder b(model);
+  const int in = b.accessor(b.view(times.data(), times.size() * sizeof(float), 0), TINYGLTF_COMPONENT_TYPE_FLOAT,
+                            TINYGLTF_TYPE_SCALAR, times.size(), {times.front()}, {times.back()});
+  // Row-major frames x shapes: the weights of frame 0, then frame 1... (glTF's layout).
+  std::vector<float> packed(static_cast<size_t>(weights.size()));
+  for (Eigen::Index f = 0; f < weights.rows(); ++f)
+    for (Eigen::Index k = 0; k < weights.cols(); ++k) packed[size_t(f * weights.cols() + k)] = weights(f, k);
+  const int out = b.accessor(b.view(packed.data(), packed.size() * sizeof(float), 0), TINYGLTF_COMPONENT_TYPE_FLOAT,
+                             TINYGLTF_TYPE_SCALAR, packed.size());
+  model.buffers[0].data.resize((model.buffers[0].data.size() + 3) / 4 * 4, 0);
+  tinygltf::Animation anim;
+  anim.name = animation.name;
+  tinygltf::AnimationSampler sampler;
+  sampler.input = in;
+  sampler.output = out;
+  sampler.interpolation = "LINEAR";
+  anim.samplers.push_back(sampler);
+  for (int node : nodes) {
+    tinygltf::AnimationChannel channel;
+    channel.sampler = 0;
+    channel.target_node = node;
+    channel.target_path = "weights";
+    anim.channels.push_back(channel);
+  }
+  model.animations.push_back(anim);
+  return ok_status();
+}
+
 Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& origin, const Rig& rig,
-                        const std::filesystem::path& output, const GltfWriteOptions& options, GltfSceneStats* stats) {
+                        const std::filesystem::path& output, const GltfWriteOptions& options, GltfSceneStats* stats,
+                        const GltfMorphAnimation* animation) {
   const std::string ext = lower_extension(output);
   if (ext != ".glb" && ext != ".gltf")
     return error(output.string() + ": a glTF file must end in .glb (binary) or .gltf (JSON), not '" + ext + "'");
@@ -702,6 +746,9 @@ Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& or
   if (model.asset.generator.find("facexfer") == std::string::npos)
     model.asset.generator = model.asset.generator.empty() ? "facexfer" : model.asset.generator + " + facexfer";
 
+  if (animation)
+    FX_RETURN_IF_ERROR(add_gltf_morph_animation(model, std::vector<int>(changed_nodes.begin(), changed_nodes.end()),
+                                                *animation, rig.deltas.size(), output.string()));
   FX_ASSIGN_OR_RETURN(std::string bytes, serialize_gltf(model, ext == ".glb", output.string()));
   if (stats) {
     stats->meshes = static_cast<int>(block_of.size());

@@ -126,9 +126,22 @@ struct GltfSceneStats {
 // Blender, the character comes back with its skeleton, skin and the rest of its body. External
 // buffers and images are embedded. Errors: the rig does not fit `origin`, a mesh placed by two
 // nodes (its one set of targets would have to serve both), `output`'s extension. Atomic.
+// An animation of morph weights: one LINEAR sampler over `times` (seconds, strictly
+// increasing, #frames); `weights` is #frames x #shapes in the rig's order.
+struct GltfMorphAnimation {
+  std::string name = "performance";
+  std::vector<float> times;
+  Eigen::MatrixXf weights;
+};
+// Adds `animation` to `model`, driving the "weights" of each of `nodes` (one channel each, one
+// sampler shared). Errors (naming `what`): no frames, sizes that disagree with `shapes`, times
+// not increasing or not finite, weights not finite.
+Status add_gltf_morph_animation(tinygltf::Model& model, const std::vector<int>& nodes, const GltfMorphAnimation& animation,
+                                size_t shapes, const std::string& what);
+// `animation`, when given: also that animation of the morph weights on the meshes given them.
 Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& origin, const Rig& rig,
                         const std::filesystem::path& output, const GltfWriteOptions& options = {},
-                        GltfSceneStats* stats = nullptr);
+                        GltfSceneStats* stats = nullptr, const GltfMorphAnimation* animation = nullptr);
 
 // For readers of the file's other parts (transfer::read_gltf_weights reads its animations), the
 // pieces read_gltf is made of:

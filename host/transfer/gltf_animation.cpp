@@ -15,18 +15,6 @@ namespace facexfer::transfer {
 Status write_gltf_animation(const Rig& rig, const std::vector<float>& times, const Eigen::MatrixXf& weights,
                             const std::filesystem::path& path, const std::string& name) {
   const std::string what = path.string();
-  if (times.empty()) return error(what + ": an animation needs at least one frame");
-  if (weights.rows() != static_cast<Eigen::Index>(times.size()) ||
-      weights.cols() != static_cast<Eigen::Index>(rig.num_shapes()))
-    return error(what + ": animation weights are " + std::to_string(weights.rows()) + " x " +
-                 std::to_string(weights.cols()) + ", expected " + std::to_string(times.size()) + " frames x " +
-                 std::to_string(rig.num_shapes()) + " shapes");
-  if (rig.num_shapes() == 0) return error(what + ": an animation of morph weights needs morph targets");
-  for (size_t f = 0; f < times.size(); ++f)
-    if (!std::isfinite(times[f]) || (f && times[f] <= times[f - 1]))
-      return error(what + ": frame times must be finite and increasing (frame " + std::to_string(f) + ")");
-  if (!weights.allFinite()) return error(what + ": animation weights must be finite");
-
   const std::string ext = io::lower_extension(path);
   if (ext != ".glb" && ext != ".gltf") return error(what + ": an animation is written to .glb or .gltf");
   FX_ASSIGN_OR_RETURN(std::string glb, io::encode_gltf(rig, /*binary=*/true, what));
@@ -41,43 +29,7 @@ Status write_gltf_animation(const Rig& rig, const std::vector<float>& times, con
   for (size_t n = 0; n < model.nodes.size(); ++n)
     if (model.nodes[n].mesh == 0) node = static_cast<int>(n);
   if (node < 0) return error(what + ": the rig's mesh has no node");
-
-  tinygltf::Accessor in;
-  in.bufferView = io::append_gltf_buffer_view(model, times.data(), times.size() * sizeof(float));
-  in.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
-  in.type = TINYGLTF_TYPE_SCALAR;
-  in.count = times.size();
-  in.minValues = {times.front()};
-  in.maxValues = {times.back()};
-  model.accessors.push_back(in);
-  const int in_index = static_cast<int>(model.accessors.size()) - 1;
-
-  // Row-major frames x shapes: the weights of frame 0, then frame 1... (glTF's layout).
-  std::vector<float> packed(weights.size());
-  for (Eigen::Index f = 0; f < weights.rows(); ++f)
-    for (Eigen::Index k = 0; k < weights.cols(); ++k) packed[f * weights.cols() + k] = weights(f, k);
-  tinygltf::Accessor out;
-  out.bufferView = io::append_gltf_buffer_view(model, packed.data(), packed.size() * sizeof(float));
-  out.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
-  out.type = TINYGLTF_TYPE_SCALAR;
-  out.count = packed.size();
-  model.accessors.push_back(out);
-  const int out_index = static_cast<int>(model.accessors.size()) - 1;
-  model.buffers[0].data.resize((model.buffers[0].data.size() + 3) / 4 * 4, 0);
-
-  tinygltf::Animation anim;
-  anim.name = name;
-  tinygltf::AnimationSampler sampler;
-  sampler.input = in_index;
-  sampler.output = out_index;
-  sampler.interpolation = "LINEAR";
-  anim.samplers.push_back(sampler);
-  tinygltf::AnimationChannel channel;
-  channel.sampler = 0;
-  channel.target_node = node;
-  channel.target_path = "weights";
-  anim.channels.push_back(channel);
-  model.animations.push_back(anim);
+  FX_RETURN_IF_ERROR(io::add_gltf_morph_animation(model, {node}, {name, times, weights}, rig.num_shapes(), what));
 
   std::ostringstream os;
   const bool binary = ext == ".glb";

@@ -504,6 +504,20 @@ TEST(TransferCli, ACharactersFileComesBackWholeUnlessAskedNot) {
   EXPECT_EQ(m2.meshes.size(), 1u);
   ASSERT_EQ(a->deltas.size(), b->deltas.size());
   for (size_t k = 0; k < a->deltas.size(); ++k) EXPECT_EQ((a->deltas[k] - b->deltas[k]).cwiseAbs().maxCoeff(), 0.0f);
+  // A performance is the kept file's animation of the head's weights, beside its own.
+  const CliRun perf = run("--source " + ict() + " --target " + character.string() + " --target-meshes head --target-landmarks " +
+                          (testing::source_dir() / "tests/data/landmarks/lee-perry-smith.landmarks.json").string() +
+                          " --frames " + (testing::source_dir() / "tests/transfer/data/performance.csv").string() +
+                          " -o " + (dir / "perf.glb").string());
+  ASSERT_EQ(perf.code, 0) << perf.output;
+  tinygltf::Model mp;
+  ASSERT_TRUE(io::load_gltf_model(dir / "perf.glb", mp).ok());
+  ASSERT_EQ(mp.animations.size(), 2u);
+  EXPECT_EQ(mp.animations[1].channels.at(0).target_path, "weights");
+  EXPECT_EQ(mp.nodes[size_t(mp.animations[1].channels.at(0).target_node)].mesh, 0);
+  auto frames = transfer::read_gltf_weights(dir / "perf.glb");
+  ASSERT_TRUE(frames.ok()) << frames.status().message();
+  EXPECT_EQ(frames->times.size(), 6u);
   // What a kept scene cannot hold is said, and nothing is written.
   const CliRun cut = run(common + " --keep-scene --cut-mouth -o " + (dir / "cut.glb").string());
   EXPECT_EQ(cut.code, 2) << cut.output;
