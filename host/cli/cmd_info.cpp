@@ -6,6 +6,7 @@
 
 #include "host/cli/cli.h"
 #include "host/io/rig.h"
+#include "host/mesh/weld.h"
 
 namespace facexfer::cli {
 namespace {
@@ -71,8 +72,11 @@ int run_info(const Args& args) {
     return out;
   };
 
-  int32_t ncomp = 0;
+  int32_t ncomp = 0, nwelded = 0;
   (void)connected_components(m, &ncomp);
+  // Seam copies (host/mesh/weld.h): vertices at the place of another, as transfer and map weld them.
+  const int64_t copies = weld_coincident(m).copies();
+  if (copies > 0) (void)welded_components(m, kSeamWeldTolerance, &nwelded);
   std::map<int32_t, int64_t> by_size;  // polygon corner count -> polygons
   for (int32_t s : m.polygon_sizes) ++by_size[s];
   const Bounds b = bounds(m.V);
@@ -89,6 +93,8 @@ int run_info(const Args& args) {
     for (auto [s, n] : by_size) sizes[std::to_string(s)] = n;
     j["polygons"] = {{"count", m.polygon_sizes.size()}, {"by_corners", sizes}};
     j["components"] = ncomp;
+    j["seam_copies"] = copies;
+    j["components_welded"] = copies > 0 ? nwelded : ncomp;
     j["bounds"] = {{"min", {b.min.x(), b.min.y(), b.min.z()}}, {"max", {b.max.x(), b.max.y(), b.max.z()}}};
     j["uv"] = m.has_uv();
     j["uv_count"] = m.has_uv() ? m.UV.rows() : 0;
@@ -145,7 +151,11 @@ int run_info(const Args& args) {
     std::cout << ")";
   }
   std::cout << "\n";
-  row("components") << ncomp << "\n";
+  row("components") << ncomp;
+  if (copies > 0)
+    std::cout << " (" << nwelded << " with its " << grouped(copies)
+              << " seam copies welded: vertices at the place of another, which transfer moves alike)";
+  std::cout << "\n";
   row("bounds") << "min (" << fixed(b.min.x()) << ", " << fixed(b.min.y()) << ", " << fixed(b.min.z()) << ")  max ("
                 << fixed(b.max.x()) << ", " << fixed(b.max.y()) << ", " << fixed(b.max.z()) << ")  size ("
                 << fixed(b.max.x() - b.min.x()) << " x " << fixed(b.max.y() - b.min.y()) << " x "

@@ -720,7 +720,10 @@ Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& or
   // Animations of those meshes' old weights go: their targets are not there any more.
   std::set<int> changed_nodes;
   for (size_t n = 0; n < model.nodes.size(); ++n)
-    if (block_of.count(model.nodes[n].mesh)) changed_nodes.insert(static_cast<int>(n));
+    if (block_of.count(model.nodes[n].mesh)) {
+      changed_nodes.insert(static_cast<int>(n));
+      model.nodes[n].weights.clear();  // a node's own weights were for the old targets
+    }
   int dropped = 0;
   for (tinygltf::Animation& anim : model.animations) {
     const size_t before = anim.channels.size();

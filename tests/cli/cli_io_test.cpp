@@ -71,6 +71,21 @@ TEST(cliInfo, JsonIsMachineReadable) {
   EXPECT_EQ(j["landmarks"]["present"], false);
   EXPECT_EQ(j["morph_targets"].size(), 0u);
   EXPECT_EQ(j["bounds"]["min"].size(), 3u);
+  EXPECT_EQ(j["seam_copies"], 0);
+  EXPECT_EQ(j["components_welded"], 1);
+}
+
+TEST(cliInfo, SaysHowManyVerticesAreSeamCopies) {
+  // The Jeeliz boy: 655 pieces along its UV seams, 16 parts once its 2,108 copies are welded.
+  Outcome r = run_facexfer({"info", testing::data_path("jeeliz-boy").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(contains(r.out, "components      655 (16 with its 2,108 seam copies welded")) << r.out;
+  Outcome j = run_facexfer({"info", "--json", testing::data_path("jeeliz-boy").string()});
+  ASSERT_EQ(j.exit_code, 0) << j.err;
+  nlohmann::json doc = nlohmann::json::parse(j.out, nullptr, false);
+  ASSERT_FALSE(doc.is_discarded()) << j.out;
+  EXPECT_EQ(doc["seam_copies"], 2108);
+  EXPECT_EQ(doc["components_welded"], 16);
 }
 
 // --meshes picks a glTF's meshes by name; a name it lacks, or --meshes on an OBJ, is an error
