@@ -202,14 +202,14 @@ int run_transfer(const Args& args) {
       std::cerr << "[transfer] cut the mouth open along the inner lips: " << cut->copied_from.size()
                 << " vertices copied for the lower lip (the output has " << cut->mesh.num_vertices() << " vertices, "
                 << target->neutral.num_vertices() << " before)"
+                << (cut->lower_side.size() > cut->copied_from.size()
+                        ? "; " + std::to_string(cut->lower_side.size() - cut->copied_from.size()) +
+                              " lower-lip vertices of the mesh's pieces part from the upper lip as they are"
+                        : std::string())
                 << (cut->uncut.empty() ? std::string() : "; " + std::to_string(cut->uncut.size()) + " left whole on a hole's edge")
                 << "\n";
-      // The cut's two sides sit at one place: not seam copies to weld (MappingOptions::unwelded).
-      const auto before = static_cast<int32_t>(target->neutral.num_vertices());
-      for (size_t i = 0; i < cut->copied_from.size(); ++i) {
-        options.mapping.unwelded.push_back(cut->copied_from[i]);
-        options.mapping.unwelded.push_back(before + static_cast<int32_t>(i));
-      }
+      // The cut's two sides sit at one place: not seam copies to weld.
+      options.mapping.weld_apart = cut->lower_side;
       target->neutral = std::move(cut->mesh);
       target->landmarks = std::move(cut->landmarks);
       target->deltas.clear();  // the target's own morphs are not carried over

@@ -409,15 +409,16 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   FX_RETURN_IF_ERROR(validate_mesh(target, "target"));
   if (options.weld_seams && target_landmarks.points.size() == static_cast<size_t>(kNumLandmarks)) {
     FX_RETURN_IF_ERROR(validate_landmarks(target, target_landmarks, "target"));
-    std::vector<int8_t> side = opening_sides(target, target_landmarks);
-    for (int32_t v : options.unwelded)
-      if (v >= 0 && v < target.num_vertices()) side[size_t(v)] = -1;
+    const std::vector<int8_t> side = opening_sides(target, target_landmarks);
+    std::vector<char> apart(side.size(), 0);
+    for (int32_t v : options.weld_apart)
+      if (v >= 0 && v < target.num_vertices()) apart[size_t(v)] = 1;
     // Copies on two sides of an opening stay apart only where one piece of the mesh holds both,
     // as a cut's do: a mesh written piece by piece (one per face, as Blender writes a flat-shaded
     // import) had its lips joined before it was split, and is welded as it was.
     const std::vector<int32_t> piece = connected_components(target, nullptr);
     const Weld weld = weld_coincident(target, [&](int32_t a, int32_t b) {
-      if (side[size_t(a)] < 0 || side[size_t(b)] < 0) return false;
+      if (apart[size_t(a)] != apart[size_t(b)]) return false;
       return side[size_t(a)] == side[size_t(b)] || piece[size_t(a)] != piece[size_t(b)];
     });
     if (weld.copies() > 0) {

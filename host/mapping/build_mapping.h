@@ -179,10 +179,12 @@ struct MappingOptions {
   // projected with its own face's normal, and the transferred morphs tore it open along every
   // edge (copies of one point up to 0.91 of a shape's largest displacement apart). Kept apart:
   // copies on the two sides of the inner lips or an eye's rim (opening_sides) that one piece of
-  // the mesh holds both of (a cut there, as transfer --cut-mouth makes, is an opening, not a
-  // seam), and `unwelded`.
+  // the mesh holds both of (a cut there is an opening, not a seam), and a cut's sides as
+  // `weld_apart` names them.
   bool weld_seams = true;
-  std::vector<int32_t> unwelded;  // target vertices never welded to their copies
+  // Target vertices that weld only with each other, never with the rest: the lower side of the
+  // mouth cut of `transfer --cut-mouth` (transfer::MouthCut::lower_side), at the upper side's places.
+  std::vector<int32_t> weld_apart;
   // Keep intermediate results in the report (MappingReport::detail), for tests (per target
   // vertex; with seams welded, each copy its welded vertex's).
   bool keep_detail = false;

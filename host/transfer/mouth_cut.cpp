@@ -1,5 +1,7 @@
 #include "host/transfer/mouth_cut.h"
 
+#include "host/mesh/weld.h"
+
 #include <algorithm>
 #include <functional>
 #include <limits>
@@ -60,6 +62,25 @@ int32_t nearest_vertex(const MatrixX3f& V, const Eigen::Vector3f& p) {
   return static_cast<int32_t>(best);
 }
 
+// The copies out.copied_from names (copy_of: original -> copy), appended to out.mesh after the
+// mesh's own vertices, each at its original's place, with its colour and groups.
+void append_copies(MouthCut& out, const Mesh& mesh, const std::unordered_map<int32_t, int32_t>& copy_of) {
+  const int64_t nv = mesh.num_vertices();
+  const auto extra = static_cast<Eigen::Index>(out.copied_from.size());
+  out.mesh.V.conservativeResize(nv + extra, 3);
+  for (Eigen::Index k = 0; k < extra; ++k) out.mesh.V.row(nv + k) = mesh.V.row(out.copied_from[size_t(k)]);
+  if (mesh.has_colors()) {
+    out.mesh.C.conservativeResize(nv + extra, 3);
+    for (Eigen::Index k = 0; k < extra; ++k) out.mesh.C.row(nv + k) = mesh.C.row(out.copied_from[size_t(k)]);
+  }
+  for (VertexGroup& g : out.mesh.groups) {
+    const size_t n0 = g.vertices.size();
+    for (size_t k = 0; k < n0; ++k)
+      if (auto it = copy_of.find(g.vertices[k]); it != copy_of.end()) g.vertices.push_back(it->second);
+    std::sort(g.vertices.begin(), g.vertices.end());
+  }
+}
+
 }  // namespace
 
 bool lips_parted(const Mesh& mesh, const Landmarks& landmarks, const Csr& neighbors) {
@@ -80,11 +101,108 @@ bool lips_parted(const Mesh& mesh, const Landmarks& landmarks, const Csr& neighb
          mapping::lip_seeds(mesh, landmarks, neighbors).parted;
 }
 
+namespace {
+// A mesh in pieces (seam copies, host/mesh/weld.h) as one surface, for the ways along its edges:
+// the welded mesh (its polygons kept, for the barred diagonals) and the landmarks on it.
+struct WeldedFace {
+  Weld weld;
+  Mesh mesh;
+  Landmarks landmarks;
+};
+WeldedFace welded_face(const Mesh& mesh, const Landmarks& landmarks) {
+  WeldedFace w;
+  w.weld = weld_coincident(mesh);
+  if (w.weld.copies() == 0) return w;
+  w.mesh = w.weld.welded(mesh);
+  w.mesh.face_polygon = mesh.face_polygon;
+  w.mesh.polygon_sizes = mesh.polygon_sizes;
+  w.landmarks = landmarks;
+  for (SurfacePoint& p : w.landmarks.points)
+    if (p.vertex >= 0) p.vertex = w.weld.to_welded[size_t(p.vertex)];
+  return w;
+}
+
+Result<MouthCut> cut_one_surface(const Mesh& mesh, const Landmarks& landmarks);
+}  // namespace
+
 bool lips_parted(const Mesh& mesh, const Landmarks& landmarks) {
+  // A mesh in pieces parts nothing along its seams: the lips are read on the welded surface.
+  const WeldedFace w = welded_face(mesh, landmarks);
+  if (w.weld.copies() > 0 && landmarks.points.size() == static_cast<size_t>(kNumLandmarks))
+    return lips_parted(w.mesh, w.landmarks, vertex_neighbors(w.mesh.F, w.mesh.num_vertices()));
   return lips_parted(mesh, landmarks, vertex_neighbors(mesh.F, mesh.num_vertices()));
 }
 
 Result<MouthCut> cut_mouth(const Mesh& mesh, const Landmarks& landmarks) {
+  if (landmarks.points.size() != static_cast<size_t>(kNumLandmarks))
+    return error("cutting the mouth needs the 68 landmarks of the target");
+  const WeldedFace w = welded_face(mesh, landmarks);
+  if (w.weld.copies() == 0) return cut_one_surface(mesh, landmarks);
+  // A mesh in pieces: the cut runs along the welded surface (the pieces' borders are no cut),
+  // and each triangle's corner on the cut's lower side takes a copy of its own vertex where that
+  // vertex also serves the upper side (a piece holding both lips), or keeps it where it does not.
+  FX_ASSIGN_OR_RETURN(const MouthCut c, cut_one_surface(w.mesh, w.landmarks));
+  MouthCut out;
+  out.mesh = mesh;
+  out.landmarks = landmarks;
+  out.already_open = c.already_open;
+  if (c.already_open) return out;
+  const auto nw = static_cast<int32_t>(w.mesh.num_vertices());
+  const int64_t nv = mesh.num_vertices();
+  // Our vertices at an upper-side corner of a cut vertex (the cut's originals, in welded ids).
+  std::vector<char> upper(static_cast<size_t>(nv), 0);
+  std::vector<char> on_cut(static_cast<size_t>(nw), 0);
+  for (const int32_t p : c.copied_from) on_cut[size_t(p)] = 1;
+  for (Eigen::Index t = 0; t < mesh.F.rows(); ++t)
+    for (int k = 0; k < 3; ++k)
+      if (c.mesh.F(t, k) < nw && on_cut[size_t(c.mesh.F(t, k))]) upper[size_t(mesh.F(t, k))] = 1;
+  std::unordered_map<int32_t, int32_t> copy_of;        // original vertex -> its lower-side copy
+  std::unordered_map<int32_t, int32_t> lower_of_cut;   // the cut's copy (welded ids) -> a lower vertex of ours
+  std::vector<char> lower(static_cast<size_t>(nv), 0);
+  for (Eigen::Index t = 0; t < mesh.F.rows(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const int32_t x = c.mesh.F(t, k);
+      if (x < nw) continue;
+      const int32_t v = mesh.F(t, k);
+      int32_t mine = v;
+      if (upper[size_t(v)]) {
+        auto [it, fresh] = copy_of.emplace(v, static_cast<int32_t>(nv + static_cast<int64_t>(out.copied_from.size())));
+        if (fresh) out.copied_from.push_back(v);
+        mine = it->second;
+      } else {
+        lower[size_t(v)] = 1;
+      }
+      out.mesh.F(t, k) = mine;
+      lower_of_cut.emplace(x, mine);
+    }
+  append_copies(out, mesh, copy_of);
+  for (int32_t v = 0; v < nv; ++v)
+    if (lower[size_t(v)]) out.lower_side.push_back(v);
+  for (size_t k = 0; k < out.copied_from.size(); ++k) out.lower_side.push_back(static_cast<int32_t>(nv + int64_t(k)));
+  for (int32_t p : c.path) out.path.push_back(w.weld.first[size_t(p)]);
+  for (int32_t p : c.uncut) out.uncut.push_back(w.weld.first[size_t(p)]);
+  // The inner-lip landmarks where the cut put them: a triangle's corner stays that corner (the
+  // triangles are the same, row for row); a vertex becomes one of ours at that place and side.
+  for (size_t i = 0; i < out.landmarks.points.size(); ++i) {
+    const SurfacePoint& cp = c.landmarks.points[i];
+    SurfacePoint& op = out.landmarks.points[i];
+    if (cp.vertex < 0) {
+      if (cp.triangle != landmarks.points[i].triangle || cp.bary != landmarks.points[i].bary) op = cp;
+      continue;
+    }
+    if (cp.vertex >= nw) {
+      op = SurfacePoint{};
+      op.vertex = lower_of_cut.count(cp.vertex) ? lower_of_cut[cp.vertex] : landmarks.points[i].vertex;
+    } else if (landmarks.points[i].vertex < 0 || w.weld.to_welded[size_t(landmarks.points[i].vertex)] != cp.vertex) {
+      op = SurfacePoint{};
+      op.vertex = w.weld.first[size_t(cp.vertex)];
+    }
+  }
+  return out;
+}
+
+namespace {
+Result<MouthCut> cut_one_surface(const Mesh& mesh, const Landmarks& landmarks) {
   if (landmarks.points.size() != static_cast<size_t>(kNumLandmarks))
     return error("cutting the mouth needs the 68 landmarks of the target");
   if (mesh.num_faces() == 0) return error("cutting the mouth: the mesh has no triangles");
@@ -191,21 +309,10 @@ Result<MouthCut> cut_mouth(const Mesh& mesh, const Landmarks& landmarks) {
     copy_of[p] = static_cast<int32_t>(nv + static_cast<int64_t>(out.copied_from.size()));
     out.copied_from.push_back(p);
   }
-  const auto extra = static_cast<Eigen::Index>(out.copied_from.size());
-  out.mesh.V.conservativeResize(nv + extra, 3);
-  for (Eigen::Index k = 0; k < extra; ++k) out.mesh.V.row(nv + k) = V.row(out.copied_from[size_t(k)]);
-  if (mesh.has_colors()) {
-    out.mesh.C.conservativeResize(nv + extra, 3);
-    for (Eigen::Index k = 0; k < extra; ++k) out.mesh.C.row(nv + k) = mesh.C.row(out.copied_from[size_t(k)]);
-  }
   for (const auto& [t, k] : lower_corners) out.mesh.F(t, k) = copy_of[mesh.F(t, k)];
+  append_copies(out, mesh, copy_of);
+  for (size_t k = 0; k < out.copied_from.size(); ++k) out.lower_side.push_back(static_cast<int32_t>(nv + int64_t(k)));
   auto copied_from_or = [&](int32_t v) { return v >= nv ? out.copied_from[size_t(v - nv)] : v; };
-  for (VertexGroup& g : out.mesh.groups) {
-    const size_t n0 = g.vertices.size();
-    for (size_t k = 0; k < n0; ++k)
-      if (auto it = copy_of.find(g.vertices[k]); it != copy_of.end()) g.vertices.push_back(it->second);
-    std::sort(g.vertices.begin(), g.vertices.end());
-  }
   // The inner-lip landmarks go onto the cut, each on its own lip's side of it: the facing pair
   // 61/67 at the first middle waypoint (the original for the upper lip, the copy for the lower),
   // and so on. On a welded mouth the closest point to an upper inner-lip landmark can be a
@@ -242,5 +349,6 @@ Result<MouthCut> cut_mouth(const Mesh& mesh, const Landmarks& landmarks) {
   }
   return out;
 }
+}  // namespace
 
 }  // namespace facexfer::transfer

@@ -20,6 +20,10 @@ struct MouthCut {
   Landmarks landmarks;     // the same points, the inner lips' (60-67 but the corners) on the cut
   std::vector<int32_t> path;         // the cut's vertices, mouth corner 60 to corner 64 (original ids)
   std::vector<int32_t> copied_from;  // for each appended vertex, the vertex it copies
+  // The vertices on the cut's lower side at the upper side's places (ascending): the copies, and
+  // on a mesh in pieces the lower pieces' own vertices there. MappingOptions::weld_apart: they
+  // must not be welded to the upper side as seam copies.
+  std::vector<int32_t> lower_side;
   std::vector<int32_t> uncut;        // path vertices left whole (their triangles are not two sides)
   bool already_open = false;         // nothing cut: the mesh parts the lips already
 };
@@ -34,6 +38,9 @@ struct MouthCut {
 // on a welded mouth the closest surface point to an upper inner-lip landmark can lie on the lower
 // lip, and the mapping takes the lips' sides from where these lie along the surface.
 // A mouth the mesh parts already (lips_parted below) is returned as it is, with already_open.
+// A mesh in pieces (seam copies at one place, host/mesh/weld.h: a glTF's UV seams, a face-by-face
+// export) is cut along its welded surface: a lower-side corner takes a copy of its vertex only
+// where that vertex also serves the upper side.
 // A path vertex whose triangles do not fall into two sides (on a hole's border, non-manifold)
 // stays whole (`uncut`): the cut passes through it.
 // Errors: no 68 landmarks, no way along the edges, a path that repeats a vertex, no path vertex
@@ -45,7 +52,8 @@ Result<MouthCut> cut_mouth(const Mesh& mesh, const Landmarks& landmarks);
 // 62's vertex to 66's (landmark_vertex), or between the quarter-way seeds of mapping::lip_seeds
 // (LipSeeds::parted), which lie on their own lips even where 62 and 66 sit on one lip's rim.
 // False on a welded mouth, where both are a few edges apart, and without 68 landmarks.
-// `neighbors`: vertex_neighbors of the mesh.
+// `neighbors`: vertex_neighbors of the mesh. The overload without reads a mesh in pieces on its
+// welded surface (its seams part nothing).
 bool lips_parted(const Mesh& mesh, const Landmarks& landmarks, const Csr& neighbors);
 bool lips_parted(const Mesh& mesh, const Landmarks& landmarks);
 

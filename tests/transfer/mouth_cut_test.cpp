@@ -91,6 +91,73 @@ TEST(MouthCut, OpensTheFarPersonsWeldedMouth) {
   EXPECT_LT(2 * sb, sa);
 }
 
+// The same face in one piece per triangle (each triangle its own three vertices, the face's own
+// vertices first), as a face-by-face export writes it: its lips are one surface once welded, the
+// cut runs where it runs on the face itself, and the lips part exactly as the face's do (every
+// triangle corner moves as the same corner of the cut face, in jawOpen and mouthClose). Before,
+// the cut found no way along the pieces' edges.
+TEST(MouthCut, CutsAFaceInPiecesAsTheFaceItself) {
+  const Rig& ict = testing::shared_rig("ict-facekit");
+  auto target = testing::far_person(5000, false);
+  ASSERT_TRUE(target.ok()) << target.status().message();
+  const Mesh& mesh = target->rig.neutral;
+  const Landmarks& lm = target->rig.landmarks;
+  Mesh pieces;
+  pieces.F = mesh.F;
+  std::vector<int32_t> original;
+  std::vector<char> used(static_cast<size_t>(mesh.num_vertices()), 0);
+  for (int32_t v = 0; v < mesh.num_vertices(); ++v) original.push_back(v);
+  for (Eigen::Index t = 0; t < mesh.F.rows(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const int32_t p = mesh.F(t, k);
+      if (!used[size_t(p)]) {
+        used[size_t(p)] = 1;
+        continue;
+      }
+      pieces.F(t, k) = static_cast<int32_t>(original.size());
+      original.push_back(p);
+    }
+  pieces.V.resize(static_cast<Eigen::Index>(original.size()), 3);
+  for (size_t v = 0; v < original.size(); ++v) pieces.V.row(Eigen::Index(v)) = mesh.V.row(original[v]);
+  Landmarks plm = lm;
+  for (SurfacePoint& p : plm.points) ASSERT_LT(p.vertex, 0);  // surface points: the same triangles
+  EXPECT_FALSE(transfer::lips_parted(pieces, plm));
+  auto a = transfer::cut_mouth(mesh, lm);
+  auto b = transfer::cut_mouth(pieces, plm);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  ASSERT_TRUE(b.ok()) << b.status().message();
+  EXPECT_FALSE(b->already_open);
+  EXPECT_EQ(b->path.size(), a->path.size());
+  EXPECT_FALSE(b->lower_side.empty());
+  transfer::TransferOptions o;
+  o.shapes = {"jawOpen", "mouthClose"};
+  Rig ra, rb;
+  ra.neutral = a->mesh;
+  ra.landmarks = a->landmarks;
+  rb.neutral = b->mesh;
+  rb.landmarks = b->landmarks;
+  o.mapping.weld_apart = a->lower_side;
+  auto ta = transfer::transfer_rig(ict, ra, o, nullptr);
+  o.mapping.weld_apart = b->lower_side;
+  auto tb = transfer::transfer_rig(ict, rb, o, nullptr);
+  ASSERT_TRUE(ta.ok()) << ta.status().message();
+  ASSERT_TRUE(tb.ok()) << tb.status().message();
+  for (size_t s = 0; s < o.shapes.size(); ++s) {
+    double worst = 0;
+    for (Eigen::Index t = 0; t < mesh.F.rows(); ++t)
+      for (int k = 0; k < 3; ++k)
+        worst = std::max(worst, double((ta->rig.deltas[s].row(a->mesh.F(t, k)) - tb->rig.deltas[s].row(b->mesh.F(t, k)))
+                                           .cwiseAbs()
+                                           .maxCoeff()));
+    EXPECT_EQ(worst, 0.0) << o.shapes[s];
+  }
+  // Without weld_apart the lower side would weld back onto the upper one: the lips would not part.
+  o.mapping.weld_apart.clear();
+  auto tc = transfer::transfer_rig(ict, rb, o, nullptr);
+  ASSERT_TRUE(tc.ok());
+  EXPECT_GT((tc->rig.deltas[0] - tb->rig.deltas[0]).cwiseAbs().maxCoeff(), 0.1f);
+}
+
 // A mouth the mesh parts already (ICT FaceKit's lips join only at the corners) is left as it is.
 TEST(MouthCut, LeavesAnOpenMouthAlone) {
   const Rig& ict = testing::shared_rig("ict-facekit");
