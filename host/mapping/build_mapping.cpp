@@ -369,24 +369,29 @@ std::vector<int8_t> opening_sides(const Mesh& mesh, const Landmarks& landmarks) 
   return out;
 }
 
-namespace {
-// MappingOptions::weld_seams: the mapping of the welded target, given to every copy.
-Mapping expand_mapping(const Mapping& welded, const Weld& weld, const Mesh& target, const Landmarks& landmarks) {
-  Mapping m = welded;
-  const auto n = static_cast<Eigen::Index>(weld.to_welded.size());
+Mapping with_target_vertices(const Mapping& mapping, const std::vector<int32_t>& from) {
+  Mapping m = mapping;
+  const auto n = static_cast<Eigen::Index>(from.size());
   m.num_target_vertices = n;
-  m.target_topology_hash = topology_hash(target);
   m.region.resize(size_t(n));
   m.source_triangle.resize(size_t(n));
   m.offset.resize(size_t(n));
   m.bary.resize(n, 3);
-  for (Eigen::Index v = 0; v < n; ++v) {
-    const int32_t w = weld.to_welded[size_t(v)];
-    m.region[size_t(v)] = welded.region[size_t(w)];
-    m.source_triangle[size_t(v)] = welded.source_triangle[size_t(w)];
-    m.offset[size_t(v)] = welded.offset[size_t(w)];
-    m.bary.row(v) = welded.bary.row(w);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const auto v = static_cast<size_t>(from[size_t(i)]);
+    m.region[size_t(i)] = mapping.region[v];
+    m.source_triangle[size_t(i)] = mapping.source_triangle[v];
+    m.offset[size_t(i)] = mapping.offset[v];
+    m.bary.row(i) = mapping.bary.row(Eigen::Index(v));
   }
+  return m;
+}
+
+namespace {
+// MappingOptions::weld_seams: the mapping of the welded target, given to every copy.
+Mapping expand_mapping(const Mapping& welded, const Weld& weld, const Mesh& target, const Landmarks& landmarks) {
+  Mapping m = with_target_vertices(welded, weld.to_welded);
+  m.target_topology_hash = topology_hash(target);
   // A pinned landmark names the vertex its landmark names, else its welded vertex's first copy.
   for (size_t k = 0; k < m.landmark_target_vertex.size(); ++k) {
     const int32_t w = welded.landmark_target_vertex[k];

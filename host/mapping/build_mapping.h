@@ -287,6 +287,11 @@ LipSeeds lip_seeds(const Mesh& mesh, const Landmarks& landmarks, const Csr& neig
 // beside them welds. All 0 without 68 landmarks.
 std::vector<int8_t> opening_sides(const Mesh& mesh, const Landmarks& landmarks);
 
+// The mapping of another vertex set of the target: new vertex i takes the entry (region,
+// triangle, barycentrics, offset) of vertex from[i]; everything else as it is (the landmark
+// entries and the counts are the caller's to renumber).
+Mapping with_target_vertices(const Mapping& mapping, const std::vector<int32_t>& from);
+
 // Where target vertex v lands on the source: sum_k bary_k * source.V[F(t, k)] (t its triangle).
 MatrixX3f mapped_positions(const Mapping& mapping, const Mesh& source);
 

@@ -1,5 +1,7 @@
 #include "host/transfer/transfer_map.h"
 
+#include "host/mapping/build_mapping.h"
+
 #include <cmath>
 #include <string>
 
@@ -52,20 +54,7 @@ Weld seam_weld(const Mesh& target, const Mapping& mapping) {
 }
 
 Mapping restrict_mapping(const Mapping& mapping, const Weld& weld) {
-  Mapping m = mapping;
-  const auto nw = static_cast<Eigen::Index>(weld.first.size());
-  m.num_target_vertices = nw;
-  m.bary.resize(nw, 3);
-  m.region.resize(size_t(nw));
-  m.source_triangle.resize(size_t(nw));
-  m.offset.resize(size_t(nw));
-  for (Eigen::Index w = 0; w < nw; ++w) {
-    const int32_t v = weld.first[size_t(w)];
-    m.region[size_t(w)] = mapping.region[size_t(v)];
-    m.source_triangle[size_t(w)] = mapping.source_triangle[size_t(v)];
-    m.offset[size_t(w)] = mapping.offset[size_t(v)];
-    m.bary.row(w) = mapping.bary.row(v);
-  }
+  Mapping m = facexfer::mapping::with_target_vertices(mapping, weld.first);
   for (int32_t& v : m.landmark_target_vertex) v = weld.to_welded[size_t(v)];
   return m;
 }
