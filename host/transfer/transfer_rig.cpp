@@ -242,20 +242,34 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
       if (p.vertex >= 0) p.vertex = weld.to_welded[size_t(p.vertex)];
   const Mesh& tmesh = welded ? welded_mesh : target.neutral;
   const Mapping& tmap = welded ? welded_mapping : mapping;
-  // A list of welded vertices (ascending) as every copy of them (ascending); `from`, when given,
-  // receives for each the position in `list` it stands for (to copy parallel arrays).
-  auto all_copies = [&](std::vector<int32_t>& list, std::vector<size_t>* from) {
+  // A list of welded vertices as every copy of them: in the list's order (each entry's copies
+  // ascending; a vertex listed twice, as the lid moves may list one near both eyes, twice), or
+  // `ascending` (for the lists kept so); `from`, when given, receives for each the position in
+  // `list` it stands for (to copy parallel arrays).
+  const Csr copies_of = [&] {
+    Csr c;
+    if (!welded) return c;
+    c.offsets.assign(weld.first.size() + 1, 0);
+    for (int32_t w : weld.to_welded) ++c.offsets[size_t(w) + 1];
+    for (size_t w = 0; w < weld.first.size(); ++w) c.offsets[w + 1] += c.offsets[w];
+    c.items.resize(weld.to_welded.size());
+    std::vector<int32_t> fill(c.offsets.begin(), c.offsets.end() - 1);
+    for (size_t v = 0; v < weld.to_welded.size(); ++v) c.items[size_t(fill[size_t(weld.to_welded[v])]++)] = int32_t(v);
+    return c;
+  }();
+  auto all_copies = [&](std::vector<int32_t>& list, std::vector<size_t>* from, bool ascending) {
     if (!welded) return;
-    std::vector<int32_t> at(weld.first.size(), -1);
-    for (size_t i = 0; i < list.size(); ++i) at[size_t(list[i])] = static_cast<int32_t>(i);
-    std::vector<int32_t> out;
+    std::vector<std::pair<int32_t, size_t>> out;  // (copy, position in list)
+    for (size_t i = 0; i < list.size(); ++i)
+      for (int32_t j = copies_of.offsets[size_t(list[i])]; j < copies_of.offsets[size_t(list[i]) + 1]; ++j)
+        out.emplace_back(copies_of.items[size_t(j)], i);
+    if (ascending) std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    list.clear();
     if (from) from->clear();
-    for (size_t v = 0; v < weld.to_welded.size(); ++v)
-      if (const int32_t i = at[size_t(weld.to_welded[v])]; i >= 0) {
-        out.push_back(static_cast<int32_t>(v));
-        if (from) from->push_back(size_t(i));
-      }
-    list = std::move(out);
+    for (const auto& [v, i] : out) {
+      list.push_back(v);
+      if (from) from->push_back(i);
+    }
   };
   auto pick = [](auto& values, const std::vector<size_t>& from) {
     std::remove_reference_t<decltype(values)> out;
@@ -268,9 +282,9 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
     if (welded) {
       LidFit& f = topt.lid_fit;
       std::vector<size_t> from;
-      all_copies(f.vertex, &from);
+      all_copies(f.vertex, &from, true);
       pick(f.factor, from);
-      all_copies(f.move_vertex, &from);
+      all_copies(f.move_vertex, &from, false);
       pick(f.move_eye, from);
       pick(f.move_weight, from);
       pick(f.move_outer, from);
@@ -280,7 +294,7 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
     FX_ASSIGN_OR_RETURN(topt.rigid, find_rigid_parts(source.neutral, source_landmarks, source.deltas, tmesh,
                                                      welded_landmarks, tmap));
     for (RigidParts::Part& p : topt.rigid.parts) {
-      all_copies(p.vertices, nullptr);
+      all_copies(p.vertices, nullptr, true);
       if (welded)
         for (int32_t& v : p.anchors) v = weld.first[size_t(v)];
     }
@@ -290,8 +304,8 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
     find_eye_parts_of_both(source.neutral, source_landmarks, tmesh, welded_landmarks, &topt.source_eyes,
                            &topt.target_eyes);
     for (EyeParts::Eye& e : topt.target_eyes.eyes) {
-      all_copies(e.vertices, nullptr);
-      all_copies(e.lid, nullptr);
+      all_copies(e.vertices, nullptr, true);
+      all_copies(e.lid, nullptr, true);
     }
   }
   FX_ASSIGN_OR_RETURN(FieldsResult f, transfer_fields(source.neutral, source.landmarks, target.neutral, mapping, deltas,
