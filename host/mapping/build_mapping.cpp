@@ -414,16 +414,21 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   FX_RETURN_IF_ERROR(validate_mesh(target, "target"));
   if (options.weld_seams && target_landmarks.points.size() == static_cast<size_t>(kNumLandmarks)) {
     FX_RETURN_IF_ERROR(validate_landmarks(target, target_landmarks, "target"));
-    const std::vector<int8_t> side = opening_sides(target, target_landmarks);
-    std::vector<char> apart(side.size(), 0);
+    std::vector<char> apart(static_cast<size_t>(target.num_vertices()), 0);
     for (int32_t v : options.weld_apart)
       if (v >= 0 && v < target.num_vertices()) apart[size_t(v)] = 1;
     // Copies on two sides of an opening stay apart only where one piece of the mesh holds both,
     // as a cut's do: a mesh written piece by piece (one per face, as Blender writes a flat-shaded
-    // import) had its lips joined before it was split, and is welded as it was.
-    const std::vector<int32_t> piece = connected_components(target, nullptr);
+    // import) had its lips joined before it was split, and is welded as it was. The sides and
+    // pieces are worked out at the first pair of copies (most meshes have none).
+    std::vector<int8_t> side;
+    std::vector<int32_t> piece;
     const Weld weld = weld_coincident(target, [&](int32_t a, int32_t b) {
       if (apart[size_t(a)] != apart[size_t(b)]) return false;
+      if (side.empty()) {
+        side = opening_sides(target, target_landmarks);
+        piece = connected_components(target, nullptr);
+      }
       return side[size_t(a)] == side[size_t(b)] || piece[size_t(a)] != piece[size_t(b)];
     });
     if (weld.copies() > 0) {
