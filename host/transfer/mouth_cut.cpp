@@ -152,10 +152,14 @@ Result<MouthCut> cut_mouth(const Mesh& mesh, const Landmarks& landmarks) {
   // Our vertices at an upper-side corner of a cut vertex (the cut's originals, in welded ids).
   std::vector<char> upper(static_cast<size_t>(nv), 0);
   std::vector<char> on_cut(static_cast<size_t>(nw), 0);
+  std::unordered_map<int32_t, int32_t> upper_of;  // a cut vertex (welded ids) -> an upper-side vertex of ours
   for (const int32_t p : c.copied_from) on_cut[size_t(p)] = 1;
   for (Eigen::Index t = 0; t < mesh.F.rows(); ++t)
     for (int k = 0; k < 3; ++k)
-      if (c.mesh.F(t, k) < nw && on_cut[size_t(c.mesh.F(t, k))]) upper[size_t(mesh.F(t, k))] = 1;
+      if (c.mesh.F(t, k) < nw && on_cut[size_t(c.mesh.F(t, k))]) {
+        upper[size_t(mesh.F(t, k))] = 1;
+        upper_of.emplace(c.mesh.F(t, k), mesh.F(t, k));  // the first upper-side vertex of ours there
+      }
   std::unordered_map<int32_t, int32_t> copy_of;        // original vertex -> its lower-side copy
   std::unordered_map<int32_t, int32_t> lower_of_cut;   // the cut's copy (welded ids) -> a lower vertex of ours
   std::vector<char> lower(static_cast<size_t>(nv), 0);
@@ -193,9 +197,11 @@ Result<MouthCut> cut_mouth(const Mesh& mesh, const Landmarks& landmarks) {
     if (cp.vertex >= nw) {
       op = SurfacePoint{};
       op.vertex = lower_of_cut.count(cp.vertex) ? lower_of_cut[cp.vertex] : landmarks.points[i].vertex;
-    } else if (landmarks.points[i].vertex < 0 || w.weld.to_welded[size_t(landmarks.points[i].vertex)] != cp.vertex) {
+    } else if (landmarks.points[i].vertex < 0 || w.weld.to_welded[size_t(landmarks.points[i].vertex)] != cp.vertex ||
+               (upper_of.count(cp.vertex) && !upper[size_t(landmarks.points[i].vertex)])) {
+      // Moved onto the cut's upper side: one of our vertices there, not a lower piece's copy.
       op = SurfacePoint{};
-      op.vertex = w.weld.first[size_t(cp.vertex)];
+      op.vertex = upper_of.count(cp.vertex) ? upper_of[cp.vertex] : w.weld.first[size_t(cp.vertex)];
     }
   }
   return out;

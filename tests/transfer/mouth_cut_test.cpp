@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include <algorithm>
 #include <array>
 #include <cstdio>
@@ -119,10 +121,16 @@ TEST(MouthCut, CutsAFaceInPiecesAsTheFaceItself) {
     }
   pieces.V.resize(static_cast<Eigen::Index>(original.size()), 3);
   for (size_t v = 0; v < original.size(); ++v) pieces.V.row(Eigen::Index(v)) = mesh.V.row(original[v]);
-  Landmarks plm = lm;
-  for (SurfacePoint& p : plm.points) ASSERT_LT(p.vertex, 0);  // surface points: the same triangles
+  for (SurfacePoint& p : Landmarks(lm).points) ASSERT_LT(p.vertex, 0);  // surface points: the same triangles
+  // Given as surface points (the same triangles in both), and as vertices (the face's own
+  // vertices come first in the pieces too).
+  Landmarks as_vertices = lm;
+  for (SurfacePoint& p : as_vertices.points) p = SurfacePoint{landmark_vertex(mesh, p), -1, Eigen::Vector3f::Zero()};
+  for (const Landmarks* given : std::vector<const Landmarks*>{&lm, &as_vertices}) {
+  SCOPED_TRACE(given == &lm ? "surface landmarks" : "vertex landmarks");
+  const Landmarks& plm = *given;
   EXPECT_FALSE(transfer::lips_parted(pieces, plm));
-  auto a = transfer::cut_mouth(mesh, lm);
+  auto a = transfer::cut_mouth(mesh, plm);
   auto b = transfer::cut_mouth(pieces, plm);
   ASSERT_TRUE(a.ok()) << a.status().message();
   ASSERT_TRUE(b.ok()) << b.status().message();
@@ -149,13 +157,24 @@ TEST(MouthCut, CutsAFaceInPiecesAsTheFaceItself) {
         worst = std::max(worst, double((ta->rig.deltas[s].row(a->mesh.F(t, k)) - tb->rig.deltas[s].row(b->mesh.F(t, k)))
                                            .cwiseAbs()
                                            .maxCoeff()));
-    EXPECT_EQ(worst, 0.0) << o.shapes[s];
+    // Surface landmarks: bit for bit. Vertex landmarks pin vertices, and the pieces' welded
+    // vertices are numbered otherwise than the cut face's (its lower side is the pieces' own
+    // vertices, not copies appended last): float rounding apart (measured 6e-8 of 3.5 cm).
+    const double largest = ta->rig.deltas[s].cwiseAbs().maxCoeff();
+    EXPECT_LE(worst, given == &lm ? 0.0 : 1e-6 * largest) << o.shapes[s];
+  }
+  // The inner-lip landmarks sit on their own lip's side of the cut.
+  const std::set<int32_t> lower(b->lower_side.begin(), b->lower_side.end());
+  for (int i : {61, 62, 63, 65, 66, 67}) {
+    const int32_t v = landmark_vertex(b->mesh, b->landmarks.points[size_t(i)]);
+    EXPECT_EQ(lower.count(v) == 1, i >= 65) << "landmark " << i;
   }
   // Without weld_apart the lower side would weld back onto the upper one: the lips would not part.
   o.mapping.weld_apart.clear();
   auto tc = transfer::transfer_rig(ict, rb, o, nullptr);
   ASSERT_TRUE(tc.ok());
   EXPECT_GT((tc->rig.deltas[0] - tb->rig.deltas[0]).cwiseAbs().maxCoeff(), 0.1f);
+  }
 }
 
 // A mouth the mesh parts already (ICT FaceKit's lips join only at the corners) is left as it is.
