@@ -54,6 +54,8 @@ int run_info(const Args& args) {
   if (auto m = args.get("meshes")) options.meshes = split_names(*m);
   std::vector<std::string> notes;
   options.notes = &notes;
+  io::GltfOrigin origin;  // a glTF's skins and the meshes --meshes left out
+  options.gltf_origin = &origin;
   io::RigSource source;
   auto rig = io::load_rig(path, options, &source);
   if (!rig.ok()) return fail(kName, rig.status());
@@ -117,6 +119,7 @@ int run_info(const Args& args) {
                            {"textures", tex}});
     }
     j["materials"] = materials;
+    if (!origin.blocks.empty()) j["gltf"] = {{"skins", origin.skins}, {"meshes_left_out", origin.left_out}};
     j["landmarks"] = {{"present", !rig->landmarks.empty()},
                       {"count", rig->landmarks.points.size()},
                       {"vertices", lm_vertices},
@@ -164,6 +167,11 @@ int run_info(const Args& args) {
   row("vertex colours") << (m.has_colors() ? "yes" : "no") << "\n";
   row("groups") << (m.groups.empty() ? std::string("none") : std::to_string(m.groups.size())) << "\n";
   for (const auto& g : m.groups) std::cout << "      " << g.name << " (" << grouped(static_cast<int64_t>(g.vertices.size())) << " vertices)\n";
+  if (origin.skins > 0 || origin.left_out > 0)
+    // What `transfer` keeps by writing the file back whole (io::write_gltf_scene).
+    row("scene") << origin.skins << " skin" << (origin.skins == 1 ? "" : "s") << ", " << origin.left_out << " mesh"
+                 << (origin.left_out == 1 ? "" : "es")
+                 << " left out (transfer writes the file back whole, with the morphs on these meshes)\n";
   row("materials") << (m.materials.empty() ? std::string("none") : std::to_string(m.materials.size())) << "\n";
   for (size_t k = 0; k < m.materials.size(); ++k) {
     std::cout << "      " << m.materials[k].name << " (" << grouped(material_triangles[k]) << " triangles";

@@ -477,6 +477,10 @@ TEST(TransferCli, ACharactersFileComesBackWholeUnlessAskedNot) {
   ASSERT_TRUE(face.ok()) << face.status().message();
   const fs::path character = dir / "character.glb";
   ASSERT_EQ(testing::write_skinned_character(*face, character), "");
+  // info tells what transfer will keep.
+  const CliRun info = run_command("info " + character.string() + " --meshes head");
+  ASSERT_EQ(info.code, 0) << info.output;
+  EXPECT_NE(info.output.find("scene           1 skin, 1 mesh left out"), std::string::npos) << info.output;
   const std::string common = "--source " + ict() + " --target " + character.string() +
                              " --target-meshes head --target-landmarks " +
                              (testing::source_dir() / "tests/data/landmarks/lee-perry-smith.landmarks.json").string() +
