@@ -1,5 +1,7 @@
 #include "host/mesh/mesh.h"
 
+#include "host/mesh/weld.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -161,20 +163,10 @@ std::vector<int32_t> connected_components(const Mesh& mesh, int32_t* count) {
 
 std::vector<int32_t> welded_components(const Mesh& mesh, double tolerance, int32_t* count) {
   std::vector<int32_t> parent = triangle_forest(mesh);
-  const auto nv = static_cast<int32_t>(mesh.num_vertices());
-  if (nv > 0) {
-    const Bounds b = bounds(mesh.V);
-    const double cell = std::max(tolerance * double((b.max - b.min).norm()), 1e-30);
-    std::vector<std::pair<std::array<int64_t, 3>, int32_t>> keys(static_cast<size_t>(nv));
-    for (int32_t v = 0; v < nv; ++v) {
-      std::array<int64_t, 3> k;
-      for (int c = 0; c < 3; ++c) k[size_t(c)] = std::llround(double(mesh.V(v, c) - b.min(c)) / cell);
-      keys[size_t(v)] = {k, v};
-    }
-    std::sort(keys.begin(), keys.end());
-    for (size_t i = 1; i < keys.size(); ++i)
-      if (keys[i].first == keys[i - 1].first) join(parent, keys[i].second, keys[i - 1].second);
-  }
+  const Csr runs = coincident_runs(mesh, tolerance);
+  for (size_t r = 0; r + 1 < runs.offsets.size(); ++r)
+    for (int32_t k = runs.offsets[r] + 1; k < runs.offsets[r + 1]; ++k)
+      join(parent, runs.items[size_t(k)], runs.items[size_t(k - 1)]);
   return label_components(parent, count);
 }
 

@@ -28,36 +28,45 @@ MatrixX3f Weld::expand(const MatrixX3f& welded_field) const {
   return out;
 }
 
+Csr coincident_runs(const Mesh& mesh, double tolerance) {
+  const auto nv = static_cast<int32_t>(mesh.num_vertices());
+  Csr runs;
+  runs.offsets.push_back(0);
+  if (nv == 0) return runs;
+  const Bounds b = bounds(mesh.V);
+  const double cell = std::max(tolerance * double((b.max - b.min).norm()), 1e-30);
+  std::vector<std::pair<std::array<int64_t, 3>, int32_t>> keys(static_cast<size_t>(nv));
+  for (int32_t v = 0; v < nv; ++v) {
+    std::array<int64_t, 3> k;
+    for (int c = 0; c < 3; ++c) k[size_t(c)] = std::llround(double(mesh.V(v, c) - b.min(c)) / cell);
+    keys[size_t(v)] = {k, v};
+  }
+  std::sort(keys.begin(), keys.end());  // a run's vertices in ascending order
+  runs.items.reserve(keys.size());
+  for (size_t i = 0; i < keys.size(); ++i) {
+    if (i > 0 && keys[i].first != keys[i - 1].first) runs.offsets.push_back(static_cast<int32_t>(i));
+    runs.items.push_back(keys[i].second);
+  }
+  runs.offsets.push_back(nv);
+  return runs;
+}
+
 Weld weld_coincident(const Mesh& mesh, const std::function<bool(int32_t, int32_t)>& may_weld) {
   const auto nv = static_cast<int32_t>(mesh.num_vertices());
   std::vector<int32_t> rep(static_cast<size_t>(nv));
   for (int32_t v = 0; v < nv; ++v) rep[size_t(v)] = v;
-  if (nv > 0) {
-    // The grid of welded_components (mesh.cpp), so that what it counts as one part is welded.
-    const Bounds b = bounds(mesh.V);
-    const double cell = std::max(kSeamWeldTolerance * double((b.max - b.min).norm()), 1e-30);
-    std::vector<std::pair<std::array<int64_t, 3>, int32_t>> keys(static_cast<size_t>(nv));
-    for (int32_t v = 0; v < nv; ++v) {
-      std::array<int64_t, 3> k;
-      for (int c = 0; c < 3; ++c) k[size_t(c)] = std::llround(double(mesh.V(v, c) - b.min(c)) / cell);
-      keys[size_t(v)] = {k, v};
-    }
-    std::sort(keys.begin(), keys.end());  // a group's vertices in ascending order
-    std::vector<int32_t> heads;           // the group's vertices that weld to no earlier one
-    for (size_t i = 0; i < keys.size();) {
-      size_t j = i + 1;
-      while (j < keys.size() && keys[j].first == keys[i].first) ++j;
-      heads.clear();
-      for (size_t k = i; k < j; ++k) {
-        const int32_t v = keys[k].second;
-        auto h = std::find_if(heads.begin(), heads.end(), [&](int32_t a) { return !may_weld || may_weld(a, v); });
-        if (h == heads.end()) {
-          heads.push_back(v);
-        } else {
-          rep[size_t(v)] = *h;
-        }
+  const Csr runs = coincident_runs(mesh, kSeamWeldTolerance);
+  std::vector<int32_t> heads;  // the run's vertices that weld to no earlier one
+  for (size_t r = 0; r + 1 < runs.offsets.size(); ++r) {
+    heads.clear();
+    for (int32_t k = runs.offsets[r]; k < runs.offsets[r + 1]; ++k) {
+      const int32_t v = runs.items[size_t(k)];
+      auto h = std::find_if(heads.begin(), heads.end(), [&](int32_t a) { return !may_weld || may_weld(a, v); });
+      if (h == heads.end()) {
+        heads.push_back(v);
+      } else {
+        rep[size_t(v)] = *h;
       }
-      i = j;
     }
   }
   Weld w;

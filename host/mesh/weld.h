@@ -10,6 +10,7 @@
 #include <functional>
 #include <vector>
 
+#include "host/mesh/adjacency.h"
 #include "host/mesh/mesh.h"
 
 namespace facexfer {
@@ -29,10 +30,15 @@ struct Weld {
   MatrixX3f expand(const MatrixX3f& welded_field) const;
 };
 
-// Vertices at one position (mesh.h welded_components' grid, at kSeamWeldTolerance: exact
-// copies always meet) are welded when `may_weld(a, b)` says so (a < b; null: always). A group of
-// copies that may not all be welded splits, each vertex joining the first earlier one of its
-// group it may weld with.
+// The vertices at one position: positions rounded to a grid of `tolerance` x the bounding box
+// diagonal (exact copies always meet), as runs (Csr: run r's vertices, ascending, are
+// items[offsets[r] .. offsets[r + 1]); every vertex in one run, most alone). What
+// welded_components joins and weld_coincident welds.
+Csr coincident_runs(const Mesh& mesh, double tolerance);
+
+// Vertices at one position (coincident_runs at kSeamWeldTolerance) are welded when
+// `may_weld(a, b)` says so (a < b; null: always). A group of copies that may not all be welded
+// splits, each vertex joining the first earlier one of its group it may weld with.
 constexpr double kSeamWeldTolerance = 1e-6;
 Weld weld_coincident(const Mesh& mesh, const std::function<bool(int32_t, int32_t)>& may_weld = {});
 
