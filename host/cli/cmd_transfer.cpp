@@ -19,6 +19,7 @@
 #include "host/transfer/mouth_cut.h"
 #include "host/transfer/quality.h"
 #include "host/transfer/sequence.h"
+#include "host/transfer/target_shapes.h"
 #include "host/transfer/transfer_rig.h"
 
 namespace facexfer::cli {
@@ -210,16 +211,31 @@ int run_transfer(const Args& args) {
                 << "\n";
       // The cut's two sides sit at one place: not seam copies to weld.
       options.mapping.weld_apart = cut->lower_side;
+      // The target's own morphs move the copies as the vertices they copy.
+      for (MatrixX3f& d : target->deltas) {
+        MatrixX3f grown(cut->mesh.num_vertices(), 3);
+        grown.topRows(d.rows()) = d;
+        for (size_t i = 0; i < cut->copied_from.size(); ++i) grown.row(d.rows() + Eigen::Index(i)) = d.row(cut->copied_from[i]);
+        d = std::move(grown);
+      }
       target->neutral = std::move(cut->mesh);
       target->landmarks = std::move(cut->landmarks);
-      target->deltas.clear();  // the target's own morphs are not carried over
-      target->names.clear();
     }
   } else if (!args.get("mapping") && !target->landmarks.empty() &&
              !transfer::lips_parted(target->neutral, target->landmarks)) {
     std::cerr << "[transfer] the lips of " << *target_path << " are one surface: shapes that open the jaw stretch "
               << "it; --cut-mouth cuts the mouth open first\n";
   }
+  // The target's own morphs go to the output beside the transferred ones (unless
+  // --drop-target-morphs); the transfer itself does not read them.
+  std::vector<std::string> own_names;
+  std::vector<MatrixX3f> own_deltas;
+  if (!args.flag("drop-target-morphs")) {
+    own_names = std::move(target->names);
+    own_deltas = std::move(target->deltas);
+  }
+  target->names.clear();
+  target->deltas.clear();
   auto picked = transfer::select_shapes(*source, options.shapes);
   if (!picked.ok()) return fail("transfer", picked.status().with_context("--shapes"));
 
@@ -268,25 +284,57 @@ int run_transfer(const Args& args) {
       arkit_weights.leftCols(perf->weights.cols()) = perf->weights;
     }
   }
+  // The target's own morph targets first, in its order (a kept scene's animations of them stay
+  // right), one the transfer also made (by name) taking the transferred shape.
+  Rig with_own;
+  transfer::TargetShapes own_info;
+  const Eigen::MatrixXf* written_weights = perf ? (arkit ? &arkit_weights : &perf->weights) : nullptr;
+  Eigen::MatrixXf own_weights;
+  if (!own_names.empty()) {
+    auto merged = transfer::with_target_shapes(*written_rig, own_names, own_deltas, &own_info);
+    if (!merged.ok()) return fail("transfer", merged.status().with_context("--target " + *target_path));
+    with_own = std::move(merged).value();
+    written_rig = &with_own;
+    if (perf) {
+      own_weights = Eigen::MatrixXf::Zero(written_weights->rows(), Eigen::Index(with_own.num_shapes()));
+      for (size_t k = 0; k < own_info.from_transfer.size(); ++k)
+        if (own_info.from_transfer[k] >= 0) own_weights.col(Eigen::Index(k)) = written_weights->col(own_info.from_transfer[k]);
+      written_weights = &own_weights;
+    }
+  }
   io::GltfSceneStats scene_stats;
   Status written = ok_status();
   if (keep_scene) {
     std::optional<io::GltfMorphAnimation> anim;
-    if (perf) anim = io::GltfMorphAnimation{"performance", perf->times, arkit ? arkit_weights : perf->weights};
+    if (perf) anim = io::GltfMorphAnimation{"performance", perf->times, *written_weights};
     written = io::write_gltf_scene(*target_path, origin, *written_rig, *out, {}, &scene_stats, anim ? &*anim : nullptr);
   } else {
-    written = perf ? transfer::write_gltf_animation(*written_rig, perf->times, arkit ? arkit_weights : perf->weights, *out)
+    written = perf ? transfer::write_gltf_animation(*written_rig, perf->times, *written_weights, *out)
                    : io::save_rig(*written_rig, *out);
   }
   const double write_ms = 1000 * seconds_since(t_write);
   if (!written.ok()) return fail("transfer", written.with_context("-o"));
   if (arkit) std::cerr << "[transfer] ARKit names: " << transfer::describe(*arkit) << "\n";
+  if (own_info.kept > 0) {
+    std::string replaced;
+    for (const std::string& n : own_info.replaced) replaced += (replaced.empty() ? "" : ", ") + n;
+    std::cerr << "[transfer] kept the target's own morph targets (" << own_info.kept << "), before the "
+              << written_rig->num_shapes() - own_info.kept << " new ones"
+              << (replaced.empty() ? std::string() : "; replaced by the transferred shape of the same name: " + replaced)
+              << " (--drop-target-morphs: the transferred shapes alone)\n";
+  }
   if (keep_scene)
     std::cerr << "[transfer] kept the scene of " << *target_path << ": " << scene_stats.meshes << " mesh"
               << (scene_stats.meshes == 1 ? "" : "es") << " given the morph targets; nodes, skins ("
               << origin.skins << "), materials, animations and the other meshes as they were"
               << (scene_stats.dropped_channels > 0
-                      ? "; " + std::to_string(scene_stats.dropped_channels) + " animation channels of the old morph weights dropped"
+                      ? "; " + std::to_string(scene_stats.dropped_channels) + " animation channel" +
+                            (scene_stats.dropped_channels == 1 ? "" : "s") + " of the old morph weights dropped"
+                      : std::string())
+              << (scene_stats.padded_channels > 0
+                      ? "; " + std::to_string(scene_stats.padded_channels) + " animation channel" +
+                            (scene_stats.padded_channels == 1 ? "" : "s") +
+                            " of its own morph weights kept (the new targets at weight 0)"
                       : std::string())
               << " (--no-keep-scene: the face alone)\n";
   std::cerr << "[transfer] wrote " << *out << " (" << written_rig->num_shapes() << " morph targets"
@@ -397,7 +445,7 @@ const Register reg(
                  "polygons and materials (an OBJ's MTL or a glTF's, PNG/JPEG textures embedded), one named\n"
                  "morph target per shape, and the 68 landmarks. RIG: an ICT FaceKit or Jeeliz folder, a folder of\n"
                  "OBJs, or a .glb with morph targets; MESH: an OBJ, a rig folder or a .glb (its own morphs are\n"
-                 "not carried over). Both need 68 landmarks (a sidecar, the folder's own, or the options);\n"
+                 "kept, first, unless --drop-target-morphs). Both need 68 landmarks (a sidecar, the folder's own, or the options);\n"
                  "a face without them gets them found as `facexfer landmarks` finds them (human faces\n"
                  "seen from the front; --no-find-landmarks: an error instead).\n"
                  "Prints a quality report per shape (flipped triangles, largest displacement against the\n"
@@ -448,6 +496,11 @@ const Register reg(
                  "                             those meshes' weights); the default for a target with a skin or\n"
                  "                             with meshes left out by --target-meshes\n"
                  "  --no-keep-scene            write the face alone (the transferred meshes as one)\n"
+                 "  --drop-target-morphs       leave out MESH's own morph targets; by default they are kept,\n"
+                 "                             in their order before the transferred ones (a kept scene's\n"
+                 "                             animations of them stay), one of a transferred shape's name\n"
+                 "                             replaced by it (with --cut-mouth the copies move as the\n"
+                 "                             vertices they copy)\n"
                  "  --cut-mouth                cut a closed mouth open along the inner lips first, so that\n"
                  "                             the lips part as the source's do (for a scan or sculpt whose\n"
                  "                             lips are one surface: without it an opening jaw stretches it);\n"
@@ -475,7 +528,7 @@ const Register reg(
                  "                             transferred frame by frame, CSV frames mixed from the morphs)\n") +
          kDeviceHelp,
      {"cpu", "smooth", "no-smooth", "fit-lids", "no-fit-lids", "no-fill-tears", "no-rigid-parts", "no-lids-in-front", "no-find-landmarks",
-      "cut-mouth", "arkit-names", "no-weld-seams", "keep-scene", "no-keep-scene"},
+      "cut-mouth", "arkit-names", "no-weld-seams", "keep-scene", "no-keep-scene", "drop-target-morphs"},
      {"source", "target", "output", "mapping", "shapes", "source-landmarks", "target-landmarks", "source-meshes",
       "target-meshes", "report", "texture",
       "smooth-levels", "smooth-sigma", "smooth-lambda", "smooth-iterations", "frames", "fps", "sequence-obj", "device",

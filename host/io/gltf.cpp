@@ -619,6 +619,10 @@ Status add_gltf_morph_animation(tinygltf::Model& model, const std::vector<int>& 
   return ok_status();
 }
 
+namespace {
+std::vector<std::string> unique_target_names(const tinygltf::Mesh& mesh);  // reading's, below
+}  // namespace
+
 Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& origin, const Rig& rig,
                         const std::filesystem::path& output, const GltfWriteOptions& options, GltfSceneStats* stats,
                         const GltfMorphAnimation* animation) {
@@ -697,8 +701,17 @@ Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& or
       accessors[i].push_back(add_target_accessor(b, d, ng, options.allow_sparse, &sparse));
     }
   }
+  // A mesh whose own targets are the rig's first ones, by name (the target's own morph targets
+  // kept before the new ones: transfer::with_target_shapes), keeps what drives them: its default
+  // weights, its nodes' weights and the animations of its weights, each padded with zeros for the
+  // targets added. On any other mesh those were for targets that are gone: the weights start at
+  // zero and the animations of them are dropped.
+  std::map<int, size_t> own_count;  // mesh -> its own target count, where they lead the rig's
   for (const auto& [mesh_index, blocks] : block_of) {
     tinygltf::Mesh& mesh = model.meshes[size_t(mesh_index)];
+    const std::vector<std::string> own = unique_target_names(mesh);
+    const bool kept = !own.empty() && own.size() <= rig.names.size() && std::equal(own.begin(), own.end(), rig.names.begin());
+    if (kept) own_count[mesh_index] = own.size();
     for (tinygltf::Primitive& prim : mesh.primitives) {
       const auto it = blocks.find(prim.attributes.count("POSITION") ? prim.attributes.at("POSITION") : -1);
       if (it == blocks.end()) return error(name + ": mesh " + std::to_string(mesh_index) + " has a primitive the rig was not read from");
@@ -710,26 +723,70 @@ Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& or
         prim.extras = pe.empty() ? tinygltf::Value() : to_value(pe);
       }
     }
-    mesh.weights.assign(rig.deltas.size(), 0.0);
+    std::vector<double> weights(rig.deltas.size(), 0.0);
+    if (kept && mesh.weights.size() == own.size()) std::copy(mesh.weights.begin(), mesh.weights.end(), weights.begin());
+    mesh.weights = std::move(weights);
     nlohmann::json extras = from_value(mesh.extras);
     if (!extras.is_object()) extras = nlohmann::json::object();
     extras["targetNames"] = rig.names;
     mesh.extras = to_value(extras);
   }
 
-  // Animations of those meshes' old weights go: their targets are not there any more.
   std::set<int> changed_nodes;
-  for (size_t n = 0; n < model.nodes.size(); ++n)
-    if (block_of.count(model.nodes[n].mesh)) {
-      changed_nodes.insert(static_cast<int>(n));
-      model.nodes[n].weights.clear();  // a node's own weights were for the old targets
-    }
-  int dropped = 0;
+  std::map<int, size_t> node_own;  // node -> its mesh's own target count, where they were kept
+  for (size_t n = 0; n < model.nodes.size(); ++n) {
+    tinygltf::Node& node = model.nodes[n];
+    if (!block_of.count(node.mesh)) continue;
+    changed_nodes.insert(static_cast<int>(n));
+    const auto own = own_count.find(node.mesh);
+    if (own != own_count.end()) node_own[static_cast<int>(n)] = own->second;
+    if (own != own_count.end() && node.weights.size() == own->second)
+      node.weights.resize(rig.deltas.size(), 0.0);
+    else
+      node.weights.clear();  // a node's own weights were for the old targets
+  }
+  int dropped = 0, padded = 0;
   for (tinygltf::Animation& anim : model.animations) {
+    // Channels of kept targets' weights get a copy of their sampler whose keyframes hold a
+    // weight for every target (0 for the new ones); the others go.
+    std::map<std::pair<int, size_t>, int> padded_sampler;  // (sampler, targets) -> padded sampler
     const size_t before = anim.channels.size();
-    std::erase_if(anim.channels, [&](const tinygltf::AnimationChannel& c) {
-      return c.target_path == "weights" && changed_nodes.count(c.target_node);
-    });
+    std::vector<tinygltf::AnimationChannel> channels;
+    for (tinygltf::AnimationChannel& c : anim.channels) {
+      if (c.target_path != "weights" || !changed_nodes.count(c.target_node)) {
+        channels.push_back(c);
+        continue;
+      }
+      const auto own = node_own.find(c.target_node);
+      if (own == node_own.end() || c.sampler < 0 || c.sampler >= int(anim.samplers.size())) continue;
+      const size_t k = own->second, n = rig.deltas.size();
+      const auto key = std::make_pair(c.sampler, n);
+      if (const auto it = padded_sampler.find(key); it != padded_sampler.end()) {
+        c.sampler = it->second;
+        channels.push_back(c);
+        continue;
+      }
+      tinygltf::AnimationSampler s = anim.samplers[size_t(c.sampler)];
+      if (s.input < 0 || s.input >= int(model.accessors.size()) || s.output < 0 || s.output >= int(model.accessors.size()))
+        continue;
+      const size_t keys = model.accessors[size_t(s.input)].count * (s.interpolation == "CUBICSPLINE" ? 3 : 1);
+      std::vector<double> old;
+      if (keys == 0 || model.accessors[size_t(s.output)].count != keys * k ||
+          !read_gltf_accessor(model, s.output, 1, old, name + ": an animation of morph weights").ok())
+        continue;
+      std::vector<float> w(keys * n, 0.0f);
+      for (size_t f = 0; f < keys; ++f)
+        for (size_t j = 0; j < k; ++j) w[f * n + j] = static_cast<float>(old[f * k + j]);
+      s.output = b.accessor(b.view(w.data(), w.size() * sizeof(float), 0), TINYGLTF_COMPONENT_TYPE_FLOAT,
+                            TINYGLTF_TYPE_SCALAR, w.size());
+      anim.samplers.push_back(s);
+      c.sampler = static_cast<int>(anim.samplers.size()) - 1;
+      padded_sampler[key] = c.sampler;
+      channels.push_back(c);
+    }
+    anim.channels = std::move(channels);
+    for (const tinygltf::AnimationChannel& c : anim.channels)
+      if (c.target_path == "weights" && changed_nodes.count(c.target_node)) ++padded;
     dropped += static_cast<int>(before - anim.channels.size());
     // Samplers no channel uses any more go too (renumbered).
     std::vector<int> keep(anim.samplers.size(), -1);
@@ -756,6 +813,7 @@ Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& or
   if (stats) {
     stats->meshes = static_cast<int>(block_of.size());
     stats->dropped_channels = dropped;
+    stats->padded_channels = padded;
     stats->bytes = static_cast<int64_t>(bytes.size());
   }
   return write_file_atomically(output, bytes);

@@ -116,13 +116,18 @@ Result<Rig> decode_gltf(std::string_view bytes, const std::string& name, const s
 struct GltfSceneStats {
   int meshes = 0;               // meshes given the morph targets
   int dropped_channels = 0;     // animation channels of their old morph weights, dropped
+  int padded_channels = 0;      // ... kept, their keyframes given a zero weight for each new target
   int64_t bytes = 0;            // file size
 };
 // The glTF file `input` written back whole to `output` (.glb or .gltf): its nodes, skins,
 // materials, animations and other meshes as they were, and on the meshes `rig` was read from
 // (read_gltf's `origin` of that file, the rig's vertices) the rig's morph targets (names and
-// deltas, turned back into each mesh's own frame) in place of their own. Animations of those
-// meshes' old morph weights are dropped (their targets are gone). For a game engine or
+// deltas, turned back into each mesh's own frame) in place of their own. A mesh whose own
+// targets are the rig's first ones by name (its morph targets kept, the new ones after them:
+// transfer::with_target_shapes) keeps its default weights, its nodes' weights and the animations
+// of its weights, each given a zero weight for every new target; on the other meshes the weights
+// start at zero and the animations of their old weights are dropped (their targets are gone;
+// likewise a channel whose keyframes do not hold one weight per old target). For a game engine or
 // Blender, the character comes back with its skeleton, skin and the rest of its body. External
 // buffers and images are embedded. Errors: the rig does not fit `origin`, a mesh placed by two
 // nodes (its one set of targets would have to serve both), `output`'s extension. Atomic.

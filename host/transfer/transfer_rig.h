@@ -135,7 +135,8 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
 // The whole stage: builds the mapping (mapping::build_mapping; both faces need their 68
 // landmarks, source.landmarks and target.landmarks) unless `precomputed` is given, then
 // transfer_rig_with_mapping. `device` null runs every kernel's CPU reference. The target's own
-// blendshapes, if any, are not carried over: the result holds the transferred shapes only.
+// blendshapes, if any, are not carried over: the result holds the transferred shapes only
+// (target_shapes.h puts them beside it, as `facexfer transfer` does).
 Result<TransferResult> transfer_rig(const Rig& source, const Rig& target, const TransferOptions& options,
                                     const vk::Device* device, const Mapping* precomputed = nullptr,
                                     const ProgressFn& progress = {});

@@ -77,14 +77,15 @@ set_tests_properties(clients.gltf_validator clients.three_morph_targets clients.
 # A skinned character (Lee Perry-Smith skinned to one joint, beside a body mesh; made by
 # make_skinned_character, tests/common/skinned_character.h): `facexfer transfer` onto its head
 # writes the file back whole (io::write_gltf_scene), which the validator and three.js then read:
-# a SkinnedMesh with its skeleton and the morph targets.
+# a SkinnedMesh with its skeleton and the morph targets, the head's own ("smirk", with its
+# animation, padded for the new targets) first.
 find_package(TinyGLTF REQUIRED)
 add_executable(make_skinned_character make_skinned_character.cpp)
 target_link_libraries(make_skinned_character PRIVATE facexfer_io facexfer_testing TinyGLTF::TinyGLTF facexfer_warnings)
 set(skinned_in ${CMAKE_CURRENT_BINARY_DIR}/skinned_character.glb)
 set(skinned_out ${CMAKE_CURRENT_BINARY_DIR}/skinned_character_morphs.glb)
 set(skinned_shapes jawOpen,eyeBlink_L,mouthSmile_L)
-add_test(NAME clients.make_skinned_character COMMAND make_skinned_character ${skinned_in})
+add_test(NAME clients.make_skinned_character COMMAND make_skinned_character ${skinned_in} --own-morph)
 set_tests_properties(clients.make_skinned_character PROPERTIES FIXTURES_SETUP clients_skinned_in TIMEOUT 120)
 add_test(NAME clients.transfer_skinned_character
   COMMAND facexfer transfer --source ${ict} --target ${skinned_in} --target-meshes head
@@ -92,12 +93,12 @@ add_test(NAME clients.transfer_skinned_character
           --shapes ${skinned_shapes} -o ${skinned_out})
 set_tests_properties(clients.transfer_skinned_character PROPERTIES FIXTURES_REQUIRED clients_skinned_in
   FIXTURES_SETUP clients_skinned_out TIMEOUT 300
-  PASS_REGULAR_EXPRESSION "kept the scene of .*: 1 mesh given the morph targets; nodes, skins \\(1\\)")
+  PASS_REGULAR_EXPRESSION "kept the scene of .*: 1 mesh given the morph targets; nodes, skins \\(1\\).*1 animation channel of its own morph weights kept")
 if(FACEXFER_NODE)
   add_test(NAME clients.gltf_validator_skinned COMMAND ${FACEXFER_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/validate.mjs ${skinned_out})
   add_test(NAME clients.three_skinned_morphs
     COMMAND ${FACEXFER_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/three_load.mjs ${skinned_out}
-            --expect-count 3 --expect-names ${skinned_shapes} --expect-moving --expect-skinned 1)
+            --expect-count 4 --expect-names smirk,${skinned_shapes} --expect-moving --expect-skinned 1)
   set_tests_properties(clients.gltf_validator_skinned clients.three_skinned_morphs PROPERTIES
     FIXTURES_REQUIRED clients_skinned_out TIMEOUT 120)
 else()

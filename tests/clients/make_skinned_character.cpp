@@ -1,6 +1,7 @@
-// make_skinned_character OUT.glb [--turned]: Lee Perry-Smith (../shared/data) as a skinned
-// character (tests/common/skinned_character.h), for the client tests of `facexfer transfer`
-// onto a character it writes back whole.
+// make_skinned_character OUT.glb [--turned] [--own-morph]: Lee Perry-Smith (../shared/data) as a
+// skinned character (tests/common/skinned_character.h; --own-morph: with a morph target of its
+// own and an animation of its weight), for the client tests of `facexfer transfer` onto a
+// character it writes back whole.
 #include <cstdio>
 #include <cstring>
 
@@ -10,7 +11,7 @@
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: make_skinned_character OUT.glb [--turned]\n");
+    std::fprintf(stderr, "usage: make_skinned_character OUT.glb [--turned] [--own-morph]\n");
     return 2;
   }
   auto face = facexfer::io::load_rig(facexfer::testing::data_path("lee-perry-smith/LeePerrySmith.obj"));
@@ -18,8 +19,18 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "make_skinned_character: %s\n", face.status().message().c_str());
     return 1;
   }
-  const std::string err =
-      facexfer::testing::write_skinned_character(*face, argv[1], argc > 2 && std::strcmp(argv[2], "--turned") == 0);
+  bool turned = false, own_morph = false;
+  for (int i = 2; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--turned") == 0) {
+      turned = true;
+    } else if (std::strcmp(argv[i], "--own-morph") == 0) {
+      own_morph = true;
+    } else {
+      std::fprintf(stderr, "make_skinned_character: unknown option '%s'\n", argv[i]);
+      return 2;
+    }
+  }
+  const std::string err = facexfer::testing::write_skinned_character(*face, argv[1], turned, own_morph);
   if (!err.empty()) {
     std::fprintf(stderr, "make_skinned_character: %s\n", err.c_str());
     return 1;

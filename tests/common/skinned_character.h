@@ -2,7 +2,9 @@
 // (io::write_gltf_scene): the face as facexfer writes it (mesh "head"), skinned to one joint
 // ("neck", under the root "armature", with an animation turning it), beside a second mesh
 // ("body", one triangle) that the transfer leaves alone. With `turned`, the head is not skinned
-// but placed by a node that turns and scales it (its morph targets live in its own frame).
+// but placed by a node that turns and scales it (its morph targets live in its own frame). With
+// `own_morph`, the head has a morph target of its own ("smirk": every 50th vertex moved, default
+// weight 0.25, node weight 0.5) and an animation "smirk" of its weight (keys 0, 1 at 0 s, 1 s).
 #pragma once
 
 #include <tiny_gltf.h>
@@ -16,7 +18,8 @@
 
 namespace facexfer::testing {
 
-inline std::string write_skinned_character(const Rig& face, const std::filesystem::path& out, bool turned = false) {
+inline std::string write_skinned_character(const Rig& face, const std::filesystem::path& out, bool turned = false,
+                                           bool own_morph = false) {
   Rig neutral;
   neutral.neutral = face.neutral;
   auto bytes = io::encode_gltf(neutral, true, out.string());
@@ -39,9 +42,8 @@ inline std::string write_skinned_character(const Rig& face, const std::filesyste
     model.accessors.push_back(a);
     return static_cast<int>(model.accessors.size()) - 1;
   };
-  tinygltf::Primitive& head = model.meshes[0].primitives[0];
   model.meshes[0].name = "head";
-  const size_t ng = model.accessors[size_t(head.attributes["POSITION"])].count;
+  const size_t ng = model.accessors[size_t(model.meshes[0].primitives[0].attributes["POSITION"])].count;
   // The body: one triangle below the head.
   const int body_pos = floats({0, -30, 0, 10, -30, 0, 0, -20, 0}, TINYGLTF_TYPE_VEC3, 3, {0, -30, 0}, {10, -20, 0});
   tinygltf::Mesh body;
@@ -51,6 +53,7 @@ inline std::string write_skinned_character(const Rig& face, const std::filesyste
   bp.mode = TINYGLTF_MODE_TRIANGLES;
   body.primitives.push_back(bp);
   model.meshes.push_back(body);
+  tinygltf::Primitive& head = model.meshes[0].primitives[0];  // (after the push_back: it may move the meshes)
   model.nodes[0].name = "head";
   tinygltf::Node body_node;
   body_node.name = "body";
@@ -101,6 +104,31 @@ inline std::string write_skinned_character(const Rig& face, const std::filesyste
   c.target_path = "rotation";
   anim.channels.push_back(c);
   model.animations.push_back(anim);
+  if (own_morph) {
+    std::vector<float> d(3 * ng, 0.0f);
+    for (size_t i = 0; i < ng; i += 50) {
+      d[3 * i] = 0.1f;
+      d[3 * i + 1] = -0.2f;
+    }
+    head.targets.push_back({{"POSITION", floats(d, TINYGLTF_TYPE_VEC3, ng, {0, -0.2, 0}, {0.1, 0, 0})}});
+    model.meshes[0].weights = {0.25};
+    model.meshes[0].extras = tinygltf::Value(tinygltf::Value::Object{
+        {"targetNames", tinygltf::Value(tinygltf::Value::Array{tinygltf::Value(std::string("smirk"))})}});
+    model.nodes[0].weights = {0.5};
+    tinygltf::Animation smirk;
+    smirk.name = "smirk";
+    tinygltf::AnimationSampler ss;
+    ss.input = floats({0, 1}, TINYGLTF_TYPE_SCALAR, 2, {0}, {1});
+    ss.output = floats({0, 1}, TINYGLTF_TYPE_SCALAR, 2);
+    ss.interpolation = "LINEAR";
+    smirk.samplers.push_back(ss);
+    tinygltf::AnimationChannel sc;
+    sc.sampler = 0;
+    sc.target_node = 0;
+    sc.target_path = "weights";
+    smirk.channels.push_back(sc);
+    model.animations.push_back(smirk);
+  }
   tinygltf::TinyGLTF writer;
   if (!writer.WriteGltfSceneToFile(&model, out.string(), true, true, false, true)) return "tinygltf: cannot write";
   return "";

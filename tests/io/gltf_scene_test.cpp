@@ -97,5 +97,61 @@ TEST(ioGltfScene, ASkinnedCharacterComesBackWholeWithTheMorphTargetsOnItsHead) {
   }
 }
 
+TEST(ioGltfScene, AMeshsOwnMorphTargetsStayFirstWithTheirWeightsAndAnimations) {
+  // The head has a morph target of its own ("smirk"), default weight 0.25, node weight 0.5 and an
+  // animation of it (tests/common/skinned_character.h).
+  auto face = io::load_rig(testing::data_path("lee-perry-smith/LeePerrySmith.obj"));
+  ASSERT_TRUE(face.ok()) << face.status().message();
+  const fs::path dir = testing::temp_dir("gltf-scene-own");
+  for (bool turned : {false, true}) {
+    const fs::path in = dir / (turned ? "turned.glb" : "skinned.glb");
+    ASSERT_EQ(testing::write_skinned_character(*face, in, turned, /*own_morph=*/true), "");
+    io::GltfOrigin origin;
+    auto head = io::read_gltf(in, {"head"}, nullptr, &origin);
+    ASSERT_TRUE(head.ok()) << head.status().message();
+    ASSERT_EQ(head->names, std::vector<std::string>{"smirk"});
+    // Kept: its own target first, by name, then the new ones.
+    const Rig fresh = with_shapes(*head);
+    Rig kept = fresh;
+    kept.names.insert(kept.names.begin(), "smirk");
+    kept.deltas.insert(kept.deltas.begin(), head->deltas[0]);
+    const fs::path out = dir / (turned ? "turned_kept.glb" : "kept.glb");
+    io::GltfSceneStats stats;
+    ASSERT_TRUE(io::write_gltf_scene(in, origin, kept, out, {}, &stats).ok());
+    EXPECT_EQ(stats.padded_channels, 1);
+    EXPECT_EQ(stats.dropped_channels, 0);
+    const tinygltf::Model b = load(out);
+    EXPECT_EQ(io::gltf_target_names(b.meshes[0]), kept.names);
+    EXPECT_EQ(b.meshes[0].weights, (std::vector<double>{0.25, 0, 0}));
+    EXPECT_EQ(b.nodes[0].weights, (std::vector<double>{0.5, 0, 0}));
+    ASSERT_EQ(b.animations.size(), 2u);  // the neck's turn and the smirk
+    const tinygltf::Animation& smirk = b.animations[1];
+    ASSERT_EQ(smirk.channels.size(), 1u);
+    EXPECT_EQ(smirk.channels[0].target_path, "weights");
+    EXPECT_EQ(smirk.channels[0].target_node, 0);
+    ASSERT_EQ(smirk.samplers.size(), 1u);
+    EXPECT_EQ(accessor(b, smirk.samplers[0].input, 1), (std::vector<double>{0, 1}));
+    EXPECT_EQ(accessor(b, smirk.samplers[0].output, 1), (std::vector<double>{0, 0, 0, 1, 0, 0}));  // 2 keys x 3 targets
+    auto back = io::read_gltf(out, {"head"});
+    ASSERT_TRUE(back.ok()) << back.status().message();
+    ASSERT_EQ(back->deltas.size(), 3u);
+    for (size_t k = 0; k < 3; ++k) {
+      const double scale = kept.deltas[k].cwiseAbs().maxCoeff();
+      EXPECT_LT((back->deltas[k] - kept.deltas[k]).cwiseAbs().maxCoeff(), (turned ? 1e-6 : 0.0) * scale + 1e-12) << k;
+    }
+    // Not kept (the new shapes alone): the smirk's weights and animation go with it.
+    const fs::path alone = dir / (turned ? "turned_alone.glb" : "alone.glb");
+    ASSERT_TRUE(io::write_gltf_scene(in, origin, fresh, alone, {}, &stats).ok());
+    EXPECT_EQ(stats.padded_channels, 0);
+    EXPECT_EQ(stats.dropped_channels, 1);
+    const tinygltf::Model c = load(alone);
+    EXPECT_EQ(io::gltf_target_names(c.meshes[0]), fresh.names);
+    EXPECT_EQ(c.meshes[0].weights, (std::vector<double>{0, 0}));
+    EXPECT_TRUE(c.nodes[0].weights.empty());
+    ASSERT_EQ(c.animations.size(), 1u);
+    EXPECT_EQ(c.animations[0].name, "nod");
+  }
+}
+
 }  // namespace
 }  // namespace facexfer

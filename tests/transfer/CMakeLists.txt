@@ -1,6 +1,7 @@
 facexfer_add_test(transfer_test SOURCES transfer_test.cpp LIBS facexfer_transfer facexfer_io TIMEOUT 300)
 facexfer_add_test(tv_smooth_test SOURCES tv_smooth_test.cpp LIBS facexfer_transfer facexfer_io TIMEOUT 300)
 facexfer_add_test(lid_fit_test SOURCES lid_fit_test.cpp LIBS facexfer_transfer facexfer_eval facexfer_io TIMEOUT 300)
+facexfer_add_test(target_shapes_test SOURCES target_shapes_test.cpp LIBS facexfer_transfer TIMEOUT 60)
 find_package(TinyGLTF REQUIRED)
 facexfer_add_test(transfer_cli_test SOURCES transfer_cli_test.cpp LIBS facexfer_transfer facexfer_mapping facexfer_eval facexfer_io
   TinyGLTF::TinyGLTF TIMEOUT 300)

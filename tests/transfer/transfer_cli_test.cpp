@@ -538,6 +538,94 @@ TEST(TransferCli, ACharactersFileComesBackWholeUnlessAskedNot) {
   EXPECT_NE(cut_alone.output.find("with --cut-mouth the output holds the face alone"), std::string::npos) << cut_alone.output;
 }
 
+TEST(TransferCli, KeepsTheTargetsOwnMorphTargetsFirstUnlessDropped) {
+  // The skinned character's head has a morph target of its own, "smirk", with an animation of its
+  // weight (tests/common/skinned_character.h).
+  const fs::path dir = testing::temp_dir("own-morphs");
+  auto face = io::load_rig(data_path("lee-perry-smith/LeePerrySmith.obj"));
+  ASSERT_TRUE(face.ok()) << face.status().message();
+  const fs::path character = dir / "character.glb";
+  ASSERT_EQ(testing::write_skinned_character(*face, character, false, /*own_morph=*/true), "");
+  auto own = io::read_gltf(character, {"head"});
+  ASSERT_TRUE(own.ok()) << own.status().message();
+  ASSERT_EQ(own->names, std::vector<std::string>{"smirk"});
+  const std::string common = "--source " + ict() + " --target " + character.string() +
+                             " --target-meshes head --target-landmarks " +
+                             (testing::source_dir() / "tests/data/landmarks/lee-perry-smith.landmarks.json").string() +
+                             " --shapes jawOpen,eyeBlink_L";
+  // The kept scene: smirk first, as it was, its animation kept; then the transferred shapes.
+  const CliRun kept = run(common + " -o " + (dir / "kept.glb").string());
+  ASSERT_EQ(kept.code, 0) << kept.output;
+  EXPECT_NE(kept.output.find("kept the target's own morph targets (1), before the 2 new ones"), std::string::npos)
+      << kept.output;
+  EXPECT_NE(kept.output.find("1 animation channel of its own morph weights kept"), std::string::npos) << kept.output;
+  auto k = io::read_gltf(dir / "kept.glb", {"head"});
+  ASSERT_TRUE(k.ok()) << k.status().message();
+  ASSERT_EQ(k->names, (std::vector<std::string>{"smirk", "jawOpen", "eyeBlink_L"}));
+  EXPECT_EQ((k->deltas[0] - own->deltas[0]).cwiseAbs().maxCoeff(), 0.0f);
+  tinygltf::Model m;
+  ASSERT_TRUE(io::load_gltf_model(dir / "kept.glb", m).ok());
+  ASSERT_EQ(m.animations.size(), 2u);
+  EXPECT_EQ(m.animations[1].name, "smirk");
+  // The face alone keeps it too, and the transferred shapes are those of the kept scene.
+  const CliRun alone = run(common + " --no-keep-scene -o " + (dir / "alone.glb").string());
+  ASSERT_EQ(alone.code, 0) << alone.output;
+  auto a = io::read_gltf(dir / "alone.glb");
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  ASSERT_EQ(a->names, k->names);
+  for (size_t s = 0; s < 3; ++s) EXPECT_EQ((a->deltas[s] - k->deltas[s]).cwiseAbs().maxCoeff(), 0.0f) << s;
+  // Onto the file written: its transferred shapes are replaced by name, smirk stays.
+  const CliRun again = run("--source " + ict() + " --target " + (dir / "alone.glb").string() +
+                           " --shapes jawOpen --smooth -o " + (dir / "again.glb").string());
+  ASSERT_EQ(again.code, 0) << again.output;
+  EXPECT_NE(again.output.find("replaced by the transferred shape of the same name: jawOpen"), std::string::npos)
+      << again.output;
+  auto g = io::read_gltf(dir / "again.glb");
+  ASSERT_TRUE(g.ok()) << g.status().message();
+  ASSERT_EQ(g->names, a->names);
+  EXPECT_EQ((g->deltas[0] - own->deltas[0]).cwiseAbs().maxCoeff(), 0.0f);
+  EXPECT_GT((g->deltas[1] - a->deltas[1]).cwiseAbs().maxCoeff(), 0.0f);   // jawOpen smoothed now
+  EXPECT_EQ((g->deltas[2] - a->deltas[2]).cwiseAbs().maxCoeff(), 0.0f);   // eyeBlink_L as it was
+  // With --cut-mouth (the far person's welded mouth, with a shape of its own) the copies move as
+  // the vertices they copy.
+  auto person = testing::far_person(5000, false);
+  ASSERT_TRUE(person.ok()) << person.status().message();
+  Rig shaped = person->rig;
+  shaped.names = {"smirk"};
+  shaped.deltas = {MatrixX3f::Zero(shaped.neutral.num_vertices(), 3)};
+  for (Eigen::Index v = 0; v < shaped.neutral.num_vertices(); v += 7) shaped.deltas[0].row(v) = Eigen::RowVector3f(0.1f, -0.2f, 0.05f);
+  ASSERT_TRUE(io::save_rig(shaped, dir / "person.glb").ok());
+  const CliRun cut = run("--source " + ict() + " --target " + (dir / "person.glb").string() + " --shapes jawOpen --cut-mouth -o " +
+                         (dir / "cut.glb").string());
+  ASSERT_EQ(cut.code, 0) << cut.output;
+  EXPECT_NE(cut.output.find("cut the mouth open along the inner lips"), std::string::npos) << cut.output;
+  auto c = io::read_gltf(dir / "cut.glb");
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  ASSERT_EQ(c->names, (std::vector<std::string>{"smirk", "jawOpen"}));
+  const Eigen::Index nv = shaped.neutral.num_vertices();
+  ASSERT_GT(c->neutral.num_vertices(), nv);
+  EXPECT_EQ((c->deltas[0].topRows(nv) - shaped.deltas[0]).cwiseAbs().maxCoeff(), 0.0f);
+  int moved_copies = 0;
+  for (Eigen::Index v = nv; v < c->neutral.num_vertices(); ++v) {
+    Eigen::Index at = -1;  // the copy's original: the vertex at its place
+    for (Eigen::Index u = 0; u < nv && at < 0; ++u)
+      if (c->neutral.V.row(u) == c->neutral.V.row(v)) at = u;
+    ASSERT_GE(at, 0) << v;
+    EXPECT_EQ(c->deltas[0].row(v), shaped.deltas[0].row(at)) << v;
+    moved_copies += c->deltas[0].row(v).squaredNorm() > 0;
+  }
+  EXPECT_GT(moved_copies, 0);
+  // --drop-target-morphs: the transferred shapes alone, the smirk's animation dropped.
+  const CliRun dropped = run(common + " --drop-target-morphs -o " + (dir / "dropped.glb").string());
+  ASSERT_EQ(dropped.code, 0) << dropped.output;
+  EXPECT_EQ(dropped.output.find("kept the target's own"), std::string::npos) << dropped.output;
+  EXPECT_NE(dropped.output.find("1 animation channel of the old morph weights dropped"), std::string::npos)
+      << dropped.output;
+  auto d = io::read_gltf(dir / "dropped.glb", {"head"});
+  ASSERT_TRUE(d.ok()) << d.status().message();
+  EXPECT_EQ(d->names, (std::vector<std::string>{"jawOpen", "eyeBlink_L"}));
+}
+
 TEST(TransferCli, SaysWhereLidsWereBroughtInFrontOfTheEyesAndNoLidsInFrontLeavesThem) {
   // The Jeeliz fox's blink takes its lid behind its eye cap as carried (eye_parts.h).
   const fs::path dir = testing::temp_dir("lids-in-front");

@@ -1,0 +1,33 @@
+// The target's own blendshapes beside the transferred ones (`facexfer transfer`, unless
+// --drop-target-morphs). A character often comes with morph targets of its own (visemes,
+// correctives, an artist's blink); a transfer that added ARKit's shapes and lost those would
+// cost the user work they cannot get back.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "host/core/status.h"
+#include "host/mesh/mesh.h"
+
+namespace facexfer::transfer {
+
+// What with_target_shapes made of the two sets, for messages and for animations.
+struct TargetShapes {
+  size_t kept = 0;                    // the target's own shapes in the result (replaced ones included)
+  std::vector<std::string> replaced;  // the target's own shapes the transfer also made (by name), in its order
+  // Per shape of the result: the index of the transferred shape it is, or -1 for one of the
+  // target's own (a performance's weight column goes to its shape: 0 for the target's own).
+  std::vector<int> from_transfer;
+};
+
+// The result rig of a transfer onto a target with blendshapes of its own: the target's shapes
+// first, in the target's order (a glTF's morph target indices stay, so that its animations of
+// them still mean the same), each one whose name a transferred shape also has taking that shape's
+// displacements, then the other transferred shapes in their order. Neutral and landmarks are the
+// transferred rig's. `own_names` and `own_deltas` have one entry per shape, each delta #V x 3 with
+// #V the transferred rig's vertex count. Errors: sizes that disagree (naming the shape).
+Result<Rig> with_target_shapes(const Rig& transferred, const std::vector<std::string>& own_names,
+                               const std::vector<MatrixX3f>& own_deltas, TargetShapes* info = nullptr);
+
+}  // namespace facexfer::transfer
