@@ -156,6 +156,9 @@ int run_transfer(const Args& args) {
   if (!source.ok()) return fail("transfer", source.status().with_context("--source " + *source_path));
   if (source->num_shapes() == 0)
     return fail("transfer", error("--source " + *source_path + ": the rig has no blendshapes to transfer"));
+  // Checked before the target is read and its landmarks found (seconds): a misspelt shape fails at once.
+  auto picked = transfer::select_shapes(*source, options.shapes);
+  if (!picked.ok()) return fail("transfer", picked.status().with_context("--shapes"));
   std::cerr << "[transfer] loading target " << *target_path << "\n";
   std::vector<std::string> target_notes;  // what of the target's materials was left out
   tl.notes = &target_notes;
@@ -236,8 +239,6 @@ int run_transfer(const Args& args) {
   }
   target->names.clear();
   target->deltas.clear();
-  auto picked = transfer::select_shapes(*source, options.shapes);
-  if (!picked.ok()) return fail("transfer", picked.status().with_context("--shapes"));
 
   std::optional<Mapping> given;
   if (auto mp = args.get("mapping")) {
@@ -456,7 +457,8 @@ const Register reg(
                  "options:\n"
                  "  -o, --output OUT.glb       the rig to write (.glb or .gltf)\n"
                  "  --mapping FILE             reuse a mapping written by `facexfer map` (checked against both meshes)\n"
-                 "  --shapes a,b,c             transfer only these shapes\n"
+                 "  --shapes a,b,c             transfer only these shapes (ARKit's spellings match the rig's:\n"
+                 "                             eyeBlinkLeft is eyeBlink_L; browInnerUp takes both halves)\n"
                  "  --arkit-names              name the morph targets as ARKit does (eyeBlink_L: eyeBlinkLeft),\n"
                  "                             adding ARKit's browInnerUp and cheekPuff as the sums of a rig's\n"
                  "                             left and right halves; shapes ARKit lacks keep their names\n"

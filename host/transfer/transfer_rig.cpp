@@ -2,12 +2,14 @@
 
 #include <algorithm>
 #include <chrono>
+#include <map>
 #include <set>
 
 #include "cpu_reference/parallel.h"
 #include "cpu_reference/transfer.h"
 #include "kernels/transfer.h"
 #include "kernels/tv_smooth.h"
+#include "host/transfer/sequence.h"
 #include "host/transfer/transfer_map.h"
 
 namespace facexfer::transfer {
@@ -86,16 +88,36 @@ Result<std::vector<size_t>> select_shapes(const Rig& source, const std::vector<s
     for (size_t k = 0; k < source.num_shapes(); ++k) out.push_back(k);
     return out;
   }
-  std::set<std::string> seen;
+  auto with_key = [&](const std::string& key) {
+    std::vector<size_t> found;
+    for (size_t k = 0; k < source.names.size(); ++k)
+      if (shape_key(source.names[k]) == key) found.push_back(k);
+    return found;
+  };
+  std::map<size_t, std::string> asked_as;  // shape -> the name that picked it
   for (const std::string& n : names) {
-    if (!seen.insert(n).second) return error("shape '" + n + "' is asked for twice");
-    auto it = std::find(source.names.begin(), source.names.end(), n);
-    if (it == source.names.end()) {
+    std::vector<size_t> picked;
+    if (auto it = std::find(source.names.begin(), source.names.end(), n); it != source.names.end()) {
+      picked = {static_cast<size_t>(it - source.names.begin())};
+    } else if (std::vector<size_t> by_key = with_key(shape_key(n)); by_key.size() == 1) {
+      picked = by_key;  // another spelling of the name (ARKit's eyeBlinkLeft: eyeBlink_L)
+    } else if (by_key.empty()) {
+      // ARKit's browInnerUp and cheekPuff: a rig that has them as halves gives both.
+      const std::vector<size_t> l = with_key(shape_key(n + "Left")), r = with_key(shape_key(n + "Right"));
+      if (l.size() == 1 && r.size() == 1) picked = {l[0], r[0]};
+    }
+    if (picked.empty()) {
       std::string list;
       for (const auto& s : source.names) list += (list.empty() ? "" : ", ") + s;
       return error("the source rig has no shape '" + n + "' (it has: " + (list.empty() ? "none" : list) + ")");
     }
-    out.push_back(static_cast<size_t>(it - source.names.begin()));
+    for (size_t k : picked) {
+      const auto [it, fresh] = asked_as.emplace(k, n);
+      if (!fresh)
+        return error("shape '" + source.names[k] + "' is asked for twice" +
+                     (it->second == n ? std::string() : " (as '" + it->second + "' and '" + n + "')"));
+      out.push_back(k);
+    }
   }
   return out;
 }

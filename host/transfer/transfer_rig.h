@@ -100,8 +100,12 @@ struct TransferResult {
 // Called between steps: stage ("mapping", "transfer", "smoothing", "quality"), done, total.
 using ProgressFn = std::function<void(const std::string& stage, size_t done, size_t total)>;
 
-// Indices into source.names of `names` (all when empty). Errors name the unknown shape and list
-// the rig's shapes; a name given twice is an error.
+// Indices into source.names of `names` (all when empty), in the order asked. A name the rig does
+// not have as it is spelt is matched as --frames matches a CSV's columns (shape_key, sequence.h:
+// ARKit's eyeBlinkLeft is ICT FaceKit's eyeBlink_L), when one shape matches; ARKit's browInnerUp
+// and cheekPuff pick both halves of a rig that has them as halves (browInnerUp_L, browInnerUp_R).
+// Errors name the unknown shape and list the rig's shapes; a shape asked for twice (by either
+// spelling) is an error.
 Result<std::vector<size_t>> select_shapes(const Rig& source, const std::vector<std::string>& names);
 
 // The target landmarks a result carries: `target_landmarks` when given, else the mapping's

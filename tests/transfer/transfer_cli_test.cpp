@@ -659,6 +659,21 @@ TEST(TransferCli, UnknownShapeIsNamed) {
   EXPECT_EQ(r.code, 1) << r.output;
   EXPECT_NE(r.output.find("smirkOfDoom"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out));
+  // Named before the target is read: a target without landmarks (whose finding would take
+  // seconds, here refused) is not reached.
+  const CliRun early = run("--source " + ict() + " --target " + data_path("lee-perry-smith").string() +
+                           " --no-find-landmarks --shapes smirkOfDoom -o " + out.string());
+  EXPECT_EQ(early.code, 1) << early.output;
+  EXPECT_NE(early.output.find("--shapes: the source rig has no shape 'smirkOfDoom'"), std::string::npos) << early.output;
+  EXPECT_EQ(early.output.find("loading target"), std::string::npos) << early.output;
+  EXPECT_FALSE(fs::exists(out));
+  // ARKit's spellings name the rig's shapes.
+  const CliRun arkit = run("--source " + ict() + " --target " + ict_neutral() + " --shapes eyeBlinkLeft,cheekPuff -o " +
+                           out.string());
+  ASSERT_EQ(arkit.code, 0) << arkit.output;
+  auto written = io::read_gltf(out);
+  ASSERT_TRUE(written.ok()) << written.status().message();
+  EXPECT_EQ(written->names, (std::vector<std::string>{"eyeBlink_L", "cheekPuff_L", "cheekPuff_R"}));
 }
 
 TEST(TransferCli, MappingOfAnotherMeshIsRefused) {

@@ -281,6 +281,33 @@ TEST_F(TransferKernelTest, SavedGlbReloadsWithTheSameMorphTargets) {
 // ICT FaceKit's PupilDilate_L moves the left iris only. Onto a target that maps to the skin alone
 // (a scan has no eyeballs) nothing is carried: a note, not a "largest displacement 0 x the
 // source's" to look at. The reached vertices are the corners of the triangles mapped onto.
+TEST(SelectShapes, TakesOtherSpellingsAndBothHalvesOfAnArkitSum) {
+  Rig rig;
+  rig.names = {"jawOpen", "eyeBlink_L", "eyeBlink_R", "browInnerUp_L", "browInnerUp_R", "mouthLeft"};
+  rig.deltas.assign(rig.names.size(), MatrixX3f());
+  auto all = transfer::select_shapes(rig, {});
+  ASSERT_TRUE(all.ok());
+  EXPECT_EQ(all->size(), rig.names.size());
+  // Exact names, ARKit's spellings, and ARKit's browInnerUp as both halves, in the order asked.
+  auto r = transfer::select_shapes(rig, {"eyeBlinkRight", "jawOpen", "browInnerUp", "mouthLeft"});
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(*r, (std::vector<size_t>{2, 0, 3, 4, 5}));
+  // A shape asked for twice, under either spelling, and an unknown name are errors.
+  auto twice = transfer::select_shapes(rig, {"eyeBlinkLeft", "eyeBlink_L"});
+  ASSERT_FALSE(twice.ok());
+  EXPECT_NE(twice.status().message().find("'eyeBlink_L' is asked for twice (as 'eyeBlinkLeft' and 'eyeBlink_L')"),
+            std::string::npos) << twice.status().message();
+  auto same = transfer::select_shapes(rig, {"jawOpen", "jawOpen"});
+  ASSERT_FALSE(same.ok());
+  EXPECT_NE(same.status().message().find("'jawOpen' is asked for twice"), std::string::npos);
+  auto unknown = transfer::select_shapes(rig, {"eyeBlinkLeftt"});
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_NE(unknown.status().message().find("no shape 'eyeBlinkLeftt' (it has: jawOpen, eyeBlink_L"), std::string::npos)
+      << unknown.status().message();
+  // "mouth" matches no shape by itself, nor as a pair of halves (mouthLeft has no mouthRight).
+  EXPECT_FALSE(transfer::select_shapes(rig, {"mouth"}).ok());
+}
+
 TEST(Quality, AShapeMovingOnlyWhatNoTargetVertexReachesIsANoteNotAWarning) {
   const Rig& ict = shared_rig(kIct);
   const auto pupil = index_of(ict, "PupilDilate_L");
