@@ -6,6 +6,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "host/core/file_util.h"
 #include "host/io/texture.h"
 #include "host/render/image_io.h"
 
@@ -186,6 +187,15 @@ Result<std::optional<render::ImageRGBA8>> render_texture(const Args& args, const
   FX_ASSIGN_OR_RETURN(render::ImageRGBA8 image, render::decode_image(own->bytes, own->name));
   std::cerr << command << ": textured with the mesh's " << own->name << "\n";
   return std::optional<render::ImageRGBA8>(std::move(image));
+}
+
+Status check_outputs(const Args& args, std::initializer_list<const char*> files, std::initializer_list<const char*> folders) {
+  auto label = [](const std::string& o) { return o == "output" ? std::string("-o") : "--" + o; };
+  for (const char* o : files)
+    if (auto p = args.get(o)) FX_RETURN_IF_ERROR(io::check_can_write(*p).with_context(label(o)));
+  for (const char* o : folders)
+    if (auto p = args.get(o)) FX_RETURN_IF_ERROR(io::check_can_write_folder(*p).with_context(label(o)));
+  return ok_status();
 }
 
 Status apply_texture_option(const Args& args, Mesh& mesh, const std::string& what) {

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <chrono>
 #include <functional>
+#include <initializer_list>
 #include <map>
 #include <optional>
 #include <set>
@@ -112,6 +113,13 @@ inline const char* kMappingChoiceHelp =
     "                             else scale by the size ratio, taken as a change of units), size\n"
     "                             (always scale by the size ratio) or a factor\n";
 
+
+// The outputs a command will write, checked before it works (io::check_can_write: a mistyped
+// folder fails at once, not after minutes of work, and no other output is written first). `files`
+// and `folders` are option names ("output" is -o); options not given are skipped. Errors name the
+// option.
+Status check_outputs(const Args& args, std::initializer_list<const char*> files,
+                     std::initializer_list<const char*> folders = {});
 
 // The mesh's materials in one line for a summary ("2 materials (skin, eyes), 3 textures"), or ""
 // for a mesh without.

@@ -32,6 +32,7 @@ int run_convert(const Args& args) {
   const std::string ext = io::lower_extension(out);
   if (ext != ".glb" && ext != ".gltf" && ext != ".obj")
     return usage_error(self, "the output must end in .glb, .gltf or .obj, got '" + out.string() + "'");
+  if (Status s = check_outputs(args, {"output"}); !s.ok()) return fail(kName, s);
 
   const auto t0 = std::chrono::steady_clock::now();
   io::LoadRigOptions options;

@@ -66,6 +66,7 @@ int run_demo(const Args& args) {
   const auto t0 = std::chrono::steady_clock::now();
   fs::path video = args.positional().empty() ? sfm::default_sample_video() : fs::path(args.positional()[0]);
   fs::path out = args.get_or("output", "out/demo");
+  if (Status s = check_outputs(args, {}, {"output"}); !s.ok()) return fail(self, s);
   fs::path source_path = args.get_or("source", default_source_rig().string());
   if (!fs::exists(video))
     return fail(self, error(video.string() + ": no such video" +

@@ -80,6 +80,7 @@ int run_evaluate(const Args& args) {
     if (!p.ok()) return usage_error(self, p.status().message());
     o.person_weights = *p;
   }
+  if (Status s = check_outputs(args, {"json", "markdown"}, {"export"}); !s.ok()) return fail("evaluate", s);
   if (!fs::is_directory(o.ict_folder))
     return fail("evaluate", error("no ICT FaceKit folder at " + o.ict_folder.string() + " (give --source DIR)"));
   o.log = [](const std::string& line) { std::cerr << line << "\n"; };

@@ -156,6 +156,7 @@ int run_landmarks(const Args& args) {
   if (!size.ok() || *size < 64 || *size > 8192) return usage_error(self, "--size must be 64..8192");
   auto mm_per_unit = args.get_double("mm-per-unit", 10.0);
   if (!mm_per_unit.ok() || !(*mm_per_unit > 0)) return usage_error(self, "--mm-per-unit must be > 0");
+  if (Status s = check_outputs(args, {"output"}); !s.ok()) return fail(kName, s);
   const std::filesystem::path mesh_path = args.positional()[0];
 
   const auto t0 = Clock::now();

@@ -116,6 +116,7 @@ int run_map(const Args& args) {
   options.displacement_scale = disp->scale;
   options.carry = disp->carry;
   options.weld_seams = !args.flag("no-weld-seams");
+  if (Status s = check_outputs(args, {"output"}); !s.ok()) return fail("map", s);
 
   std::cerr << "[map] reading " << args.positional()[0] << " and " << args.positional()[1] << "\n";
   auto source = load_input(args.positional()[0], args.get_or("source-landmarks", ""),

@@ -24,6 +24,7 @@ int run_reconstruct(const Args& args) {
   const std::string ext = io::lower_extension(out_path);
   if (ext != ".glb" && ext != ".gltf" && ext != ".obj")
     return usage_error(self, "the output must end in .glb, .gltf or .obj, got '" + out_path.string() + "'");
+  if (Status s = check_outputs(args, {"output"}); !s.ok()) return fail(kName, s);
 
   std::filesystem::path video;
   if (args.positional().empty()) {

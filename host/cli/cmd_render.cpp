@@ -48,6 +48,7 @@ int run_render(const Args& args) {
     }
     if (yaws.empty()) return usage_error(self, "--views is empty");
   }
+  if (Status s = check_outputs(args, {"output"}); !s.ok()) return fail(kName, s);
 
   const auto t0 = std::chrono::steady_clock::now();
   io::LoadRigOptions lo;

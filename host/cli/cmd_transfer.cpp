@@ -150,6 +150,7 @@ int run_transfer(const Args& args) {
   tl.landmarks = args.get_or("target-landmarks", "");
   if (auto m = args.get("source-meshes")) sl.meshes = split_names(*m);
   if (auto m = args.get("target-meshes")) tl.meshes = split_names(*m);
+  if (Status s = check_outputs(args, {"output", "report"}, {"sequence-obj"}); !s.ok()) return fail("transfer", s);
   const auto t_command = std::chrono::steady_clock::now();
   std::cerr << "[transfer] loading source " << *source_path << "\n";
   auto source = io::load_rig(*source_path, sl);

@@ -42,6 +42,41 @@ Result<std::string> read_file(const std::filesystem::path& path) {
   return data;
 }
 
+namespace {
+
+// Makes and removes a file in `dir` ("." when empty); the error names `what` (the path asked).
+Status try_file_in(const std::filesystem::path& dir, const std::string& what) {
+  const std::filesystem::path d = dir.empty() ? std::filesystem::path(".") : dir;
+  std::error_code ec;
+  if (!std::filesystem::exists(d, ec))
+    return error(what + ": cannot write there: the folder '" + d.string() + "' does not exist");
+  if (!std::filesystem::is_directory(d, ec)) return error(what + ": cannot write there: '" + d.string() + "' is not a folder");
+  const std::string probe = (d / (".facexfer-write-check-" + std::to_string(::getpid()))).string();
+  int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0 && errno == EEXIST) return ok_status();  // another check of this process, at this moment
+  if (fd < 0) return error(what + ": cannot write in '" + d.string() + "': " + std::strerror(errno));
+  ::close(fd);
+  ::unlink(probe.c_str());
+  return ok_status();
+}
+
+}  // namespace
+
+Status check_can_write(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) return error(path.string() + ": is a folder, cannot write a file there");
+  return try_file_in(path.parent_path(), path.string());
+}
+
+Status check_can_write_folder(const std::filesystem::path& dir) {
+  std::error_code ec;
+  if (std::filesystem::exists(dir, ec) && !std::filesystem::is_directory(dir, ec))
+    return error(dir.string() + ": is a file, not a folder to write into");
+  std::filesystem::path d = dir;
+  while (!d.empty() && !std::filesystem::exists(d, ec)) d = d.parent_path();
+  return try_file_in(d, dir.string());
+}
+
 Status write_file_atomically(const std::filesystem::path& path, std::string_view contents) {
   const std::string name = path.string();
   std::error_code ec;

@@ -676,6 +676,23 @@ TEST(TransferCli, UnknownShapeIsNamed) {
   EXPECT_EQ(written->names, (std::vector<std::string>{"eyeBlink_L", "cheekPuff_L", "cheekPuff_R"}));
 }
 
+TEST(TransferCli, AnOutputThatCannotBeWrittenFailsBeforeTheWork) {
+  const fs::path dir = testing::temp_dir("unwritable");
+  // -o into a folder that is not there: said before the inputs are read.
+  const CliRun r = run("--source " + ict() + " --target " + ict_neutral() + " --shapes jawOpen -o " +
+                       (dir / "nowhere" / "out.glb").string());
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("-o: " + (dir / "nowhere" / "out.glb").string() + ": cannot write there"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("loading source"), std::string::npos) << r.output;
+  // A report that cannot be written: no GLB written first.
+  const CliRun rep = run("--source " + ict() + " --target " + ict_neutral() + " --shapes jawOpen --report " +
+                         (dir / "nowhere" / "r.json").string() + " -o " + (dir / "out.glb").string());
+  EXPECT_EQ(rep.code, 1) << rep.output;
+  EXPECT_NE(rep.output.find("--report: "), std::string::npos) << rep.output;
+  EXPECT_FALSE(fs::exists(dir / "out.glb"));
+}
+
 TEST(TransferCli, MappingOfAnotherMeshIsRefused) {
   auto mp = io::read_obj(data_path("mediapipe/canonical_face_model.obj"));
   ASSERT_TRUE(mp.ok()) << mp.status().message();
