@@ -321,7 +321,7 @@ int run_transfer(const Args& args) {
     std::string replaced;
     for (const std::string& n : own_info.replaced) replaced += (replaced.empty() ? "" : ", ") + n;
     std::cerr << "[transfer] kept the target's own morph targets (" << own_info.kept << "), before the "
-              << written_rig->num_shapes() - own_info.kept << " new ones"
+              << written_rig->num_shapes() - own_info.kept << (written_rig->num_shapes() - own_info.kept == 1 ? " new one" : " new ones")
               << (replaced.empty() ? std::string() : "; replaced by the transferred shape of the same name: " + replaced)
               << " (--drop-target-morphs: the transferred shapes alone)\n";
   }
@@ -339,8 +339,8 @@ int run_transfer(const Args& args) {
                             " of its own morph weights kept (the new targets at weight 0)"
                       : std::string())
               << " (--no-keep-scene: the face alone)\n";
-  std::cerr << "[transfer] wrote " << *out << " (" << written_rig->num_shapes() << " morph targets"
-            << (r->rig.landmarks.empty() || keep_scene ? "" : ", 68 landmarks") << (perf ? ", 1 animation" : "") << ")\n";
+  std::cerr << "[transfer] wrote " << *out << " (" << written_rig->num_shapes() << (written_rig->num_shapes() == 1 ? " morph target" : " morph targets")
+            << (r->rig.landmarks.empty() || (keep_scene && !scene_stats.landmarks) ? "" : ", 68 landmarks") << (perf ? ", 1 animation" : "") << ")\n";
   if (auto dir = args.get("sequence-obj")) {
     std::vector<MatrixX3f> frame_deltas;
     if (!perf->source_frames.empty()) {
@@ -494,10 +494,11 @@ const Register reg(
                  "                             smoothing and lid fit, and move alike (the mesh stays closed)\n"
                  "  --keep-scene               write a glTF target back whole: its file as it was (nodes,\n"
                  "                             skins, materials, animations, other meshes) with the morph\n"
-                 "                             targets on the meshes transferred (the landmarks are not\n"
-                 "                             written into it; a --frames performance is its animation of\n"
-                 "                             those meshes' weights); the default for a target with a skin or\n"
-                 "                             with meshes left out by --target-meshes\n"
+                 "                             targets on the meshes transferred (and, when one mesh was\n"
+                 "                             read, its landmarks in that mesh's extras, which a later run\n"
+                 "                             with --target-meshes that mesh reads; a --frames performance\n"
+                 "                             is its animation of those meshes' weights); the default for a\n"
+                 "                             target with a skin or with meshes left out by --target-meshes\n"
                  "  --no-keep-scene            write the face alone (the transferred meshes as one)\n"
                  "  --drop-target-morphs       leave out MESH's own morph targets; by default they are kept,\n"
                  "                             in their order before the transferred ones (a kept scene's\n"

@@ -707,6 +707,7 @@ Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& or
   // targets added. On any other mesh those were for targets that are gone: the weights start at
   // zero and the animations of them are dropped.
   std::map<int, size_t> own_count;  // mesh -> its own target count, where they lead the rig's
+  bool landmarks_written = false;
   for (const auto& [mesh_index, blocks] : block_of) {
     tinygltf::Mesh& mesh = model.meshes[size_t(mesh_index)];
     const std::vector<std::string> own = unique_target_names(mesh);
@@ -729,6 +730,13 @@ Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& or
     nlohmann::json extras = from_value(mesh.extras);
     if (!extras.is_object()) extras = nlohmann::json::object();
     extras["targetNames"] = rig.names;
+    // The landmarks go where write_gltf puts them, on a rig read from this one mesh: they index
+    // its triangles and vertices as read_gltf numbers them when it reads that mesh alone.
+    if (!rig.landmarks.empty() && origin.blocks.size() == 1) {
+      if (!extras["facexfer"].is_object()) extras["facexfer"] = nlohmann::json::object();
+      extras["facexfer"]["landmarks"] = internal::landmarks_to_json(rig.landmarks);
+      landmarks_written = true;
+    }
     mesh.extras = to_value(extras);
   }
 
@@ -814,6 +822,7 @@ Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& or
     stats->meshes = static_cast<int>(block_of.size());
     stats->dropped_channels = dropped;
     stats->padded_channels = padded;
+    stats->landmarks = landmarks_written;
     stats->bytes = static_cast<int64_t>(bytes.size());
   }
   return write_file_atomically(output, bytes);

@@ -117,6 +117,7 @@ struct GltfSceneStats {
   int meshes = 0;               // meshes given the morph targets
   int dropped_channels = 0;     // animation channels of their old morph weights, dropped
   int padded_channels = 0;      // ... kept, their keyframes given a zero weight for each new target
+  bool landmarks = false;       // the rig's landmarks written into the mesh's extras.facexfer
   int64_t bytes = 0;            // file size
 };
 // The glTF file `input` written back whole to `output` (.glb or .gltf): its nodes, skins,
@@ -127,7 +128,9 @@ struct GltfSceneStats {
 // transfer::with_target_shapes) keeps its default weights, its nodes' weights and the animations
 // of its weights, each given a zero weight for every new target; on the other meshes the weights
 // start at zero and the animations of their old weights are dropped (their targets are gone;
-// likewise a channel whose keyframes do not hold one weight per old target). For a game engine or
+// likewise a channel whose keyframes do not hold one weight per old target). A rig read from one
+// mesh (one block) with landmarks has them written into that mesh's extras.facexfer.landmarks, as
+// write_gltf writes them: read_gltf takes them back when it reads that mesh alone. For a game engine or
 // Blender, the character comes back with its skeleton, skin and the rest of its body. External
 // buffers and images are embedded. Errors: the rig does not fit `origin`, a mesh placed by two
 // nodes (its one set of targets would have to serve both), `output`'s extension. Atomic.

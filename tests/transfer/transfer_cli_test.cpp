@@ -496,6 +496,21 @@ TEST(TransferCli, ACharactersFileComesBackWholeUnlessAskedNot) {
   EXPECT_EQ(m.animations.size(), 1u);
   EXPECT_EQ(m.meshes[0].primitives[0].targets.size(), 2u);
   EXPECT_TRUE(m.meshes[0].primitives[0].attributes.count("JOINTS_0"));
+  // The head, read alone, carries its landmarks (the sidecar's): a later run needs no search.
+  EXPECT_NE(kept.output.find("(2 morph targets, 68 landmarks)"), std::string::npos) << kept.output;
+  {
+    auto head = io::read_gltf(dir / "kept.glb", {"head"});
+    ASSERT_TRUE(head.ok()) << head.status().message();
+    auto sidecar = io::read_landmarks_json(testing::source_dir() / "tests/data/landmarks/lee-perry-smith.landmarks.json",
+                                           head->neutral);
+    ASSERT_TRUE(sidecar.ok()) << sidecar.status().message();
+    ASSERT_EQ(head->landmarks.points.size(), 68u);
+    EXPECT_EQ((landmark_positions(head->neutral, head->landmarks) - landmark_positions(head->neutral, *sidecar)).cwiseAbs().maxCoeff(),
+              0.0f);
+    const CliRun again = run("--source " + ict() + " --target " + (dir / "kept.glb").string() +
+                             " --target-meshes head --no-find-landmarks --shapes mouthSmile_L -o " + (dir / "again.glb").string());
+    ASSERT_EQ(again.code, 0) << again.output;
+  }
   // Its head moves as the face alone does (the same transfer, the same vertices).
   const CliRun alone = run(common + " --no-keep-scene -o " + (dir / "alone.glb").string());
   ASSERT_EQ(alone.code, 0) << alone.output;
