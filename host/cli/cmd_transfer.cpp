@@ -137,12 +137,10 @@ int run_transfer(const Args& args) {
   if (args.flag("cut-mouth") && args.get("mapping"))
     return usage_error(self, "--cut-mouth with --mapping: a saved mapping is of the mesh before the cut");
   if (args.flag("keep-scene") && args.flag("no-keep-scene")) return usage_error(self, "--keep-scene and --no-keep-scene together");
-  // What a kept scene cannot hold: a cut mouth (new vertices), a texture given here (a new
-  // material).
-  const std::string scene_conflict = args.flag("cut-mouth") ? "--cut-mouth" : args.get("texture") ? "--texture" : "";
-  if (args.flag("keep-scene") && !scene_conflict.empty())
-    return usage_error(self, "--keep-scene with " + scene_conflict + ": the target's file is written back as it was, "
-                             "with morph targets only (--no-keep-scene writes the face alone)");
+  // What a kept scene cannot hold: a texture given here (a new material).
+  if (args.flag("keep-scene") && args.get("texture"))
+    return usage_error(self, "--keep-scene with --texture: the target's file is written back with its own materials "
+                             "(--no-keep-scene writes the face alone with the texture)");
 
   // Inputs.
   io::LoadRigOptions sl, tl;
@@ -172,6 +170,14 @@ int run_transfer(const Args& args) {
   const bool gltf_target = !origin.blocks.empty();
   if (args.flag("keep-scene") && !gltf_target)
     return fail("transfer", error("--keep-scene: --target " + *target_path + " is not a glTF file (.glb, .gltf)"));
+  // A cut mouth adds vertices, which the file can take in one mesh read alone.
+  const std::string scene_conflict =
+      args.get("texture")                                      ? "--texture"
+      : args.flag("cut-mouth") && origin.blocks.size() > 1 ? "--cut-mouth on " + std::to_string(origin.blocks.size()) + " meshes"
+                                                             : "";
+  if (args.flag("keep-scene") && !scene_conflict.empty())
+    return fail("transfer", error("--keep-scene with " + scene_conflict + ": the cut's new vertices can go into one mesh "
+                                  "read alone (--target-meshes head), or --no-keep-scene writes the face alone"));
   bool keep_scene = args.flag("keep-scene");
   if (!keep_scene && !args.flag("no-keep-scene") && gltf_target && (origin.skins > 0 || origin.left_out > 0)) {
     if (scene_conflict.empty()) {
@@ -198,6 +204,7 @@ int run_transfer(const Args& args) {
     if (!found.ok()) return fail("transfer", found.status());
     rig->landmarks = std::move(*found);
   }
+  std::vector<int32_t> cut_copies;  // the cut's vertices, each copying this one (a kept scene takes them)
   if (args.flag("cut-mouth")) {
     auto cut = transfer::cut_mouth(target->neutral, target->landmarks);
     if (!cut.ok()) return fail("transfer", cut.status().with_context("--cut-mouth, --target " + *target_path));
@@ -224,6 +231,7 @@ int run_transfer(const Args& args) {
       }
       target->neutral = std::move(cut->mesh);
       target->landmarks = std::move(cut->landmarks);
+      cut_copies = std::move(cut->copied_from);
     }
   } else if (!args.get("mapping") && !target->landmarks.empty() &&
              !transfer::lips_parted(target->neutral, target->landmarks)) {
@@ -309,7 +317,8 @@ int run_transfer(const Args& args) {
   if (keep_scene) {
     std::optional<io::GltfMorphAnimation> anim;
     if (perf) anim = io::GltfMorphAnimation{"performance", perf->times, *written_weights};
-    written = io::write_gltf_scene(*target_path, origin, *written_rig, *out, {}, &scene_stats, anim ? &*anim : nullptr);
+    written = io::write_gltf_scene(*target_path, origin, *written_rig, *out, {}, &scene_stats, anim ? &*anim : nullptr,
+                                   cut_copies);
   } else {
     written = perf ? transfer::write_gltf_animation(*written_rig, perf->times, *written_weights, *out)
                    : io::save_rig(*written_rig, *out);
@@ -509,7 +518,9 @@ const Register reg(
                  "                             the lips part as the source's do (for a scan or sculpt whose\n"
                  "                             lips are one surface: without it an opening jaw stretches it);\n"
                  "                             the lower lip's vertices along the cut are copied, appended\n"
-                 "                             after the mesh's own (same places: the neutral looks the same)\n") + kMappingChoiceHelp + std::string(
+                 "                             after the mesh's own (same places: the neutral looks the same;\n"
+                 "                             in a kept scene, one mesh read alone, with its skin weights and\n"
+                 "                             UVs copied too)\n") + kMappingChoiceHelp + std::string(
                  "                             (these three are ignored with --mapping: the file holds its maps)\n"
                  "  --smooth-levels L          neighbour rings (default 2)\n"
                  "  --smooth-sigma S           Gaussian width over rings (default 1)\n"

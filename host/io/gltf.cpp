@@ -620,25 +620,168 @@ Status add_gltf_morph_animation(tinygltf::Model& model, const std::vector<int>& 
 }
 
 namespace {
-std::vector<std::string> unique_target_names(const tinygltf::Mesh& mesh);  // reading's, below
+// Reading's, below.
+std::vector<std::string> unique_target_names(const tinygltf::Mesh& mesh);
+Status raw_elements(const tinygltf::Model& model, int index, std::vector<unsigned char>& out, size_t* elem,
+                    const std::string& what);
+Status primitive_triangles(const tinygltf::Model& model, const tinygltf::Primitive& prim, size_t ng,
+                           const std::string& where, std::vector<int32_t>& tri);
+
+// Accessor `index` with `extra` more elements, copies of its elements extra[j] (raw bytes: any
+// component type, normalisation and min/max as they were, since copies add no new values), as a
+// new accessor in a view of its own (elements padded to 4 bytes, as vertex attributes must be).
+Result<int> extended_accessor(tinygltf::Model& model, int index, const std::vector<int32_t>& extra, const std::string& what) {
+  std::vector<unsigned char> raw;
+  size_t elem = 0;
+  FX_RETURN_IF_ERROR(raw_elements(model, index, raw, &elem, what));
+  tinygltf::Accessor a = model.accessors[size_t(index)];
+  const size_t n = a.count, stride = (elem + 3) / 4 * 4;
+  std::vector<unsigned char> out((n + extra.size()) * stride, 0);
+  for (size_t i = 0; i < n; ++i) std::memcpy(out.data() + i * stride, raw.data() + i * elem, elem);
+  for (size_t j = 0; j < extra.size(); ++j)
+    std::memcpy(out.data() + (n + j) * stride, raw.data() + size_t(extra[j]) * elem, elem);
+  a.bufferView = append_gltf_buffer_view(model, out.data(), out.size(), TINYGLTF_TARGET_ARRAY_BUFFER);
+  if (stride != elem) model.bufferViews[size_t(a.bufferView)].byteStride = stride;
+  a.byteOffset = 0;
+  a.count = n + extra.size();
+  a.sparse.isSparse = false;
+  a.sparse.count = 0;
+  model.accessors.push_back(a);
+  return static_cast<int>(model.accessors.size()) - 1;
+}
+
+// The rig's vertex copies (rig vertices nv0.. copying copied_from[i], some triangles of F moved
+// onto them: transfer::cut_mouth) made in the file's mesh of `blk`: a glTF vertex whose rig vertex
+// a triangle now takes as a copy gets a glTF copy with all its attributes (skin weights, UVs,
+// facexfer's seam map naming the copy), appended to every attribute of the block's primitives,
+// and those triangles take it. A glTF triangle is found among F's by its rig corners before the
+// cut, in any order (a mirroring node reverses them). `vertex` (the block's rig vertex per glTF
+// vertex) gets the copies' entries, and `position` the block's POSITION accessor after it.
+// Primitives whose triangles change are written as TRIANGLES.
+Status add_vertex_copies(tinygltf::Model& model, const GltfOrigin::Block& blk, const MatrixX3i& F, int64_t nv0,
+                         const std::vector<int32_t>& copied_from, const std::string& name, std::vector<int32_t>& vertex,
+                         int* position) {
+  *position = blk.position;
+  auto original = [&](int32_t v) { return v >= nv0 ? copied_from[size_t(v - nv0)] : v; };
+  std::map<std::array<int32_t, 3>, Eigen::Index> triangle_of;  // sorted corners before the cut -> triangle
+  for (Eigen::Index t = 0; t < F.rows(); ++t) {
+    std::array<int32_t, 3> k{original(F(t, 0)), original(F(t, 1)), original(F(t, 2))};
+    std::sort(k.begin(), k.end());
+    triangle_of.emplace(k, t);
+  }
+  const size_t ng = vertex.size();
+  tinygltf::Mesh& mesh = model.meshes[size_t(blk.mesh)];
+  std::map<std::pair<int32_t, int32_t>, int32_t> copy_of;  // (glTF vertex, rig copy) -> its glTF copy
+  std::vector<std::pair<int32_t, int32_t>> wanted;          // (rig copy, glTF vertex), in the order found
+  std::vector<std::vector<int32_t>> triangles(mesh.primitives.size());
+  std::vector<std::vector<std::pair<size_t, int32_t>>> moved(mesh.primitives.size());  // (corner, rig copy)
+  for (size_t p = 0; p < mesh.primitives.size(); ++p) {
+    const tinygltf::Primitive& prim = mesh.primitives[p];
+    const auto pos = prim.attributes.find("POSITION");
+    if (pos == prim.attributes.end() || pos->second != blk.position) continue;
+    FX_RETURN_IF_ERROR(primitive_triangles(model, prim, ng, name + ": mesh " + std::to_string(blk.mesh), triangles[p]));
+    for (size_t k = 0; k + 2 < triangles[p].size(); k += 3) {
+      std::array<int32_t, 3> key{};
+      for (int c = 0; c < 3; ++c) key[size_t(c)] = vertex[size_t(triangles[p][k + size_t(c)])];
+      std::sort(key.begin(), key.end());
+      const auto it = triangle_of.find(key);
+      if (it == triangle_of.end()) continue;
+      for (int c = 0; c < 3; ++c) {
+        const int32_t g = triangles[p][k + size_t(c)];
+        for (int j = 0; j < 3; ++j) {
+          const int32_t w = F(it->second, j);
+          if (w < nv0 || original(w) != vertex[size_t(g)]) continue;
+          moved[p].push_back({k + size_t(c), w});
+          if (copy_of.emplace(std::make_pair(g, w), -1).second) wanted.push_back({w, g});
+          break;
+        }
+      }
+    }
+  }
+  if (wanted.empty()) return ok_status();
+  // The glTF copies in the rig copies' order: a file without a seam map (glTF vertex = rig
+  // vertex) reads back with the rig's numbering.
+  std::stable_sort(wanted.begin(), wanted.end());
+  std::vector<int32_t> extra;
+  for (const auto& [w, g] : wanted) {
+    copy_of[{g, w}] = static_cast<int32_t>(ng + extra.size());
+    extra.push_back(g);
+    vertex.push_back(w);
+  }
+  std::map<int, int> extended;  // old attribute accessor -> with the copies
+  for (size_t p = 0; p < mesh.primitives.size(); ++p) {
+    tinygltf::Primitive& prim = mesh.primitives[p];
+    const auto pos = prim.attributes.find("POSITION");
+    if (pos == prim.attributes.end() || pos->second != blk.position) continue;
+    for (auto& [key, acc] : prim.attributes) {
+      auto it = extended.find(acc);
+      if (it == extended.end()) {
+        if (acc < 0 || acc >= int(model.accessors.size()) || model.accessors[size_t(acc)].count != ng)
+          return error(name + ": mesh " + std::to_string(blk.mesh) + " attribute " + key + " does not have one entry per vertex");
+        FX_ASSIGN_OR_RETURN(int grown, extended_accessor(model, acc, extra, name + " " + key));
+        if (key == kVertexAttribute) {  // facexfer's seam map: a copy names its own rig vertex
+          std::vector<float> map(vertex.begin(), vertex.end());
+          tinygltf::Accessor& a = model.accessors[size_t(grown)];
+          a.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
+          a.normalized = false;
+          a.minValues.clear();
+          a.maxValues.clear();
+          a.bufferView = append_gltf_buffer_view(model, map.data(), map.size() * sizeof(float), TINYGLTF_TARGET_ARRAY_BUFFER);
+        }
+        it = extended.emplace(acc, grown).first;
+        if (key == "POSITION") *position = grown;
+      }
+      acc = it->second;
+    }
+    if (moved[p].empty()) continue;
+    for (const auto& [corner, w] : moved[p]) triangles[p][corner] = copy_of.at({triangles[p][corner], w});
+    const size_t n = ng + extra.size();
+    int view = -1;
+    int type = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
+    if (n <= 65535) {
+      std::vector<uint16_t> idx(triangles[p].begin(), triangles[p].end());
+      view = append_gltf_buffer_view(model, idx.data(), idx.size() * sizeof(uint16_t), TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+      type = TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
+    } else {
+      std::vector<uint32_t> idx(triangles[p].begin(), triangles[p].end());
+      view = append_gltf_buffer_view(model, idx.data(), idx.size() * sizeof(uint32_t), TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+    }
+    tinygltf::Accessor ia;
+    ia.bufferView = view;
+    ia.componentType = type;
+    ia.type = TINYGLTF_TYPE_SCALAR;
+    ia.count = triangles[p].size();
+    model.accessors.push_back(ia);
+    prim.indices = static_cast<int>(model.accessors.size()) - 1;
+    prim.mode = TINYGLTF_MODE_TRIANGLES;
+  }
+  return ok_status();
+}
 }  // namespace
 
 Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& origin, const Rig& rig,
                         const std::filesystem::path& output, const GltfWriteOptions& options, GltfSceneStats* stats,
-                        const GltfMorphAnimation* animation) {
+                        const GltfMorphAnimation* animation, const std::vector<int32_t>& copied_from) {
   const std::string ext = lower_extension(output);
   if (ext != ".glb" && ext != ".gltf")
     return error(output.string() + ": a glTF file must end in .glb (binary) or .gltf (JSON), not '" + ext + "'");
   const std::string name = input.string();
   tinygltf::Model model;
   FX_RETURN_IF_ERROR(load_gltf_model(input, model));
-  // The rig must be the one read from this file: every block's vertices among its rows.
+  // The rig must be the one read from this file (every block's vertices among its rows), with
+  // `copied_from`'s copies after them.
+  const int64_t nv0 = rig.neutral.num_vertices() - static_cast<int64_t>(copied_from.size());
+  if (!copied_from.empty() && origin.blocks.size() != 1)
+    return error(name + ": vertices can be added to one mesh read alone, not to " + std::to_string(origin.blocks.size()) +
+                 " (pick the head with --target-meshes)");
+  for (int32_t v : copied_from)
+    if (v < 0 || v >= nv0) return error(name + ": a copied vertex is not one of the rig's own");
   for (const GltfOrigin::Block& b : origin.blocks) {
     if (b.mesh < 0 || b.mesh >= int(model.meshes.size()) || b.position < 0 || b.position >= int(model.accessors.size()) ||
         model.accessors[size_t(b.position)].count != b.vertex.size())
       return error(name + ": the file does not hold the meshes the rig was read from");
     for (int32_t v : b.vertex)
-      if (v < 0 || v >= rig.neutral.num_vertices())
+      if (v < 0 || v >= nv0)
         return error(name + ": the rig (" + std::to_string(rig.neutral.num_vertices()) +
                      " vertices) is not the one read from this file");
   }
@@ -681,6 +824,18 @@ Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& or
     im.image.clear();
   }
 
+  // Per block, the rig vertex of each glTF vertex (the copies' appended below).
+  std::vector<std::vector<int32_t>> block_vertex(origin.blocks.size());
+  for (size_t i = 0; i < origin.blocks.size(); ++i) block_vertex[i] = origin.blocks[i].vertex;
+  if (!copied_from.empty()) {
+    int position = -1;
+    FX_RETURN_IF_ERROR(add_vertex_copies(model, origin.blocks[0], rig.neutral.F, nv0, copied_from, name, block_vertex[0],
+                                         &position));
+    std::map<int, size_t>& blocks = block_of[origin.blocks[0].mesh];  // the block's primitives now point at this one
+    blocks.erase(origin.blocks[0].position);
+    blocks.emplace(position, 0);
+  }
+
   // The morph targets, one accessor per shape and block (the primitives of a block share them),
   // in each mesh's own frame.
   ModelBuilder b(model);
@@ -689,11 +844,11 @@ Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& or
     const GltfOrigin::Block& blk = origin.blocks[i];
     const Eigen::Matrix3d to_local = blk.linear.inverse();
     const bool turned = !blk.linear.isIdentity(0.0);
-    const size_t ng = blk.vertex.size();
+    const size_t ng = block_vertex[i].size();
     for (const MatrixX3f& D : rig.deltas) {
       std::vector<float> d(3 * ng);
       for (size_t g = 0; g < ng; ++g) {
-        Eigen::Vector3d q = D.row(blk.vertex[g]).cast<double>().transpose();
+        Eigen::Vector3d q = D.row(block_vertex[i][g]).cast<double>().transpose();
         if (turned) q = to_local * q;
         for (int c = 0; c < 3; ++c) d[3 * g + size_t(c)] = static_cast<float>(q[c]);
       }
@@ -955,6 +1110,50 @@ Status read_accessor(const tinygltf::Model& model, int index, int want, bool all
       for (int c = 0; c < want; ++c)
         out[i * static_cast<size_t>(want) + static_cast<size_t>(c)] =
             read_component(vp + j * elem + static_cast<size_t>(c * csize), a.componentType, a.normalized);
+    }
+  }
+  return ok_status();
+}
+
+// Accessor `index`'s elements as raw bytes, `*elem` bytes each, tightly packed (byteStride and
+// sparse substitution applied; no bufferView: zeros), for copying elements of any type as they are.
+Status raw_elements(const tinygltf::Model& model, int index, std::vector<unsigned char>& out, size_t* elem,
+                    const std::string& what) {
+  if (index < 0 || static_cast<size_t>(index) >= model.accessors.size())
+    return error(what + ": accessor " + std::to_string(index) + " does not exist");
+  const tinygltf::Accessor& a = model.accessors[static_cast<size_t>(index)];
+  const int comps = tinygltf::GetNumComponentsInType(static_cast<uint32_t>(a.type));
+  const int csize = tinygltf::GetComponentSizeInBytes(static_cast<uint32_t>(a.componentType));
+  if (comps <= 0 || csize <= 0) return error(what + ": accessor " + std::to_string(index) + " has an invalid type");
+  const size_t n = a.count, e = static_cast<size_t>(comps) * static_cast<size_t>(csize);
+  *elem = e;
+  out.assign(n * e, 0);
+  if (a.bufferView >= 0 && n > 0) {
+    if (static_cast<size_t>(a.bufferView) >= model.bufferViews.size())
+      return error(what + ": bufferView " + std::to_string(a.bufferView) + " does not exist");
+    const int stride = a.ByteStride(model.bufferViews[static_cast<size_t>(a.bufferView)]);
+    if (stride <= 0) return error(what + ": accessor " + std::to_string(index) + " has an invalid byteStride");
+    const unsigned char* p = nullptr;
+    FX_RETURN_IF_ERROR(view_range(model, a.bufferView, a.byteOffset, (n - 1) * static_cast<size_t>(stride) + e, what, p));
+    for (size_t i = 0; i < n; ++i) std::memcpy(out.data() + i * e, p + i * static_cast<size_t>(stride), e);
+  }
+  if (a.sparse.isSparse) {
+    const auto k = static_cast<size_t>(std::max(a.sparse.count, 0));
+    const int isize = tinygltf::GetComponentSizeInBytes(static_cast<uint32_t>(a.sparse.indices.componentType));
+    if (isize <= 0 || a.sparse.indices.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT)
+      return error(what + ": sparse accessor " + std::to_string(index) + " has invalid index type");
+    const unsigned char* ip = nullptr;
+    const unsigned char* vp = nullptr;
+    FX_RETURN_IF_ERROR(view_range(model, a.sparse.indices.bufferView, static_cast<size_t>(a.sparse.indices.byteOffset),
+                                  k * static_cast<size_t>(isize), what, ip));
+    FX_RETURN_IF_ERROR(view_range(model, a.sparse.values.bufferView, static_cast<size_t>(a.sparse.values.byteOffset),
+                                  k * e, what, vp));
+    for (size_t j = 0; j < k; ++j) {
+      const double di = read_component(ip + j * static_cast<size_t>(isize), a.sparse.indices.componentType, false);
+      if (di < 0 || di >= static_cast<double>(n))
+        return error(what + ": sparse accessor " + std::to_string(index) + " names element " +
+                     std::to_string(static_cast<int64_t>(di)) + " of " + std::to_string(n));
+      std::memcpy(out.data() + static_cast<size_t>(di) * e, vp + j * e, e);
     }
   }
   return ok_status();

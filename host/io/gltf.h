@@ -147,9 +147,15 @@ struct GltfMorphAnimation {
 Status add_gltf_morph_animation(tinygltf::Model& model, const std::vector<int>& nodes, const GltfMorphAnimation& animation,
                                 size_t shapes, const std::string& what);
 // `animation`, when given: also that animation of the morph weights on the meshes given them.
+// `copied_from`, when not empty: the rig has vertices the file lacks, #V0.. copying vertex
+// copied_from[i] (#V0 = the rig's vertices minus these), with triangles moved onto them
+// (transfer::cut_mouth's cut); the mesh gets them, each glTF vertex a triangle now takes as a copy
+// copied with all its attributes (skin weights, UVs), and those primitives' indices rewritten.
+// Only for a rig read from one mesh (one block).
 Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& origin, const Rig& rig,
                         const std::filesystem::path& output, const GltfWriteOptions& options = {},
-                        GltfSceneStats* stats = nullptr, const GltfMorphAnimation* animation = nullptr);
+                        GltfSceneStats* stats = nullptr, const GltfMorphAnimation* animation = nullptr,
+                        const std::vector<int32_t>& copied_from = {});
 
 // For readers of the file's other parts (transfer::read_gltf_weights reads its animations), the
 // pieces read_gltf is made of:

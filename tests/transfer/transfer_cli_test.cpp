@@ -537,20 +537,77 @@ TEST(TransferCli, ACharactersFileComesBackWholeUnlessAskedNot) {
   auto frames = transfer::read_gltf_weights(dir / "perf.glb");
   ASSERT_TRUE(frames.ok()) << frames.status().message();
   EXPECT_EQ(frames->times.size(), 6u);
-  // What a kept scene cannot hold is said, and nothing is written.
-  const CliRun cut = run(common + " --keep-scene --cut-mouth -o " + (dir / "cut.glb").string());
-  EXPECT_EQ(cut.code, 2) << cut.output;
-  EXPECT_NE(cut.output.find("--keep-scene with --cut-mouth"), std::string::npos) << cut.output;
+  // What a kept scene cannot hold is said, and nothing is written: a texture (a new material),
+  // a cut mouth's new vertices in two meshes read at once.
+  const CliRun tex = run(common + " --keep-scene --texture " + data_path("lee-perry-smith/Map-COL.jpg").string() + " -o " +
+                         (dir / "tex.glb").string());
+  EXPECT_EQ(tex.code, 2) << tex.output;
+  EXPECT_NE(tex.output.find("--keep-scene with --texture"), std::string::npos) << tex.output;
+  EXPECT_FALSE(fs::exists(dir / "tex.glb"));
+  const CliRun cut = run("--source " + ict() + " --target " + character.string() + " --target-meshes head,body --target-landmarks " +
+                         (testing::source_dir() / "tests/data/landmarks/lee-perry-smith.landmarks.json").string() +
+                         " --shapes jawOpen --keep-scene --cut-mouth -o " + (dir / "cut.glb").string());
+  EXPECT_EQ(cut.code, 1) << cut.output;
+  EXPECT_NE(cut.output.find("--keep-scene with --cut-mouth on 2 meshes"), std::string::npos) << cut.output;
   EXPECT_FALSE(fs::exists(dir / "cut.glb"));
   const CliRun obj = run("--source " + ict() + " --target " + ict_neutral() + " --shapes jawOpen --keep-scene -o " +
                          (dir / "obj.glb").string());
   EXPECT_NE(obj.code, 0) << obj.output;
   EXPECT_NE(obj.output.find("is not a glTF file"), std::string::npos) << obj.output;
   EXPECT_FALSE(fs::exists(dir / "obj.glb"));
-  // --cut-mouth without --keep-scene: the face alone, and the user is told.
-  const CliRun cut_alone = run(common + " --cut-mouth -o " + (dir / "cut_alone.glb").string());
-  ASSERT_EQ(cut_alone.code, 0) << cut_alone.output;
-  EXPECT_NE(cut_alone.output.find("with --cut-mouth the output holds the face alone"), std::string::npos) << cut_alone.output;
+  // --texture without --keep-scene: the face alone, and the user is told.
+  const CliRun tex_alone = run(common + " --texture " + data_path("lee-perry-smith/Map-COL.jpg").string() + " -o " +
+                               (dir / "tex_alone.glb").string());
+  ASSERT_EQ(tex_alone.code, 0) << tex_alone.output;
+  EXPECT_NE(tex_alone.output.find("with --texture the output holds the face alone"), std::string::npos) << tex_alone.output;
+}
+
+TEST(TransferCli, ACutMouthGoesIntoAKeptSceneWithItsSkin) {
+  // The far person's welded mouth on a skinned character (its head read alone): the cut's copies
+  // join the head with their skin weights, and the head moves as the face alone does.
+  const fs::path dir = testing::temp_dir("keep-scene-cut");
+  auto person = testing::far_person(5000, false);
+  ASSERT_TRUE(person.ok()) << person.status().message();
+  const Rig& face = person->rig;
+  const fs::path character = dir / "person.glb", sidecar = dir / "person.landmarks.json";
+  ASSERT_EQ(testing::write_skinned_character(face, character), "");
+  ASSERT_TRUE(io::write_landmarks_json(face.landmarks, sidecar).ok());
+  const std::string common = "--source " + ict() + " --target " + character.string() + " --target-meshes head --target-landmarks " +
+                             sidecar.string() + " --shapes jawOpen,mouthClose --cut-mouth";
+  const CliRun kept = run(common + " -o " + (dir / "kept.glb").string());
+  ASSERT_EQ(kept.code, 0) << kept.output;
+  EXPECT_NE(kept.output.find("cut the mouth open along the inner lips"), std::string::npos) << kept.output;
+  EXPECT_NE(kept.output.find("kept the scene of " + character.string()), std::string::npos) << kept.output;
+  const CliRun alone = run(common + " --no-keep-scene -o " + (dir / "alone.glb").string());
+  ASSERT_EQ(alone.code, 0) << alone.output;
+  auto k = io::read_gltf(dir / "kept.glb", {"head"}), a = io::read_gltf(dir / "alone.glb");
+  ASSERT_TRUE(k.ok()) << k.status().message();
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  const Eigen::Index nv = face.neutral.num_vertices(), n = a->neutral.num_vertices();
+  ASSERT_GT(n, nv);  // the copies
+  // The same vertices (the copies in the cut's order), triangles, morphs and landmarks.
+  ASSERT_EQ(k->neutral.num_vertices(), n);
+  EXPECT_EQ(k->neutral.V, a->neutral.V);
+  EXPECT_EQ(k->neutral.F, a->neutral.F);
+  ASSERT_EQ(k->names, a->names);
+  for (size_t s = 0; s < k->deltas.size(); ++s) EXPECT_EQ((k->deltas[s] - a->deltas[s]).cwiseAbs().maxCoeff(), 0.0f) << s;
+  EXPECT_EQ((landmark_positions(k->neutral, k->landmarks) - landmark_positions(a->neutral, a->landmarks)).cwiseAbs().maxCoeff(),
+            0.0f);
+  // The file: skin and body kept, every head attribute with an entry per vertex, the copies
+  // skinned as the vertices they copy.
+  tinygltf::Model m;
+  ASSERT_TRUE(io::load_gltf_model(dir / "kept.glb", m).ok());
+  EXPECT_EQ(m.skins.size(), 1u);
+  ASSERT_EQ(m.meshes.size(), 2u);
+  const tinygltf::Primitive& head = m.meshes[0].primitives[0];
+  for (const auto& [name, acc] : head.attributes) EXPECT_EQ(m.accessors[size_t(acc)].count, size_t(n)) << name;
+  std::vector<double> joints, weights, idx;
+  ASSERT_TRUE(io::read_gltf_accessor(m, head.attributes.at("JOINTS_0"), 4, joints, "joints").ok());
+  ASSERT_TRUE(io::read_gltf_accessor(m, head.attributes.at("WEIGHTS_0"), 4, weights, "weights").ok());
+  for (Eigen::Index v = nv; v < n; ++v) EXPECT_EQ(weights[size_t(4 * v)], 1.0) << v;
+  ASSERT_TRUE(io::read_gltf_accessor(m, head.indices, 1, idx, "indices").ok());
+  EXPECT_EQ(idx.size(), size_t(3 * face.neutral.num_faces()));
+  EXPECT_EQ(*std::max_element(idx.begin(), idx.end()), double(n - 1));
 }
 
 TEST(TransferCli, KeepsTheTargetsOwnMorphTargetsFirstUnlessDropped) {
