@@ -564,50 +564,83 @@ TEST(TransferCli, ACharactersFileComesBackWholeUnlessAskedNot) {
 
 TEST(TransferCli, ACutMouthGoesIntoAKeptSceneWithItsSkin) {
   // The far person's welded mouth on a skinned character (its head read alone): the cut's copies
-  // join the head with their skin weights, and the head moves as the face alone does.
+  // join the head with their skin weights, and the head moves as the face alone does. Also with
+  // UVs that part down the middle of the face (a seam through the mouth: the file then carries
+  // facexfer's seam map, and glTF copies of the cut's vertices on both sides).
   const fs::path dir = testing::temp_dir("keep-scene-cut");
   auto person = testing::far_person(5000, false);
   ASSERT_TRUE(person.ok()) << person.status().message();
-  const Rig& face = person->rig;
-  const fs::path character = dir / "person.glb", sidecar = dir / "person.landmarks.json";
-  ASSERT_EQ(testing::write_skinned_character(face, character), "");
-  ASSERT_TRUE(io::write_landmarks_json(face.landmarks, sidecar).ok());
-  const std::string common = "--source " + ict() + " --target " + character.string() + " --target-meshes head --target-landmarks " +
-                             sidecar.string() + " --shapes jawOpen,mouthClose --cut-mouth";
-  const CliRun kept = run(common + " -o " + (dir / "kept.glb").string());
-  ASSERT_EQ(kept.code, 0) << kept.output;
-  EXPECT_NE(kept.output.find("cut the mouth open along the inner lips"), std::string::npos) << kept.output;
-  EXPECT_NE(kept.output.find("kept the scene of " + character.string()), std::string::npos) << kept.output;
-  const CliRun alone = run(common + " --no-keep-scene -o " + (dir / "alone.glb").string());
-  ASSERT_EQ(alone.code, 0) << alone.output;
-  auto k = io::read_gltf(dir / "kept.glb", {"head"}), a = io::read_gltf(dir / "alone.glb");
-  ASSERT_TRUE(k.ok()) << k.status().message();
-  ASSERT_TRUE(a.ok()) << a.status().message();
-  const Eigen::Index nv = face.neutral.num_vertices(), n = a->neutral.num_vertices();
-  ASSERT_GT(n, nv);  // the copies
-  // The same vertices (the copies in the cut's order), triangles, morphs and landmarks.
-  ASSERT_EQ(k->neutral.num_vertices(), n);
-  EXPECT_EQ(k->neutral.V, a->neutral.V);
-  EXPECT_EQ(k->neutral.F, a->neutral.F);
-  ASSERT_EQ(k->names, a->names);
-  for (size_t s = 0; s < k->deltas.size(); ++s) EXPECT_EQ((k->deltas[s] - a->deltas[s]).cwiseAbs().maxCoeff(), 0.0f) << s;
-  EXPECT_EQ((landmark_positions(k->neutral, k->landmarks) - landmark_positions(a->neutral, a->landmarks)).cwiseAbs().maxCoeff(),
-            0.0f);
-  // The file: skin and body kept, every head attribute with an entry per vertex, the copies
-  // skinned as the vertices they copy.
-  tinygltf::Model m;
-  ASSERT_TRUE(io::load_gltf_model(dir / "kept.glb", m).ok());
-  EXPECT_EQ(m.skins.size(), 1u);
-  ASSERT_EQ(m.meshes.size(), 2u);
-  const tinygltf::Primitive& head = m.meshes[0].primitives[0];
-  for (const auto& [name, acc] : head.attributes) EXPECT_EQ(m.accessors[size_t(acc)].count, size_t(n)) << name;
-  std::vector<double> joints, weights, idx;
-  ASSERT_TRUE(io::read_gltf_accessor(m, head.attributes.at("JOINTS_0"), 4, joints, "joints").ok());
-  ASSERT_TRUE(io::read_gltf_accessor(m, head.attributes.at("WEIGHTS_0"), 4, weights, "weights").ok());
-  for (Eigen::Index v = nv; v < n; ++v) EXPECT_EQ(weights[size_t(4 * v)], 1.0) << v;
-  ASSERT_TRUE(io::read_gltf_accessor(m, head.indices, 1, idx, "indices").ok());
-  EXPECT_EQ(idx.size(), size_t(3 * face.neutral.num_faces()));
-  EXPECT_EQ(*std::max_element(idx.begin(), idx.end()), double(n - 1));
+  for (bool seamed : {false, true}) {
+    SCOPED_TRACE(seamed ? "with a UV seam through the mouth" : "without UVs");
+    Rig face = person->rig;
+    if (seamed) {
+      const Eigen::Index nf = face.neutral.num_faces();
+      face.neutral.UV.resize(3 * nf, 2);
+      face.neutral.FUV.resize(nf, 3);
+      for (Eigen::Index t = 0; t < nf; ++t) {
+        const float side = (face.neutral.V.row(face.neutral.F(t, 0)) + face.neutral.V.row(face.neutral.F(t, 1)) +
+                            face.neutral.V.row(face.neutral.F(t, 2)))(0) > 0 ? 0.5f : 0.0f;
+        for (int c = 0; c < 3; ++c) {
+          const Eigen::RowVector3f p = face.neutral.V.row(face.neutral.F(t, c));
+          face.neutral.UV.row(3 * t + c) = Eigen::RowVector2f(0.01f * p(0) + side, 0.5f + 0.01f * p(1));
+          face.neutral.FUV(t, c) = static_cast<int32_t>(3 * t + c);
+        }
+      }
+    }
+    const std::string tag = seamed ? "seamed" : "plain";
+    const fs::path character = dir / (tag + ".glb"), sidecar = dir / (tag + ".landmarks.json");
+    ASSERT_EQ(testing::write_skinned_character(face, character), "");
+    ASSERT_TRUE(io::write_landmarks_json(face.landmarks, sidecar).ok());
+    const std::string common = "--source " + ict() + " --target " + character.string() +
+                               " --target-meshes head --target-landmarks " + sidecar.string() +
+                               " --shapes jawOpen,mouthClose --cut-mouth";
+    const CliRun kept = run(common + " -o " + (dir / (tag + "_kept.glb")).string());
+    ASSERT_EQ(kept.code, 0) << kept.output;
+    EXPECT_NE(kept.output.find("cut the mouth open along the inner lips"), std::string::npos) << kept.output;
+    EXPECT_NE(kept.output.find("kept the scene of " + character.string()), std::string::npos) << kept.output;
+    const CliRun alone = run(common + " --no-keep-scene -o " + (dir / (tag + "_alone.glb")).string());
+    ASSERT_EQ(alone.code, 0) << alone.output;
+    tinygltf::Model in;
+    ASSERT_TRUE(io::load_gltf_model(character, in).ok());
+    EXPECT_EQ(in.meshes[0].primitives[0].attributes.count("_FACEXFER_VERTEX"), seamed ? 1u : 0u);
+    auto k = io::read_gltf(dir / (tag + "_kept.glb"), {"head"}), a = io::read_gltf(dir / (tag + "_alone.glb"));
+    ASSERT_TRUE(k.ok()) << k.status().message();
+    ASSERT_TRUE(a.ok()) << a.status().message();
+    const Eigen::Index nv = face.neutral.num_vertices(), n = a->neutral.num_vertices();
+    ASSERT_GT(n, nv);  // the copies
+    // The same vertices (the copies in the cut's order), triangles, UVs, morphs and landmarks.
+    ASSERT_EQ(k->neutral.num_vertices(), n);
+    EXPECT_EQ(k->neutral.V, a->neutral.V);
+    EXPECT_EQ(k->neutral.F, a->neutral.F);
+    ASSERT_EQ(k->neutral.has_uv(), seamed);
+    if (seamed) {
+      for (Eigen::Index t = 0; t < k->neutral.num_faces(); ++t) {
+        for (int c = 0; c < 3; ++c) {
+          ASSERT_EQ(k->neutral.UV.row(k->neutral.FUV(t, c)), a->neutral.UV.row(a->neutral.FUV(t, c))) << t << " " << c;
+        }
+      }
+    }
+    ASSERT_EQ(k->names, a->names);
+    for (size_t s = 0; s < k->deltas.size(); ++s) EXPECT_EQ((k->deltas[s] - a->deltas[s]).cwiseAbs().maxCoeff(), 0.0f) << s;
+    EXPECT_EQ((landmark_positions(k->neutral, k->landmarks) - landmark_positions(a->neutral, a->landmarks)).cwiseAbs().maxCoeff(),
+              0.0f);
+    // The file: skin and body kept, every head attribute with an entry per glTF vertex, the
+    // copies skinned as the vertices they copy.
+    tinygltf::Model m;
+    ASSERT_TRUE(io::load_gltf_model(dir / (tag + "_kept.glb"), m).ok());
+    EXPECT_EQ(m.skins.size(), 1u);
+    ASSERT_EQ(m.meshes.size(), 2u);
+    const tinygltf::Primitive& head = m.meshes[0].primitives[0];
+    const size_t ng = m.accessors[size_t(head.attributes.at("POSITION"))].count;
+    EXPECT_GE(ng, size_t(n));
+    for (const auto& [name, acc] : head.attributes) EXPECT_EQ(m.accessors[size_t(acc)].count, ng) << name;
+    std::vector<double> weights, idx;
+    ASSERT_TRUE(io::read_gltf_accessor(m, head.attributes.at("WEIGHTS_0"), 4, weights, "weights").ok());
+    for (size_t g = 0; g < ng; ++g) EXPECT_EQ(weights[4 * g], 1.0) << g;
+    ASSERT_TRUE(io::read_gltf_accessor(m, head.indices, 1, idx, "indices").ok());
+    EXPECT_EQ(idx.size(), size_t(3 * face.neutral.num_faces()));
+    EXPECT_EQ(*std::max_element(idx.begin(), idx.end()), double(ng - 1));
+  }
 }
 
 TEST(TransferCli, KeepsTheTargetsOwnMorphTargetsFirstUnlessDropped) {
