@@ -650,6 +650,108 @@ Result<int> extended_accessor(tinygltf::Model& model, int index, const std::vect
   return static_cast<int>(model.accessors.size()) - 1;
 }
 
+// Drops the accessors no part of the model uses (the morph targets, attributes, indices and
+// animation outputs write_gltf_scene replaced, and any the file had unused) and then the buffer
+// views nothing uses, packing buffer 0 (the only one) anew: without this, every transfer onto its
+// own output would carry the earlier targets along (a 57-shape head grew by 5.3 MB a run). Only
+// where the file's extensions are known not to refer to accessors or buffer views (materials,
+// texture transforms and formats, lights, quantization); with any other (Draco, meshopt,
+// instancing) the model is left as it is.
+void prune_unreferenced(tinygltf::Model& model) {
+  for (const std::string& e : model.extensionsUsed) {
+    const bool safe = e.rfind("KHR_materials_", 0) == 0 || e == "KHR_texture_transform" || e == "KHR_mesh_quantization" ||
+                      e == "KHR_lights_punctual" || e == "KHR_texture_basisu" || e == "EXT_texture_webp" ||
+                      e == "KHR_xmp_json_ld";
+    if (!safe) return;
+  }
+  if (model.buffers.size() != 1) return;
+  for (const tinygltf::BufferView& v : model.bufferViews)
+    if (v.buffer != 0 || v.byteOffset + v.byteLength > model.buffers[0].data.size()) return;  // not ours to repack
+  std::vector<int> used(model.accessors.size(), 0);
+  auto use = [&](int a) {
+    if (a >= 0 && size_t(a) < used.size()) used[size_t(a)] = 1;
+  };
+  for (const tinygltf::Mesh& m : model.meshes)
+    for (const tinygltf::Primitive& p : m.primitives) {
+      for (const auto& [k, a] : p.attributes) use(a);
+      use(p.indices);
+      for (const auto& t : p.targets)
+        for (const auto& [k, a] : t) use(a);
+    }
+  for (const tinygltf::Skin& sk : model.skins) use(sk.inverseBindMatrices);
+  for (const tinygltf::Animation& an : model.animations)
+    for (const tinygltf::AnimationSampler& sa : an.samplers) {
+      use(sa.input);
+      use(sa.output);
+    }
+  std::vector<int> new_accessor(model.accessors.size(), -1);
+  std::vector<tinygltf::Accessor> accessors;
+  for (size_t i = 0; i < model.accessors.size(); ++i)
+    if (used[i]) {
+      new_accessor[i] = static_cast<int>(accessors.size());
+      accessors.push_back(std::move(model.accessors[i]));
+    }
+  auto remap = [&](int& a) {
+    if (a >= 0 && size_t(a) < new_accessor.size()) a = new_accessor[size_t(a)];
+  };
+  for (tinygltf::Mesh& m : model.meshes)
+    for (tinygltf::Primitive& p : m.primitives) {
+      for (auto& [k, a] : p.attributes) remap(a);
+      remap(p.indices);
+      for (auto& t : p.targets)
+        for (auto& [k, a] : t) remap(a);
+    }
+  for (tinygltf::Skin& sk : model.skins) remap(sk.inverseBindMatrices);
+  for (tinygltf::Animation& an : model.animations)
+    for (tinygltf::AnimationSampler& sa : an.samplers) {
+      remap(sa.input);
+      remap(sa.output);
+    }
+  model.accessors = std::move(accessors);
+
+  // Buffer views: those of the accessors left (and their sparse parts) and of images.
+  std::vector<int> view_used(model.bufferViews.size(), 0);
+  auto use_view = [&](int v) {
+    if (v >= 0 && size_t(v) < view_used.size()) view_used[size_t(v)] = 1;
+  };
+  for (const tinygltf::Accessor& a : model.accessors) {
+    use_view(a.bufferView);
+    if (a.sparse.isSparse) {
+      use_view(a.sparse.indices.bufferView);
+      use_view(a.sparse.values.bufferView);
+    }
+  }
+  for (const tinygltf::Image& im : model.images) use_view(im.bufferView);
+  std::vector<int> new_view(model.bufferViews.size(), -1);
+  std::vector<tinygltf::BufferView> views;
+  std::vector<unsigned char> data;
+  const std::vector<unsigned char>& old = model.buffers[0].data;
+  for (size_t i = 0; i < model.bufferViews.size(); ++i) {
+    if (!view_used[i]) continue;
+    tinygltf::BufferView v = std::move(model.bufferViews[i]);
+    data.resize((data.size() + 3) / 4 * 4, 0);  // components are at most 4 bytes: 4-byte starts keep them aligned
+    const size_t at = data.size();
+    data.insert(data.end(), old.begin() + std::ptrdiff_t(v.byteOffset), old.begin() + std::ptrdiff_t(v.byteOffset + v.byteLength));
+    v.byteOffset = at;
+    new_view[i] = static_cast<int>(views.size());
+    views.push_back(std::move(v));
+  }
+  auto remap_view = [&](int& v) {
+    if (v >= 0 && size_t(v) < new_view.size()) v = new_view[size_t(v)];
+  };
+  for (tinygltf::Accessor& a : model.accessors) {
+    remap_view(a.bufferView);
+    if (a.sparse.isSparse) {
+      remap_view(a.sparse.indices.bufferView);
+      remap_view(a.sparse.values.bufferView);
+    }
+  }
+  for (tinygltf::Image& im : model.images) remap_view(im.bufferView);
+  data.resize((data.size() + 3) / 4 * 4, 0);
+  model.bufferViews = std::move(views);
+  model.buffers[0].data = std::move(data);
+}
+
 // The rig's vertex copies (rig vertices nv0.. copying copied_from[i], some triangles of F moved
 // onto them: transfer::cut_mouth) made in the file's mesh of `blk`: a glTF vertex whose rig vertex
 // a triangle now takes as a copy gets a glTF copy with all its attributes (skin weights, UVs,
@@ -972,6 +1074,7 @@ Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& or
   if (animation)
     FX_RETURN_IF_ERROR(add_gltf_morph_animation(model, std::vector<int>(changed_nodes.begin(), changed_nodes.end()),
                                                 *animation, rig.deltas.size(), output.string()));
+  prune_unreferenced(model);
   FX_ASSIGN_OR_RETURN(std::string bytes, serialize_gltf(model, ext == ".glb", output.string()));
   if (stats) {
     stats->meshes = static_cast<int>(block_of.size());

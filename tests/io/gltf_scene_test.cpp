@@ -153,5 +153,51 @@ TEST(ioGltfScene, AMeshsOwnMorphTargetsStayFirstWithTheirWeightsAndAnimations) {
   }
 }
 
+TEST(ioGltfScene, WrittenAgainOntoItsOwnOutputTheFileDoesNotGrow) {
+  // The targets a write replaces go with their bytes: a transfer onto its own output gives a
+  // file of the same size, not one that carries every earlier run's targets.
+  auto face = io::load_rig(testing::data_path("lee-perry-smith/LeePerrySmith.obj"));
+  ASSERT_TRUE(face.ok()) << face.status().message();
+  const fs::path dir = testing::temp_dir("gltf-scene-again");
+  fs::path in = dir / "character.glb";
+  ASSERT_EQ(testing::write_skinned_character(*face, in, false, /*own_morph=*/true), "");
+  std::vector<uintmax_t> sizes;
+  for (int run = 0; run < 3; ++run) {
+    io::GltfOrigin origin;
+    auto head = io::read_gltf(in, {"head"}, nullptr, &origin);
+    ASSERT_TRUE(head.ok()) << head.status().message();
+    Rig shaped = with_shapes(*head);
+    shaped.names[1] = "poke" + std::to_string(run);  // a new name each run: the last run's targets are replaced
+    const fs::path out = dir / ("run" + std::to_string(run) + ".glb");
+    ASSERT_TRUE(io::write_gltf_scene(in, origin, shaped, out).ok());
+    sizes.push_back(fs::file_size(out));
+    // Every accessor is used by something.
+    const tinygltf::Model m = load(out);
+    std::vector<int> used(m.accessors.size(), 0);
+    for (const tinygltf::Mesh& mesh : m.meshes)
+      for (const tinygltf::Primitive& p : mesh.primitives) {
+        for (const auto& [k, a] : p.attributes) used[size_t(a)] = 1;
+        if (p.indices >= 0) used[size_t(p.indices)] = 1;
+        for (const auto& t : p.targets)
+          for (const auto& [k, a] : t) used[size_t(a)] = 1;
+      }
+    for (const tinygltf::Skin& sk : m.skins)
+      if (sk.inverseBindMatrices >= 0) used[size_t(sk.inverseBindMatrices)] = 1;
+    for (const tinygltf::Animation& an : m.animations)
+      for (const tinygltf::AnimationSampler& sa : an.samplers) used[size_t(sa.input)] = used[size_t(sa.output)] = 1;
+    EXPECT_EQ(std::count(used.begin(), used.end(), 0), 0) << "run " << run;
+    // And reads back with its attributes, skin and morphs.
+    auto back = io::read_gltf(out, {"head"});
+    ASSERT_TRUE(back.ok()) << back.status().message();
+    EXPECT_EQ(back->neutral.V, head->neutral.V);
+    ASSERT_EQ(back->deltas.size(), shaped.deltas.size());
+    for (size_t k = 0; k < shaped.deltas.size(); ++k) EXPECT_EQ(back->deltas[k], shaped.deltas[k]) << k;
+    EXPECT_EQ(m.skins.size(), 1u);
+    in = out;
+  }
+  EXPECT_EQ(sizes[1], sizes[0]);
+  EXPECT_EQ(sizes[2], sizes[0]);
+}
+
 }  // namespace
 }  // namespace facexfer
