@@ -1304,6 +1304,20 @@ Status parse_model(std::string_view bytes, const std::string& name, const std::f
   if (!ok)
     return error(name + ": not a valid " + (binary ? "GLB" : "glTF") + " file: " +
                  (err.empty() ? std::string("unknown reason") : trim(err)));
+  // An extension the file requires changes what its data means (glTF §3.12: a loader that does
+  // not know it must not load the file). These are read as they are, or kept as they are: integer
+  // attributes (read normalised), texture transforms and formats, materials and lights. A
+  // compressed mesh (Draco, meshopt) would read as zeros or as its compressed bytes.
+  for (const std::string& e : model.extensionsRequired) {
+    const bool known = e == "KHR_mesh_quantization" || e == "KHR_texture_transform" || e == "KHR_texture_basisu" ||
+                       e == "EXT_texture_webp" || e == "KHR_lights_punctual" || e.rfind("KHR_materials_", 0) == 0;
+    if (known) continue;
+    const bool compressed = e == "KHR_draco_mesh_compression" || e == "EXT_meshopt_compression";
+    return error(name + ": requires the glTF extension " + e + ", which facexfer does not read" +
+                 (compressed ? std::string(": its meshes are compressed; write them uncompressed first (Blender, for "
+                                           "one, imports the file and exports it with compression off)")
+                             : std::string()));
+  }
   return ok_status();
 }
 }  // namespace

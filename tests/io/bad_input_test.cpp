@@ -132,6 +132,30 @@ TEST(ioBadInput, GltfAccessorPastTheEndOfItsBuffer) {
   EXPECT_TRUE(error_mentions(io::decode_gltf(j.dump(), "long.gltf", ".").status(), {"long.gltf", "POSITION", "past the end"}));
 }
 
+TEST(ioBadInput, AGltfThatRequiresAnExtensionWeDoNotReadIsRefusedByName) {
+  auto text = io::encode_gltf(tiny_rig(), false, "t.gltf");
+  ASSERT_TRUE(text.ok());
+  for (const char* ext : {"KHR_draco_mesh_compression", "EXT_meshopt_compression", "EXT_made_up"}) {
+    nlohmann::json j = nlohmann::json::parse(*text);
+    j["extensionsUsed"] = {ext};
+    j["extensionsRequired"] = {ext};
+    const Status s = io::decode_gltf(j.dump(), "packed.gltf", ".").status();
+    EXPECT_TRUE(error_mentions(s, {"packed.gltf", std::string("requires the glTF extension ") + ext})) << s.message();
+    EXPECT_EQ(s.message().find("compressed") != std::string::npos, std::string(ext) != "EXT_made_up") << s.message();
+  }
+  // Required extensions it reads (integer attributes, texture transforms) or keeps (materials).
+  for (const char* ext : {"KHR_mesh_quantization", "KHR_texture_transform", "KHR_materials_unlit"}) {
+    nlohmann::json j = nlohmann::json::parse(*text);
+    j["extensionsUsed"] = {ext};
+    j["extensionsRequired"] = {ext};
+    EXPECT_TRUE(io::decode_gltf(j.dump(), "fine.gltf", ".").ok()) << ext;
+  }
+  // Used but not required: read (a reader may ignore it).
+  nlohmann::json j = nlohmann::json::parse(*text);
+  j["extensionsUsed"] = {"EXT_made_up"};
+  EXPECT_TRUE(io::decode_gltf(j.dump(), "optional.gltf", ".").ok());
+}
+
 TEST(ioBadInput, UnsupportedInputAndFolderWithoutNeutral) {
   const auto dir = testing::temp_dir("bad_inputs");
   EXPECT_TRUE(error_mentions(io::load_rig(write_text(dir / "face.fbx", "x")).status(), {"face.fbx", "unsupported input"}));
