@@ -1163,61 +1163,6 @@ Status view_range(const tinygltf::Model& model, int view_index, size_t offset, s
   return ok_status();
 }
 
-// Reads accessor `index` as `want` components per element (an accessor with more components,
-// e.g. a VEC4 colour, is read as its first `want` when `allow_more`), sparse substitution
-// included. `what` names the file and the attribute in messages.
-Status read_accessor(const tinygltf::Model& model, int index, int want, bool allow_more, std::vector<double>& out,
-                     const std::string& what) {
-  if (index < 0 || static_cast<size_t>(index) >= model.accessors.size())
-    return error(what + ": accessor " + std::to_string(index) + " does not exist");
-  const tinygltf::Accessor& a = model.accessors[static_cast<size_t>(index)];
-  const int comps = tinygltf::GetNumComponentsInType(static_cast<uint32_t>(a.type));
-  const int csize = tinygltf::GetComponentSizeInBytes(static_cast<uint32_t>(a.componentType));
-  if (comps <= 0 || csize <= 0) return error(what + ": accessor " + std::to_string(index) + " has an invalid type");
-  if (comps != want && !(allow_more && comps > want))
-    return error(what + ": accessor " + std::to_string(index) + " has " + std::to_string(comps) +
-                 " components per element, expected " + std::to_string(want));
-  const size_t n = a.count, elem = static_cast<size_t>(comps) * static_cast<size_t>(csize);
-  out.assign(n * static_cast<size_t>(want), 0.0);  // no bufferView: zeros (glTF §3.6.2.3)
-  if (a.bufferView >= 0 && n > 0) {
-    if (static_cast<size_t>(a.bufferView) >= model.bufferViews.size())
-      return error(what + ": bufferView " + std::to_string(a.bufferView) + " does not exist");
-    const int stride = a.ByteStride(model.bufferViews[static_cast<size_t>(a.bufferView)]);
-    if (stride <= 0) return error(what + ": accessor " + std::to_string(index) + " has an invalid byteStride");
-    const unsigned char* p = nullptr;
-    FX_RETURN_IF_ERROR(view_range(model, a.bufferView, a.byteOffset, (n - 1) * static_cast<size_t>(stride) + elem,
-                                  what, p));
-    for (size_t i = 0; i < n; ++i)
-      for (int c = 0; c < want; ++c)
-        out[i * static_cast<size_t>(want) + static_cast<size_t>(c)] =
-            read_component(p + i * static_cast<size_t>(stride) + static_cast<size_t>(c * csize), a.componentType,
-                           a.normalized);
-  }
-  if (a.sparse.isSparse) {
-    const auto k = static_cast<size_t>(std::max(a.sparse.count, 0));
-    const int isize = tinygltf::GetComponentSizeInBytes(static_cast<uint32_t>(a.sparse.indices.componentType));
-    if (isize <= 0 || a.sparse.indices.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT)
-      return error(what + ": sparse accessor " + std::to_string(index) + " has invalid index type");
-    const unsigned char* ip = nullptr;
-    const unsigned char* vp = nullptr;
-    FX_RETURN_IF_ERROR(view_range(model, a.sparse.indices.bufferView, static_cast<size_t>(a.sparse.indices.byteOffset),
-                                  k * static_cast<size_t>(isize), what, ip));
-    FX_RETURN_IF_ERROR(view_range(model, a.sparse.values.bufferView, static_cast<size_t>(a.sparse.values.byteOffset),
-                                  k * elem, what, vp));
-    for (size_t j = 0; j < k; ++j) {
-      const double di = read_component(ip + j * static_cast<size_t>(isize), a.sparse.indices.componentType, false);
-      if (di < 0 || di >= static_cast<double>(n))
-        return error(what + ": sparse accessor " + std::to_string(index) + " names element " +
-                     std::to_string(static_cast<int64_t>(di)) + " of " + std::to_string(n));
-      const auto i = static_cast<size_t>(di);
-      for (int c = 0; c < want; ++c)
-        out[i * static_cast<size_t>(want) + static_cast<size_t>(c)] =
-            read_component(vp + j * elem + static_cast<size_t>(c * csize), a.componentType, a.normalized);
-    }
-  }
-  return ok_status();
-}
-
 // Accessor `index`'s elements as raw bytes, `*elem` bytes each, tightly packed (byteStride and
 // sparse substitution applied; no bufferView: zeros), for copying elements of any type as they are.
 Status raw_elements(const tinygltf::Model& model, int index, std::vector<unsigned char>& out, size_t* elem,
@@ -1259,6 +1204,29 @@ Status raw_elements(const tinygltf::Model& model, int index, std::vector<unsigne
       std::memcpy(out.data() + static_cast<size_t>(di) * e, vp + j * e, e);
     }
   }
+  return ok_status();
+}
+
+// Reads accessor `index` as `want` components per element (an accessor with more components,
+// e.g. a VEC4 colour, is read as its first `want` when `allow_more`), sparse substitution
+// included. `what` names the file and the attribute in messages.
+Status read_accessor(const tinygltf::Model& model, int index, int want, bool allow_more, std::vector<double>& out,
+                     const std::string& what) {
+  std::vector<unsigned char> raw;
+  size_t elem = 0;
+  FX_RETURN_IF_ERROR(raw_elements(model, index, raw, &elem, what));  // checks the index and the type
+  const tinygltf::Accessor& a = model.accessors[static_cast<size_t>(index)];
+  const int comps = tinygltf::GetNumComponentsInType(static_cast<uint32_t>(a.type));
+  const int csize = tinygltf::GetComponentSizeInBytes(static_cast<uint32_t>(a.componentType));
+  if (comps != want && !(allow_more && comps > want))
+    return error(what + ": accessor " + std::to_string(index) + " has " + std::to_string(comps) +
+                 " components per element, expected " + std::to_string(want));
+  const size_t n = a.count;
+  out.resize(n * static_cast<size_t>(want));
+  for (size_t i = 0; i < n; ++i)
+    for (int c = 0; c < want; ++c)
+      out[i * static_cast<size_t>(want) + static_cast<size_t>(c)] =
+          read_component(raw.data() + i * elem + static_cast<size_t>(c * csize), a.componentType, a.normalized);
   return ok_status();
 }
 

@@ -90,20 +90,25 @@ inline std::string write_skinned_character(const Rig& face, const std::filesyste
     model.skins.push_back(skin);
     model.nodes[0].skin = 0;
   }
+  // A two-key animation (0 s, 1 s) of one node's `path`.
+  auto animate = [&](const std::string& name, int node, const std::string& path, const std::vector<float>& values,
+                     int type) {
+    tinygltf::Animation anim;
+    anim.name = name;
+    tinygltf::AnimationSampler s;
+    s.input = floats({0, 1}, TINYGLTF_TYPE_SCALAR, 2, {0}, {1});
+    s.output = floats(values, type, 2);
+    s.interpolation = "LINEAR";
+    anim.samplers.push_back(s);
+    tinygltf::AnimationChannel c;
+    c.sampler = 0;
+    c.target_node = node;
+    c.target_path = path;
+    anim.channels.push_back(c);
+    model.animations.push_back(anim);
+  };
   // An animation that turns the neck (kept as it is).
-  tinygltf::Animation anim;
-  anim.name = "nod";
-  tinygltf::AnimationSampler s;
-  s.input = floats({0, 1}, TINYGLTF_TYPE_SCALAR, 2, {0}, {1});
-  s.output = floats({0, 0, 0, 1, 0.25881904f, 0, 0, 0.96592583f}, TINYGLTF_TYPE_VEC4, 2);
-  s.interpolation = "LINEAR";
-  anim.samplers.push_back(s);
-  tinygltf::AnimationChannel c;
-  c.sampler = 0;
-  c.target_node = 2;
-  c.target_path = "rotation";
-  anim.channels.push_back(c);
-  model.animations.push_back(anim);
+  animate("nod", 2, "rotation", {0, 0, 0, 1, 0.25881904f, 0, 0, 0.96592583f}, TINYGLTF_TYPE_VEC4);
   if (own_morph) {
     std::vector<float> d(3 * ng, 0.0f);
     for (size_t i = 0; i < ng; i += 50) {
@@ -115,19 +120,7 @@ inline std::string write_skinned_character(const Rig& face, const std::filesyste
     model.meshes[0].extras = tinygltf::Value(tinygltf::Value::Object{
         {"targetNames", tinygltf::Value(tinygltf::Value::Array{tinygltf::Value(std::string("smirk"))})}});
     model.nodes[0].weights = {0.5};
-    tinygltf::Animation smirk;
-    smirk.name = "smirk";
-    tinygltf::AnimationSampler ss;
-    ss.input = floats({0, 1}, TINYGLTF_TYPE_SCALAR, 2, {0}, {1});
-    ss.output = floats({0, 1}, TINYGLTF_TYPE_SCALAR, 2);
-    ss.interpolation = "LINEAR";
-    smirk.samplers.push_back(ss);
-    tinygltf::AnimationChannel sc;
-    sc.sampler = 0;
-    sc.target_node = 0;
-    sc.target_path = "weights";
-    smirk.channels.push_back(sc);
-    model.animations.push_back(smirk);
+    animate("smirk", 0, "weights", {0, 1}, TINYGLTF_TYPE_SCALAR);
   }
   tinygltf::TinyGLTF writer;
   if (!writer.WriteGltfSceneToFile(&model, out.string(), true, true, false, true)) return "tinygltf: cannot write";

@@ -470,6 +470,13 @@ TEST(TransferCli, SeamCopiesMoveAlikeAndNoWeldSeamsLetsThemPart) {
   EXPECT_GT(a, 0.01);  // measured: 0.1878
 }
 
+// The options of a transfer onto the head of a skinned Lee Perry-Smith (skinned_character.h),
+// with the head's landmark sidecar.
+std::string onto_character_head(const fs::path& character, const std::string& shapes) {
+  return "--source " + ict() + " --target " + character.string() + " --target-meshes head --target-landmarks " +
+         (testing::source_dir() / "tests/data/landmarks/lee-perry-smith.landmarks.json").string() + " --shapes " + shapes;
+}
+
 TEST(TransferCli, ACharactersFileComesBackWholeUnlessAskedNot) {
   // Lee Perry-Smith skinned to a neck joint beside a body mesh (tests/common/skinned_character.h).
   const fs::path dir = testing::temp_dir("keep-scene");
@@ -481,10 +488,7 @@ TEST(TransferCli, ACharactersFileComesBackWholeUnlessAskedNot) {
   const CliRun info = run_command("info " + character.string() + " --meshes head");
   ASSERT_EQ(info.code, 0) << info.output;
   EXPECT_NE(info.output.find("scene           1 skin, 1 mesh left out"), std::string::npos) << info.output;
-  const std::string common = "--source " + ict() + " --target " + character.string() +
-                             " --target-meshes head --target-landmarks " +
-                             (testing::source_dir() / "tests/data/landmarks/lee-perry-smith.landmarks.json").string() +
-                             " --shapes jawOpen,eyeBlink_L";
+  const std::string common = onto_character_head(character, "jawOpen,eyeBlink_L");
   const CliRun kept = run(common + " -o " + (dir / "kept.glb").string());
   ASSERT_EQ(kept.code, 0) << kept.output;
   EXPECT_NE(kept.output.find("kept the scene of " + character.string() + ": 1 mesh given the morph targets"),
@@ -654,10 +658,7 @@ TEST(TransferCli, KeepsTheTargetsOwnMorphTargetsFirstUnlessDropped) {
   auto own = io::read_gltf(character, {"head"});
   ASSERT_TRUE(own.ok()) << own.status().message();
   ASSERT_EQ(own->names, std::vector<std::string>{"smirk"});
-  const std::string common = "--source " + ict() + " --target " + character.string() +
-                             " --target-meshes head --target-landmarks " +
-                             (testing::source_dir() / "tests/data/landmarks/lee-perry-smith.landmarks.json").string() +
-                             " --shapes jawOpen,eyeBlink_L";
+  const std::string common = onto_character_head(character, "jawOpen,eyeBlink_L");
   // The kept scene: smirk first, as it was, its animation kept; then the transferred shapes.
   const CliRun kept = run(common + " -o " + (dir / "kept.glb").string());
   ASSERT_EQ(kept.code, 0) << kept.output;
