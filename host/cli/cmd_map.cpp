@@ -188,7 +188,9 @@ const Register reg({"map", "map every target vertex onto the source surface (the
                                 "  --normal-cos C             normal agreement of the projection, cos of the largest\n"
                                 "                             angle (default 0.3)\n"
                                 "  --no-weld-seams            map each copy of a seam's vertices on its own (by\n"
-                                "                             default copies at one place are mapped as one vertex)\n") +
+                                "                             default the target's copies at one place are mapped as\n"
+                                "                             one vertex; the source's are welded by `transfer`, which\n"
+                                "                             sees which copies its shapes move alike, not here)\n") +
                         kMappingChoiceHelp +
                         std::string(
                                 "  --compare                  also run the CPU reference: times side by side and parity\n"

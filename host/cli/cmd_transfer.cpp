@@ -411,6 +411,12 @@ int run_transfer(const Args& args) {
               << r->rig.neutral.num_vertices() << " vertices are copies at the place of another (the pieces of "
               << "its UV seams, hard edges or materials), welded: each moves with its vertex "
                  "(--no-weld-seams: on its own)\n";
+  // Likewise the source's copies that every shape moves alike (a rig exported in pieces); a
+  // handful is usual (ICT FaceKit: 208 around the eyes), so only a rig in pieces is told.
+  if (r->mapping_built && r->mapping_report.source_seam_copies > source->neutral.num_vertices() / 100)
+    std::cerr << "[transfer] source seams: " << r->mapping_report.source_seam_copies << " of the source's "
+              << source->neutral.num_vertices() << " vertices are copies at the place of another that every shape "
+              << "moves alike, welded for the mapping (--no-weld-seams: each piece on its own)\n";
   if (!r->rigid.empty()) {
     // Which separate parts moved as rigid bodies, so a user who wanted them to bend knows.
     size_t vertices = 0, anchors = 0;

@@ -412,6 +412,29 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
   Timer timer(&report.steps);
   FX_RETURN_IF_ERROR(validate_mesh(source, "source"));
   FX_RETURN_IF_ERROR(validate_mesh(target, "target"));
+  if (!options.source_weld.to_welded.empty()) {
+    const Weld& sw = options.source_weld;
+    if (sw.to_welded.size() != static_cast<size_t>(source.num_vertices()))
+      return error("source: the seam weld is of " + std::to_string(sw.to_welded.size()) + " vertices, the source has " +
+                   std::to_string(source.num_vertices()));
+    MappingOptions so = options;
+    so.source_weld = Weld{};
+    if (sw.copies() > 0) {
+      const Mesh welded = sw.welded(source);
+      Landmarks wl = source_landmarks;
+      for (SurfacePoint& p : wl.points)
+        if (p.vertex >= 0 && p.vertex < source.num_vertices()) p.vertex = sw.to_welded[size_t(p.vertex)];
+      FX_ASSIGN_OR_RETURN(Mapping m, build_mapping(welded, wl, target, target_landmarks, so, device, &report));
+      // The source as given: its counts, triangle list and landmarks (the triangles are the same rows).
+      m.num_source_vertices = source.num_vertices();
+      m.source_topology_hash = topology_hash(source);
+      m.source_landmarks = source_landmarks;
+      report.source_seam_copies = sw.copies();
+      report.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+      return m;
+    }
+    return build_mapping(source, source_landmarks, target, target_landmarks, so, device, &report);
+  }
   if (options.weld_seams && target_landmarks.points.size() == static_cast<size_t>(kNumLandmarks)) {
     FX_RETURN_IF_ERROR(validate_landmarks(target, target_landmarks, "target"));
     std::vector<char> apart(static_cast<size_t>(target.num_vertices()), 0);
@@ -935,6 +958,9 @@ std::string MappingReport::format(bool per_region) const {
   if (target_seam_copies > 0)
     add("target seam copies welded: %lld (the target's counts here are of its %lld welded vertices)\n",
         (long long)target_seam_copies, (long long)target_vertices);
+  if (source_seam_copies > 0)
+    add("source seam copies welded: %lld (the source's counts here are of its welded vertices)\n",
+        (long long)source_seam_copies);
   add("coverage (target vertices inside a super-triangle): %.1f %% (%lld)\n", 100 * coverage(),
       (long long)target_classified);
   add("target labelled by KNN: %lld (%.1f %%, %d passes), by nearest labelled point: %lld (%.1f %%)\n",

@@ -11,6 +11,7 @@
 #include "host/mapping/mapping.h"
 #include "host/mesh/adjacency.h"
 #include "host/mesh/mesh.h"
+#include "host/mesh/weld.h"
 
 namespace facexfer::mapping {
 
@@ -185,8 +186,17 @@ struct MappingOptions {
   // Target vertices that weld only with each other, never with the rest: the lower side of the
   // mouth cut of `transfer --cut-mouth` (transfer::MouthCut::lower_side), at the upper side's places.
   std::vector<int32_t> weld_apart;
+  // Source seam copies: source vertices welded as this weld says (to_welded empty: none). The
+  // mapping is built on the welded source, whose triangles are the source's row for row, so its
+  // entries (source triangles, barycentrics) and its source counts are the source's own. Without
+  // it a source rig exported in pieces (one per face, as a flat-shaded export writes it) reads as
+  // many borders: ICT FaceKit split face by face gave Lee Perry-Smith's mouthSmile_R 26 % of its
+  // largest displacement away from the unsplit rig's. transfer_rig welds the copies that move
+  // alike in every shape of the rig (transfer_rig.h source_seams); the mapping alone, which sees
+  // no shapes, does not weld the source (a copy that moves apart is a cut, not a seam).
+  Weld source_weld;
   // Keep intermediate results in the report (MappingReport::detail), for tests (per target
-  // vertex; with seams welded, each copy its welded vertex's).
+  // vertex; with seams welded, each copy its welded vertex's; the source's, of its welded vertices).
   bool keep_detail = false;
 };
 
@@ -222,6 +232,7 @@ struct MappingReport {
   // MappingOptions::lip_sides_by_surface: vertices relabelled onto the other lip.
   int64_t target_lip_sides_by_surface = 0, source_lip_sides_by_surface = 0;
   int64_t target_seam_copies = 0;  // MappingOptions::weld_seams: target vertices welded to a copy
+  int64_t source_seam_copies = 0;  // MappingOptions::source_weld: source vertices welded to a copy
   int64_t carry_fallbacks = 0;     // points Carry::kThinPlate could not invert (carried one way)
   int64_t source_classified = 0, source_by_knn = 0, source_by_nearest = 0;
   int32_t target_knn_passes = 0, source_knn_passes = 0;

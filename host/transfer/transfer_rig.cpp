@@ -122,6 +122,14 @@ Result<std::vector<size_t>> select_shapes(const Rig& source, const std::vector<s
   return out;
 }
 
+Weld source_seams(const Rig& source) {
+  return weld_coincident(source.neutral, [&](int32_t a, int32_t b) {
+    for (const MatrixX3f& d : source.deltas)
+      if (d.row(a) != d.row(b)) return false;
+    return true;
+  });
+}
+
 Landmarks result_landmarks(const Mapping& mapping, const Landmarks& target_landmarks) {
   if (!target_landmarks.empty()) return target_landmarks;
   Landmarks l;
@@ -392,8 +400,10 @@ Result<TransferResult> transfer_rig(const Rig& source, const Rig& target, const 
   const auto t0 = Clock::now();
   if (progress) progress("mapping", 0, 1);
   mapping::MappingReport report;
+  mapping::MappingOptions mo = options.mapping;
+  if (mo.source_weld.to_welded.empty() && mo.weld_seams) mo.source_weld = source_seams(source);
   FX_ASSIGN_OR_RETURN(Mapping m, mapping::build_mapping(source.neutral, source.landmarks, target.neutral, target.landmarks,
-                                                        options.mapping, device, &report));
+                                                        mo, device, &report));
   const double mapping_ms = ms_since(t0);
   if (progress) progress("mapping", 1, 1);
   FX_ASSIGN_OR_RETURN(TransferResult r,

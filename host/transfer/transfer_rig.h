@@ -129,6 +129,12 @@ Result<FieldsResult> transfer_fields(const Mesh& source, const Landmarks& source
                                      const TransferOptions& options, const vk::Device* device,
                                      const ProgressFn& progress = {});
 
+// The source's seam copies (weld.h) that move alike: vertices at one position whose
+// displacements are equal in every shape of `source` (a rig exported in pieces along its UV
+// seams, hard edges or faces). Copies that any shape moves apart (the two sides of a cut that
+// coincide at rest) stay apart. transfer_rig builds its mapping with it (MappingOptions::source_weld).
+Weld source_seams(const Rig& source);
+
 // The rig transfer with a given mapping (validated against both meshes: a mapping of another
 // target is an error naming both vertex counts). `mapping_name` names it in messages.
 Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& target, Mapping mapping,

@@ -8,6 +8,7 @@
 
 #include "cpu_reference/transfer.h"
 #include "host/io/gltf.h"
+#include "host/mesh/weld.h"
 #include "host/transfer/quality.h"
 #include "host/transfer/transfer_map.h"
 #include "host/transfer/transfer_rig.h"
@@ -387,6 +388,79 @@ TEST(Quality, DisplacementScaleIsTheMapsMedianScale) {
 // copies): with the seams welded (MappingOptions::weld_seams) every copy moves exactly as the
 // unsplit mesh's vertex does, in every shape, smoothed or not; without, the copies of one point
 // part (the mesh tears open along its edges).
+TEST(TransferRig, ASourceInOnePiecePerTriangleGivesTheSameTransfer) {
+  // A source rig as exporters write one in pieces (here the extreme: every triangle its own
+  // piece); its shapes move the copies of a point alike.
+  const Rig& plain = shared_rig(kIct);
+  const Rig target = testing::rig_with_sidecar("lee-perry-smith/LeePerrySmith.obj", "lee-perry-smith.landmarks.json");
+  const auto n = plain.neutral.num_vertices();
+  Rig split;
+  split.landmarks = plain.landmarks;  // vertices, which keep their ids (first uses)
+  split.names = plain.names;
+  split.neutral.F = plain.neutral.F;
+  std::vector<int32_t> original;
+  std::vector<char> used(static_cast<size_t>(n), 0);
+  for (int32_t v = 0; v < n; ++v) original.push_back(v);
+  for (Eigen::Index t = 0; t < split.neutral.F.rows(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const int32_t p = plain.neutral.F(t, k);
+      if (!used[size_t(p)]) {
+        used[size_t(p)] = 1;
+        continue;
+      }
+      split.neutral.F(t, k) = static_cast<int32_t>(original.size());
+      original.push_back(p);
+    }
+  auto gather = [&](const MatrixX3f& X) {
+    MatrixX3f out(static_cast<Eigen::Index>(original.size()), 3);
+    for (size_t v = 0; v < original.size(); ++v) out.row(Eigen::Index(v)) = X.row(original[v]);
+    return out;
+  };
+  split.neutral.V = gather(plain.neutral.V);
+  for (const MatrixX3f& d : plain.deltas) split.deltas.push_back(gather(d));
+  ASSERT_GT(split.neutral.num_vertices(), 2 * n);
+  transfer::TransferOptions o;
+  o.shapes = {"jawOpen", "eyeBlink_L", "mouthSmile_R", "browInnerUp_L", "mouthClose"};
+  auto a = transfer::transfer_rig(plain, target, o, nullptr);
+  auto b = transfer::transfer_rig(split, target, o, nullptr);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  ASSERT_TRUE(b.ok()) << b.status().message();
+  int64_t entries_differ = 0;
+  for (size_t v = 0; v < a->mapping.source_triangle.size(); ++v)
+    entries_differ += b->mapping.source_triangle[v] != a->mapping.source_triangle[v] ||
+                      b->mapping.bary.row(Eigen::Index(v)) != a->mapping.bary.row(Eigen::Index(v)) ||
+                      b->mapping.offset[v] != a->mapping.offset[v];
+  EXPECT_EQ(entries_differ, 0);
+  // The split's copies, and ICT FaceKit's own coincident vertices that every shape moves alike.
+  const int64_t own = transfer::source_seams(plain).copies();
+  EXPECT_EQ(b->mapping_report.source_seam_copies, split.neutral.num_vertices() - n + own);
+  EXPECT_EQ(a->mapping_report.source_seam_copies, own);
+  EXPECT_EQ(b->mapping.num_source_vertices, split.neutral.num_vertices());  // the split source's own counts
+  for (size_t k = 0; k < o.shapes.size(); ++k) {
+    const double largest = a->rig.deltas[k].rowwise().norm().maxCoeff();
+    EXPECT_EQ((b->rig.deltas[k] - a->rig.deltas[k]).cwiseAbs().maxCoeff(), 0.0f) << o.shapes[k];
+    EXPECT_GT(largest, 0.0) << o.shapes[k];
+  }
+  // Without the weld every face of the source is a border (mouthSmile_R 26 % of its largest
+  // displacement off).
+  o.mapping.weld_seams = false;
+  auto c = transfer::transfer_rig(split, target, o, nullptr);
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  double worst = 0;
+  for (size_t k = 0; k < o.shapes.size(); ++k)
+    worst = std::max(worst, double((c->rig.deltas[k] - a->rig.deltas[k]).rowwise().norm().maxCoeff() /
+                                   a->rig.deltas[k].rowwise().norm().maxCoeff()));
+  std::printf("unwelded split source: worst %.3g of a shape's largest displacement\n", worst);
+  EXPECT_GT(worst, 0.05);
+  // Copies that a shape moves apart stay apart: ICT FaceKit has 468 vertices at the place of
+  // another (around the eyes), of which only those its shapes move alike weld.
+  int32_t coincident = 0;
+  const Csr runs = coincident_runs(plain.neutral, kSeamWeldTolerance);
+  for (size_t r = 0; r + 1 < runs.offsets.size(); ++r) coincident += runs.offsets[r + 1] - runs.offsets[r] - 1;
+  EXPECT_GT(coincident, own);
+  EXPECT_GT(own, 0);
+}
+
 TEST(TransferRig, AMeshInOnePiecePerTriangleMovesAsTheMeshItself) {
   const Rig& ict = shared_rig(kIct);
   const Rig plain = testing::rig_with_sidecar("lee-perry-smith/LeePerrySmith.obj", "lee-perry-smith.landmarks.json");
