@@ -13,6 +13,8 @@
 #include "host/io/rig.h"
 #include "host/mapping/build_mapping.h"
 #include "host/mapping/mapping_io.h"
+#include "host/mesh/weld.h"
+#include "host/transfer/transfer_rig.h"
 
 namespace facexfer::cli {
 namespace {
@@ -23,6 +25,9 @@ struct Input {
   Mesh mesh;
   Landmarks landmarks;
   fs::path mesh_path, landmarks_path;
+  // With `seams` asked: the mesh's copies that every shape of its rig moves alike
+  // (transfer::source_seams, as `transfer` welds a source), when it has shapes and copies.
+  Weld seams;
 };
 
 // A mesh and its landmarks: an OBJ, a glTF/GLB file (its neutral: what `reconstruct`, `convert`
@@ -31,7 +36,7 @@ struct Input {
 // "<name>.landmarks.json" next to the mesh, else the folder's built-in file (ICT
 // vertex_indices.json) or the glTF file's own; none found: empty landmarks.
 Result<Input> load_input(const fs::path& path, const std::string& explicit_landmarks,
-                         const std::vector<std::string>& meshes) {
+                         const std::vector<std::string>& meshes, bool seams = false) {
   Input in;
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
@@ -41,6 +46,7 @@ Result<Input> load_input(const fs::path& path, const std::string& explicit_landm
     o.landmarks = explicit_landmarks;
     o.meshes = meshes;
     FX_ASSIGN_OR_RETURN(Rig rig, io::load_rig(path, o));
+    if (seams && rig.num_shapes() > 0) in.seams = transfer::source_seams(rig);
     in.mesh = std::move(rig.neutral);
     in.landmarks = std::move(rig.landmarks);
     in.mesh_path = path;
@@ -57,6 +63,15 @@ Result<Input> load_input(const fs::path& path, const std::string& explicit_landm
     in.mesh_path = path;
   }
   FX_ASSIGN_OR_RETURN(in.mesh, io::read_obj(in.mesh_path));
+  // A rig folder's expressions are read only where its neutral has copies to weld (ICT FaceKit's
+  // 468 coincident vertices: the 57 expressions, about 0.2 s).
+  if (seams && fs::is_directory(path)) {
+    const Csr runs = coincident_runs(in.mesh, kSeamWeldTolerance);
+    if (runs.items.size() > runs.offsets.size() - 1) {
+      FX_ASSIGN_OR_RETURN(Rig rig, io::load_rig(path));
+      if (rig.num_shapes() > 0 && rig.neutral.num_vertices() == in.mesh.num_vertices()) in.seams = transfer::source_seams(rig);
+    }
+  }
   std::vector<fs::path> tries;
   if (!explicit_landmarks.empty()) {
     tries.push_back(explicit_landmarks);
@@ -120,7 +135,7 @@ int run_map(const Args& args) {
 
   std::cerr << "[map] reading " << args.positional()[0] << " and " << args.positional()[1] << "\n";
   auto source = load_input(args.positional()[0], args.get_or("source-landmarks", ""),
-                           split_names(args.get_or("source-meshes", "")));
+                           split_names(args.get_or("source-meshes", "")), /*seams=*/options.weld_seams);
   if (!source.ok()) return fail("map", source.status());
   auto target = load_input(args.positional()[1], args.get_or("target-landmarks", ""),
                            split_names(args.get_or("target-meshes", "")));
@@ -143,6 +158,7 @@ int run_map(const Args& args) {
   const vk::Device* device = *ctx ? (*ctx)->device.get() : nullptr;
   mapping::MappingReport report;
   std::cerr << "[map] mapping on " << (device ? device->info().name : "the CPU reference") << "\n";
+  options.source_weld = source->seams;  // as `transfer` welds the source
   auto m = mapping::build_mapping(source->mesh, source->landmarks, target->mesh, target->landmarks, options, device,
                                   &report);
   if (!m.ok()) return fail("map", m.status());
@@ -189,8 +205,8 @@ const Register reg({"map", "map every target vertex onto the source surface (the
                                 "                             angle (default 0.3)\n"
                                 "  --no-weld-seams            map each copy of a seam's vertices on its own (by\n"
                                 "                             default the target's copies at one place are mapped as\n"
-                                "                             one vertex; the source's are welded by `transfer`, which\n"
-                                "                             sees which copies its shapes move alike, not here)\n") +
+                                "                             one vertex, and the source's that every shape of its rig\n"
+                                "                             moves alike, as `transfer` welds them)\n") +
                         kMappingChoiceHelp +
                         std::string(
                                 "  --compare                  also run the CPU reference: times side by side and parity\n"

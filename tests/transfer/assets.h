@@ -87,4 +87,37 @@ inline FieldError field_error(const std::vector<MatrixX3f>& a, const std::vector
   return e;
 }
 
+// `rig` written one piece per triangle, as a flat-shaded export writes it: a vertex keeps its id
+// at its first use and every further use is a copy appended after the vertices (original[v]:
+// the vertex a split vertex copies, itself for the first #V). Shapes and landmarks (vertex ids
+// kept) follow.
+inline Rig split_per_triangle(const Rig& rig, std::vector<int32_t>& original) {
+  const auto n = rig.neutral.num_vertices();
+  Rig split;
+  split.landmarks = rig.landmarks;
+  split.names = rig.names;
+  split.neutral.F = rig.neutral.F;
+  original.clear();
+  std::vector<char> used(static_cast<size_t>(n), 0);
+  for (int32_t v = 0; v < n; ++v) original.push_back(v);
+  for (Eigen::Index t = 0; t < split.neutral.F.rows(); ++t)
+    for (int k = 0; k < 3; ++k) {
+      const int32_t p = rig.neutral.F(t, k);
+      if (!used[size_t(p)]) {
+        used[size_t(p)] = 1;
+        continue;
+      }
+      split.neutral.F(t, k) = static_cast<int32_t>(original.size());
+      original.push_back(p);
+    }
+  auto gather = [&](const MatrixX3f& X) {
+    MatrixX3f out(static_cast<Eigen::Index>(original.size()), 3);
+    for (size_t v = 0; v < original.size(); ++v) out.row(Eigen::Index(v)) = X.row(original[v]);
+    return out;
+  };
+  split.neutral.V = gather(rig.neutral.V);
+  for (const MatrixX3f& d : rig.deltas) split.deltas.push_back(gather(d));
+  return split;
+}
+
 }  // namespace facexfer::testing

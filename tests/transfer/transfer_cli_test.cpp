@@ -22,6 +22,7 @@
 #include "tests/transfer/far_person.h"
 #include "host/mapping/mapping_io.h"
 #include "host/transfer/gltf_animation.h"
+#include "host/transfer/transfer_rig.h"
 #include "tests/transfer/assets.h"
 #include "tests/transfer/test_mappings.h"
 
@@ -797,6 +798,44 @@ TEST(TransferCli, AnOutputThatCannotBeWrittenFailsBeforeTheWork) {
   EXPECT_EQ(rep.code, 1) << rep.output;
   EXPECT_NE(rep.output.find("--report: "), std::string::npos) << rep.output;
   EXPECT_FALSE(fs::exists(dir / "out.glb"));
+}
+
+TEST(TransferCli, MapWeldsASourceInPiecesAsTransferDoes) {
+  // ICT FaceKit with three shapes, written one piece per triangle: `map` reads its shapes to weld
+  // the copies they move alike, so `transfer --mapping` gives what `transfer` alone gives.
+  const fs::path dir = testing::temp_dir("map-source-pieces");
+  const Rig& ict = testing::shared_rig("ict-facekit");
+  std::vector<std::string> keep = {"jawOpen", "mouthSmile_R", "eyeBlink_L"};
+  Rig three;
+  three.neutral = ict.neutral;
+  three.landmarks = ict.landmarks;
+  for (const std::string& n : keep) {
+    three.names.push_back(n);
+    three.deltas.push_back(ict.deltas[size_t(std::find(ict.names.begin(), ict.names.end(), n) - ict.names.begin())]);
+  }
+  std::vector<int32_t> original;
+  const Rig split = testing::split_per_triangle(three, original);
+  const fs::path source = dir / "split.glb";
+  ASSERT_TRUE(io::save_rig(split, source).ok());
+  const std::string lps = data_path("lee-perry-smith").string() + " --target-landmarks " +
+                          (testing::source_dir() / "tests/data/landmarks/lee-perry-smith.landmarks.json").string();
+  const CliRun alone = run("--source " + source.string() + " --target " + lps + " -o " + (dir / "alone.glb").string());
+  ASSERT_EQ(alone.code, 0) << alone.output;
+  EXPECT_NE(alone.output.find("source seams: " + std::to_string(split.neutral.num_vertices() - ict.neutral.num_vertices() +
+                                                               transfer::source_seams(three).copies())),
+            std::string::npos)
+      << alone.output;
+  const CliRun map = run_command("map " + source.string() + " " + lps + " -o " + (dir / "m.fxmap").string());
+  ASSERT_EQ(map.code, 0) << map.output;
+  EXPECT_NE(map.output.find("source seam copies welded"), std::string::npos) << map.output;
+  const CliRun reused = run("--source " + source.string() + " --target " + lps + " --mapping " + (dir / "m.fxmap").string() +
+                            " -o " + (dir / "reused.glb").string());
+  ASSERT_EQ(reused.code, 0) << reused.output;
+  auto a = io::read_gltf(dir / "alone.glb"), b = io::read_gltf(dir / "reused.glb");
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_EQ(a->names, keep);
+  ASSERT_EQ(b->names, keep);
+  for (size_t k = 0; k < keep.size(); ++k) EXPECT_EQ((a->deltas[k] - b->deltas[k]).cwiseAbs().maxCoeff(), 0.0f) << keep[k];
 }
 
 TEST(TransferCli, MappingOfAnotherMeshIsRefused) {

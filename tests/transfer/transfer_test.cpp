@@ -388,39 +388,6 @@ TEST(Quality, DisplacementScaleIsTheMapsMedianScale) {
 // copies): with the seams welded (MappingOptions::weld_seams) every copy moves exactly as the
 // unsplit mesh's vertex does, in every shape, smoothed or not; without, the copies of one point
 // part (the mesh tears open along its edges).
-// `rig` written one piece per triangle, as a flat-shaded export writes it: a vertex keeps its id
-// at its first use and every further use is a copy appended after the vertices (original[v]:
-// the vertex a split vertex copies, itself for the first #V). Shapes and landmarks (vertex ids
-// kept) follow.
-Rig split_per_triangle(const Rig& rig, std::vector<int32_t>& original) {
-  const auto n = rig.neutral.num_vertices();
-  Rig split;
-  split.landmarks = rig.landmarks;
-  split.names = rig.names;
-  split.neutral.F = rig.neutral.F;
-  original.clear();
-  std::vector<char> used(static_cast<size_t>(n), 0);
-  for (int32_t v = 0; v < n; ++v) original.push_back(v);
-  for (Eigen::Index t = 0; t < split.neutral.F.rows(); ++t)
-    for (int k = 0; k < 3; ++k) {
-      const int32_t p = rig.neutral.F(t, k);
-      if (!used[size_t(p)]) {
-        used[size_t(p)] = 1;
-        continue;
-      }
-      split.neutral.F(t, k) = static_cast<int32_t>(original.size());
-      original.push_back(p);
-    }
-  auto gather = [&](const MatrixX3f& X) {
-    MatrixX3f out(static_cast<Eigen::Index>(original.size()), 3);
-    for (size_t v = 0; v < original.size(); ++v) out.row(Eigen::Index(v)) = X.row(original[v]);
-    return out;
-  };
-  split.neutral.V = gather(rig.neutral.V);
-  for (const MatrixX3f& d : rig.deltas) split.deltas.push_back(gather(d));
-  return split;
-}
-
 TEST(TransferRig, ASourceInOnePiecePerTriangleGivesTheSameTransfer) {
   // A source rig as exporters write one in pieces (here the extreme: every triangle its own
   // piece); its shapes move the copies of a point alike.
@@ -428,7 +395,7 @@ TEST(TransferRig, ASourceInOnePiecePerTriangleGivesTheSameTransfer) {
   const Rig target = testing::rig_with_sidecar("lee-perry-smith/LeePerrySmith.obj", "lee-perry-smith.landmarks.json");
   const auto n = plain.neutral.num_vertices();
   std::vector<int32_t> original;
-  const Rig split = split_per_triangle(plain, original);
+  const Rig split = testing::split_per_triangle(plain, original);
   ASSERT_GT(split.neutral.num_vertices(), 2 * n);
   transfer::TransferOptions o;
   o.shapes = {"jawOpen", "eyeBlink_L", "mouthSmile_R", "browInnerUp_L", "mouthClose"};
@@ -478,7 +445,7 @@ TEST(TransferRig, AMeshInOnePiecePerTriangleMovesAsTheMeshItself) {
   ASSERT_FALSE(plain.landmarks.empty());
   const auto n = plain.neutral.num_vertices();
   std::vector<int32_t> original;  // of each split vertex
-  const Rig split = split_per_triangle(plain, original);
+  const Rig split = testing::split_per_triangle(plain, original);
   ASSERT_GT(split.neutral.num_vertices(), 3 * n);  // about six copies of a point
   for (bool smooth : {false, true}) {
     transfer::TransferOptions o;
