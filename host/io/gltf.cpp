@@ -835,7 +835,9 @@ Status add_vertex_copies(tinygltf::Model& model, const GltfOrigin::Block& blk, c
       }
       acc = it->second;
     }
-    if (moved[p].empty()) continue;
+    // Unchanged triangles keep their indices, except where the primitive has none: it draws its
+    // vertices in order, and the copies appended would be drawn too.
+    if (moved[p].empty() && prim.indices >= 0) continue;
     for (const auto& [corner, w] : moved[p]) triangles[p][corner] = copy_of.at({triangles[p][corner], w});
     const size_t n = ng + extra.size();
     int view = -1;

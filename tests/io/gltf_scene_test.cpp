@@ -199,5 +199,83 @@ TEST(ioGltfScene, WrittenAgainOntoItsOwnOutputTheFileDoesNotGrow) {
   EXPECT_EQ(sizes[2], sizes[0]);
 }
 
+TEST(ioGltfScene, VertexCopiesJoinTheMeshIndexedOrNot) {
+  // Six vertices drawn by two primitives: A, two triangles without indices (its vertices in order)
+  // or with them; B, one triangle (1, 3, 4) with indices. The rig written back has a copy of
+  // vertex 3 that B's triangle takes (as transfer::cut_mouth makes them), which A does not use.
+  const fs::path dir = testing::temp_dir("gltf-scene-copies");
+  for (bool indexed : {false, true}) {
+    tinygltf::Model model;
+    model.asset.version = "2.0";
+    model.buffers.resize(1);
+    const std::vector<float> p = {0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
+    tinygltf::Accessor pos;
+    pos.bufferView = io::append_gltf_buffer_view(model, p.data(), p.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER);
+    pos.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
+    pos.type = TINYGLTF_TYPE_VEC3;
+    pos.count = 6;
+    pos.minValues = {0, 0, 0};
+    pos.maxValues = {1, 1, 0};
+    model.accessors.push_back(pos);
+    auto indices = [&](const std::vector<uint16_t>& idx) {
+      tinygltf::Accessor ia;
+      ia.bufferView = io::append_gltf_buffer_view(model, idx.data(), idx.size() * 2, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+      ia.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
+      ia.type = TINYGLTF_TYPE_SCALAR;
+      ia.count = idx.size();
+      model.accessors.push_back(ia);
+      return static_cast<int>(model.accessors.size()) - 1;
+    };
+    tinygltf::Primitive a, b;
+    a.attributes["POSITION"] = b.attributes["POSITION"] = 0;
+    a.mode = b.mode = TINYGLTF_MODE_TRIANGLES;
+    if (indexed) a.indices = indices({0, 1, 2, 3, 4, 5});
+    b.indices = indices({1, 3, 4});
+    tinygltf::Mesh mesh;
+    mesh.primitives = {a, b};
+    model.meshes.push_back(mesh);
+    tinygltf::Node node;
+    node.mesh = 0;
+    model.nodes.push_back(node);
+    model.scenes.push_back({});
+    model.scenes[0].nodes = {0};
+    model.defaultScene = 0;
+    const fs::path in = dir / (indexed ? "indexed.glb" : "plain.glb"), out = dir / (indexed ? "indexed_out.glb" : "plain_out.glb");
+    tinygltf::TinyGLTF writer;
+    ASSERT_TRUE(writer.WriteGltfSceneToFile(&model, in.string(), true, true, false, true));
+    io::GltfOrigin origin;
+    auto rig = io::read_gltf(in, {}, nullptr, &origin);
+    ASSERT_TRUE(rig.ok()) << rig.status().message();
+    ASSERT_EQ(rig->neutral.num_vertices(), 6);
+    ASSERT_EQ(rig->neutral.num_faces(), 3);
+    Rig cut = *rig;
+    cut.neutral.V.conservativeResize(7, 3);
+    cut.neutral.V.row(6) = cut.neutral.V.row(3);
+    for (int c = 0; c < 3; ++c)
+      if (cut.neutral.F(2, c) == 3) cut.neutral.F(2, c) = 6;
+    cut.names = {"lift"};
+    cut.deltas = {MatrixX3f::Zero(7, 3)};
+    cut.deltas[0](6, 2) = 0.5f;  // the copy moves, its vertex does not
+    ASSERT_TRUE(io::write_gltf_scene(in, origin, cut, out, {}, nullptr, nullptr, {3}).ok());
+    const tinygltf::Model m = load(out);
+    const tinygltf::Primitive &qa = m.meshes[0].primitives[0], &qb = m.meshes[0].primitives[1];
+    EXPECT_EQ(m.accessors[size_t(qa.attributes.at("POSITION"))].count, 7u);
+    EXPECT_EQ(qa.attributes.at("POSITION"), qb.attributes.at("POSITION"));
+    // A keeps drawing its own two triangles (without indices it would now draw the copy too).
+    ASSERT_GE(qa.indices, 0);
+    EXPECT_EQ(accessor(m, qa.indices, 1), (std::vector<double>{0, 1, 2, 3, 4, 5}));
+    EXPECT_EQ(accessor(m, qb.indices, 1), (std::vector<double>{1, 6, 4}));
+    auto back = io::read_gltf(out);
+    ASSERT_TRUE(back.ok()) << back.status().message();
+    EXPECT_EQ(back->neutral.V, cut.neutral.V);
+    EXPECT_EQ(back->neutral.F, cut.neutral.F);
+    ASSERT_EQ(back->deltas.size(), 1u);
+    EXPECT_EQ(back->deltas[0], cut.deltas[0]);
+    // A copy of a vertex that is not one of the rig's own is refused, and nothing is written.
+    EXPECT_FALSE(io::write_gltf_scene(in, origin, cut, dir / "bad.glb", {}, nullptr, nullptr, {9}).ok());
+    EXPECT_FALSE(fs::exists(dir / "bad.glb"));
+  }
+}
+
 }  // namespace
 }  // namespace facexfer
