@@ -621,6 +621,7 @@ Status add_gltf_morph_animation(tinygltf::Model& model, const std::vector<int>& 
 
 namespace {
 // Reading's, below.
+bool plain_data_extension(const std::string& name);
 std::vector<std::string> unique_target_names(const tinygltf::Mesh& mesh);
 Status raw_elements(const tinygltf::Model& model, int index, std::vector<unsigned char>& out, size_t* elem,
                     const std::string& what);
@@ -658,12 +659,8 @@ Result<int> extended_accessor(tinygltf::Model& model, int index, const std::vect
 // texture transforms and formats, lights, quantization); with any other (Draco, meshopt,
 // instancing) the model is left as it is.
 void prune_unreferenced(tinygltf::Model& model) {
-  for (const std::string& e : model.extensionsUsed) {
-    const bool safe = e.rfind("KHR_materials_", 0) == 0 || e == "KHR_texture_transform" || e == "KHR_mesh_quantization" ||
-                      e == "KHR_lights_punctual" || e == "KHR_texture_basisu" || e == "EXT_texture_webp" ||
-                      e == "KHR_xmp_json_ld";
-    if (!safe) return;
-  }
+  for (const std::string& e : model.extensionsUsed)
+    if (!plain_data_extension(e)) return;
   if (model.buffers.size() != 1) return;
   for (const tinygltf::BufferView& v : model.bufferViews)
     if (v.buffer != 0 || v.byteOffset + v.byteLength > model.buffers[0].data.size()) return;  // not ours to repack
@@ -1249,6 +1246,15 @@ std::string trim(std::string s) {
 namespace {
 // The model in `bytes` (GLB told apart by its magic, a cut-off GLB named as such, images not
 // decoded); `name` prefixes messages.
+// An extension that neither compresses the file's data nor points at its accessors or buffer
+// views: what facexfer reads as it is (integer attributes, read normalised) or keeps as it is
+// (materials, texture transforms and formats, lights, metadata).
+bool plain_data_extension(const std::string& name) {
+  return name.rfind("KHR_materials_", 0) == 0 || name == "KHR_texture_transform" || name == "KHR_mesh_quantization" ||
+         name == "KHR_lights_punctual" || name == "KHR_texture_basisu" || name == "EXT_texture_webp" ||
+         name == "KHR_xmp_json_ld";
+}
+
 Status parse_model(std::string_view bytes, const std::string& name, const std::filesystem::path& base_dir,
                    tinygltf::Model& model) {
   const bool binary = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
@@ -1275,13 +1281,10 @@ Status parse_model(std::string_view bytes, const std::string& name, const std::f
     return error(name + ": not a valid " + (binary ? "GLB" : "glTF") + " file: " +
                  (err.empty() ? std::string("unknown reason") : trim(err)));
   // An extension the file requires changes what its data means (glTF §3.12: a loader that does
-  // not know it must not load the file). These are read as they are, or kept as they are: integer
-  // attributes (read normalised), texture transforms and formats, materials and lights. A
+  // not know it must not load the file); plain_data_extension's are read or kept as they are. A
   // compressed mesh (Draco, meshopt) would read as zeros or as its compressed bytes.
   for (const std::string& e : model.extensionsRequired) {
-    const bool known = e == "KHR_mesh_quantization" || e == "KHR_texture_transform" || e == "KHR_texture_basisu" ||
-                       e == "EXT_texture_webp" || e == "KHR_lights_punctual" || e.rfind("KHR_materials_", 0) == 0;
-    if (known) continue;
+    if (plain_data_extension(e)) continue;
     const bool compressed = e == "KHR_draco_mesh_compression" || e == "EXT_meshopt_compression";
     return error(name + ": requires the glTF extension " + e + ", which facexfer does not read" +
                  (compressed ? std::string(": its meshes are compressed; write them uncompressed first (Blender, for "

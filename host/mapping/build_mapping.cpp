@@ -417,9 +417,9 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
     if (sw.to_welded.size() != static_cast<size_t>(source.num_vertices()))
       return error("source: the seam weld is of " + std::to_string(sw.to_welded.size()) + " vertices, the source has " +
                    std::to_string(source.num_vertices()));
-    MappingOptions so = options;
-    so.source_weld = Weld{};
     if (sw.copies() > 0) {
+      MappingOptions so = options;
+      so.source_weld = Weld{};
       const Mesh welded = sw.welded(source);
       Landmarks wl = source_landmarks;
       for (SurfacePoint& p : wl.points)
@@ -433,7 +433,6 @@ Result<Mapping> build_mapping(const Mesh& source, const Landmarks& source_landma
       report.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
       return m;
     }
-    return build_mapping(source, source_landmarks, target, target_landmarks, so, device, &report);
   }
   if (options.weld_seams && target_landmarks.points.size() == static_cast<size_t>(kNumLandmarks)) {
     FX_RETURN_IF_ERROR(validate_landmarks(target, target_landmarks, "target"));

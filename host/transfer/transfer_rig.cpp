@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <map>
-#include <set>
 
 #include "cpu_reference/parallel.h"
 #include "cpu_reference/transfer.h"
