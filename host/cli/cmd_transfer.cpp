@@ -331,7 +331,7 @@ int run_transfer(const Args& args) {
     for (const std::string& n : own_info.replaced) replaced += (replaced.empty() ? "" : ", ") + n;
     std::cerr << "[transfer] kept the target's own morph targets (" << own_info.kept << "), before the "
               << written_rig->num_shapes() - own_info.kept << (written_rig->num_shapes() - own_info.kept == 1 ? " new one" : " new ones")
-              << (replaced.empty() ? std::string() : "; replaced by the transferred shape of the same name: " + replaced)
+              << (replaced.empty() ? std::string() : "; replaced by the transferred shape of that name or spelling: " + replaced)
               << " (--drop-target-morphs: the transferred shapes alone)\n";
   }
   if (keep_scene)
@@ -518,7 +518,8 @@ const Register reg(
                  "  --drop-target-morphs       leave out MESH's own morph targets; by default they are kept,\n"
                  "                             in their order before the transferred ones (a kept scene's\n"
                  "                             animations of them stay), one of a transferred shape's name\n"
-                 "                             replaced by it (with --cut-mouth the copies move as the\n"
+                 "                             or spelling (eyeBlinkLeft: eyeBlink_L) taking that shape under\n"
+                 "                             its own name (with --cut-mouth the copies move as the\n"
                  "                             vertices they copy)\n"
                  "  --cut-mouth                cut a closed mouth open along the inner lips first, so that\n"
                  "                             the lips part as the source's do (for a scan or sculpt whose\n"

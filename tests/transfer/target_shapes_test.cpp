@@ -26,6 +26,16 @@ TEST(TargetShapes, OwnShapesComeFirstInTheirOrderAndASharedNameTakesTheTransferr
   EXPECT_EQ(info.from_transfer, (std::vector<int>{-1, 2, -1, 0, 1}));
   EXPECT_EQ(r->landmarks.points.size(), 68u);
   EXPECT_EQ(r->neutral.V, transferred.neutral.V);
+  // Another spelling of a transferred name (ARKit's, as a character's own shapes often have them)
+  // takes that shape under its own name; a spelling two own shapes share is matched once.
+  auto arkit = transfer::with_target_shapes(transferred, {"eyeBlinkLeft", "jawOpen", "JawOpen"},
+                                            {field(-1), field(-2), field(-3)}, &info);
+  ASSERT_TRUE(arkit.ok()) << arkit.status().message();
+  EXPECT_EQ(arkit->names, (std::vector<std::string>{"eyeBlinkLeft", "jawOpen", "JawOpen", "smile"}));
+  const std::vector<float> took = {2, 1, -3, 3};  // JawOpen: jawOpen is taken by its own name
+  for (size_t k = 0; k < took.size(); ++k) EXPECT_EQ(arkit->deltas[k], field(took[k])) << arkit->names[k];
+  EXPECT_EQ(info.replaced, (std::vector<std::string>{"eyeBlinkLeft (by eyeBlink_L)", "jawOpen"}));
+  EXPECT_EQ(info.from_transfer, (std::vector<int>{1, 0, -1, 2}));
   // None of its own: the transferred rig as it is.
   auto none = transfer::with_target_shapes(transferred, {}, {}, &info);
   ASSERT_TRUE(none.ok());

@@ -685,7 +685,7 @@ TEST(TransferCli, KeepsTheTargetsOwnMorphTargetsFirstUnlessDropped) {
   const CliRun again = run("--source " + ict() + " --target " + (dir / "alone.glb").string() +
                            " --shapes jawOpen --smooth -o " + (dir / "again.glb").string());
   ASSERT_EQ(again.code, 0) << again.output;
-  EXPECT_NE(again.output.find("replaced by the transferred shape of the same name: jawOpen"), std::string::npos)
+  EXPECT_NE(again.output.find("replaced by the transferred shape of that name or spelling: jawOpen"), std::string::npos)
       << again.output;
   auto g = io::read_gltf(dir / "again.glb");
   ASSERT_TRUE(g.ok()) << g.status().message();
