@@ -223,12 +223,7 @@ int run_transfer(const Args& args) {
       // The cut's two sides sit at one place: not seam copies to weld.
       options.mapping.weld_apart = cut->lower_side;
       // The target's own morphs move the copies as the vertices they copy.
-      for (MatrixX3f& d : target->deltas) {
-        MatrixX3f grown(cut->mesh.num_vertices(), 3);
-        grown.topRows(d.rows()) = d;
-        for (size_t i = 0; i < cut->copied_from.size(); ++i) grown.row(d.rows() + Eigen::Index(i)) = d.row(cut->copied_from[i]);
-        d = std::move(grown);
-      }
+      for (MatrixX3f& d : target->deltas) d = transfer::with_copies(d, cut->copied_from);
       target->neutral = std::move(cut->mesh);
       target->landmarks = std::move(cut->landmarks);
       cut_copies = std::move(cut->copied_from);
@@ -327,8 +322,7 @@ int run_transfer(const Args& args) {
   if (!written.ok()) return fail("transfer", written.with_context("-o"));
   if (arkit) std::cerr << "[transfer] ARKit names: " << transfer::describe(*arkit) << "\n";
   if (own_info.kept > 0) {
-    std::string replaced;
-    for (const std::string& n : own_info.replaced) replaced += (replaced.empty() ? "" : ", ") + n;
+    const std::string replaced = transfer::join_names(own_info.replaced);
     std::cerr << "[transfer] kept the target's own morph targets (" << own_info.kept << "), before the "
               << written_rig->num_shapes() - own_info.kept << (written_rig->num_shapes() - own_info.kept == 1 ? " new one" : " new ones")
               << (replaced.empty() ? std::string() : "; replaced by the transferred shape of that name or spelling: " + replaced)

@@ -62,17 +62,22 @@ int32_t nearest_vertex(const MatrixX3f& V, const Eigen::Vector3f& p) {
   return static_cast<int32_t>(best);
 }
 
+}  // namespace
+
+MatrixX3f with_copies(const MatrixX3f& field, const std::vector<int32_t>& copied_from) {
+  MatrixX3f out(field.rows() + static_cast<Eigen::Index>(copied_from.size()), 3);
+  out.topRows(field.rows()) = field;
+  for (size_t k = 0; k < copied_from.size(); ++k) out.row(field.rows() + Eigen::Index(k)) = field.row(copied_from[k]);
+  return out;
+}
+
+namespace {
+
 // The copies out.copied_from names (copy_of: original -> copy), appended to out.mesh after the
 // mesh's own vertices, each at its original's place, with its colour and groups.
 void append_copies(MouthCut& out, const Mesh& mesh, const std::unordered_map<int32_t, int32_t>& copy_of) {
-  const int64_t nv = mesh.num_vertices();
-  const auto extra = static_cast<Eigen::Index>(out.copied_from.size());
-  out.mesh.V.conservativeResize(nv + extra, 3);
-  for (Eigen::Index k = 0; k < extra; ++k) out.mesh.V.row(nv + k) = mesh.V.row(out.copied_from[size_t(k)]);
-  if (mesh.has_colors()) {
-    out.mesh.C.conservativeResize(nv + extra, 3);
-    for (Eigen::Index k = 0; k < extra; ++k) out.mesh.C.row(nv + k) = mesh.C.row(out.copied_from[size_t(k)]);
-  }
+  out.mesh.V = with_copies(mesh.V, out.copied_from);
+  if (mesh.has_colors()) out.mesh.C = with_copies(mesh.C, out.copied_from);
   for (VertexGroup& g : out.mesh.groups) {
     const size_t n0 = g.vertices.size();
     for (size_t k = 0; k < n0; ++k)

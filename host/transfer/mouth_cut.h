@@ -47,6 +47,11 @@ struct MouthCut {
 // with two sides.
 Result<MouthCut> cut_mouth(const Mesh& mesh, const Landmarks& landmarks);
 
+// A per-vertex field of the mesh before the cut (#V rows: positions, colours, a shape's
+// displacements) on the cut mesh: its rows, then each copy with its vertex's row
+// (MouthCut::copied_from).
+MatrixX3f with_copies(const MatrixX3f& field, const std::vector<int32_t>& copied_from);
+
 // Whether the mesh parts the lips: the way along its edges from the upper lip to the lower one
 // is longer than half the mouth's width (60 to 64), as when it runs round a mouth corner. From
 // 62's vertex to 66's (landmark_vertex), or between the quarter-way seeds of mapping::lip_seeds
