@@ -291,13 +291,38 @@ int64_t keep_lids_in_front(const EyeParts& target_eyes, const Mesh& target, cons
     const LidDepth t = visible_behind(eye, target, target_delta, &behind);
     if (t.vertices == 0 || !(t.depth > lid_depth(*se, source, source_delta).depth + kLidDepthMargin)) continue;
     const Eigen::Vector3f out = eye.axes.row(2).transpose();
+    // The moves, and the lid vertices near a moved one (as the shape leaves them) taking its move
+    // too: the other lid where a closed lid covers it, and the rest of the lid fading out.
+    const float near = float(kLidMoveSpread) * eye.width, fade = 2 * near;
+    std::vector<std::pair<int32_t, float>> moves;
+    std::vector<char> is_behind(size_t(target.num_vertices()), 0);
     for (const auto& [v, depth] : behind) {
-      // The lid landmarks' corners move too, though the lid fit aimed them at the other lid:
-      // moving the Jeeliz fox's upper lid out over its eye cap opens its outer lid pairs' gap from
-      // 1.05 to 1.46-1.61 mm in depth (`facexfer evaluate --protocol openings`; the source's
-      // closed gap 0.98 mm), with the upper lid in front of the lower. Left in place, they
-      // notched the closed lid where the cap showed through (cheekSquint_R, eyeLookDown_R).
-      target_delta.row(v) += ((depth + float(clearance) * eye.width) * out).transpose();
+      is_behind[size_t(v)] = 1;
+      moves.emplace_back(v, depth + float(clearance) * eye.width);
+    }
+    const size_t num_behind = moves.size();
+    std::vector<int32_t> around;
+    for (int32_t f : eye.skin_triangles)
+      for (int k = 0; k < 3; ++k) around.push_back(target.F(f, k));
+    std::sort(around.begin(), around.end());
+    around.erase(std::unique(around.begin(), around.end()), around.end());
+    for (int32_t u : around) {
+      if (is_behind[size_t(u)]) continue;
+      const Eigen::Vector3f pu = (target.V.row(u) + target_delta.row(u)).transpose();
+      float take = 0;
+      for (size_t k = 0; k < num_behind; ++k) {
+        const int32_t v = moves[k].first;
+        const float d = (pu - (target.V.row(v) + target_delta.row(v)).transpose()).norm();
+        if (d >= fade) continue;
+        take = std::max(take, (d <= near ? 1.0f : (fade - d) / (fade - near)) * moves[k].second);
+      }
+      if (take > 0) moves.emplace_back(u, take);
+    }
+    for (const auto& [v, move] : moves) {
+      // The lid landmarks' corners move too, though the lid fit aimed them at the other lid;
+      // left in place, they notched the closed lid where the cap showed through (cheekSquint_R,
+      // eyeLookDown_R).
+      target_delta.row(v) += (move * out).transpose();
       ++moved;
     }
   }

@@ -86,13 +86,15 @@ LidDepth lid_depth(const EyeParts::Eye& eye, const Mesh& mesh, const MatrixX3f& 
 // Brings the lid back in front of the eyeball where a shape takes it more than 0.05 eye widths
 // deeper behind it than the source's shape takes the source's (the quality report's warning):
 // every lid vertex that shows the moved eyeball (lid_depth's) moves out along the eye's out axis
-// to `clearance` eye widths in front of it (at 0.02 no cap shows in renders of the fox's blinks;
-// its lid landmarks' corners move too: eye_parts.cpp says what that costs). `source_eyes` /
-// `source_delta`: the
-// source's eyes and the shape's field there. An eye the source has no eyeball under is left
-// alone: nothing says how deep its lid may go (carried back from a scan, whose eyes are holes,
-// onto ICT FaceKit, its lids must stay as the transfer leaves them). Returns how many vertices
-// moved.
+// to `clearance` eye widths in front of it (at 0.02 no cap shows in renders of the fox's blinks),
+// and the skin around the eye (the corners of its skin_triangles) within kLidMoveSpread eye widths
+// of a moved vertex, where the shape leaves them, moves as far, fading to nothing at twice that:
+// the closed lid moves out as one, the lower lid with the upper that covers it. `source_eyes` /
+// `source_delta`: the source's eyes and the shape's field there. An eye the source has no eyeball
+// under is left alone: nothing says how deep its lid may go (carried back from a scan, whose eyes
+// are holes, onto ICT FaceKit, its lids must stay as the transfer leaves them). Returns how many
+// vertices moved.
+inline constexpr double kLidMoveSpread = 0.05;
 int64_t keep_lids_in_front(const EyeParts& target_eyes, const Mesh& target, const EyeParts& source_eyes,
                            const Mesh& source, const MatrixX3f& source_delta, MatrixX3f& target_delta,
                            double clearance = 0.02);

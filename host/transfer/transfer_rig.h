@@ -37,7 +37,7 @@ struct TransferOptions {
   // fields rather than rigs, applies `lid_fit` as given (empty: none). On by default: with it a
   // lid the source closes closes on every shared mesh and on the persons (35 of 36 lid gaps
   // within 0.5 mm of the source's in `facexfer evaluate --protocol openings --no-lids-in-front`,
-  // 5 without the fit; 34 with the lids kept in front, below; the miss is person-5k-face's left
+  // 5 without the fit; 35 too with the lids kept in front, below; the miss is person-5k-face's left
   // inner pair, 8.1 mm for 1.3, whose landmark's triangle spans from the eye's corner to 10 mm
   // above it, past what the move may reach). The ground-truth
   // persons' own blink (ICT's delta on a wider eye) does not close their lids, so there it costs
@@ -68,9 +68,9 @@ struct TransferOptions {
   // faces with separate eyeballs change: the Jeeliz fox (16 shapes; as carried its blinks took
   // the lid 0.20 eye widths behind its eye caps, which showed through the closed lid) and the
   // Jeeliz boy (PupilDilate_L/R). ICT FaceKit onto itself, Lee Perry-Smith, MediaPipe and the
-  // persons are untouched. Cost: the fox's outer lid pairs close to 1.46 / 1.61 mm for the
-  // source's 0.98 (1.05 as carried), the upper lid now in front of the lower: 34 of 36 lid gaps
-  // within 0.5 mm in `facexfer evaluate --protocol openings` (35 with --no-lids-in-front).
+  // persons are untouched. Cost: the fox's outer lid pairs close to 1.24 / 1.20 mm for the
+  // source's 0.98 (1.05 as carried), the lid moved out as one: 35 of 36 lid gaps within 0.5 mm
+  // in `facexfer evaluate --protocol openings`, as with --no-lids-in-front.
   bool lids_in_front = true;
   EyeParts source_eyes, target_eyes;
 };

@@ -183,17 +183,32 @@ TEST(EyeParts, TheJeelizFoxsBlinksNoLongerShowItsEyeCapsThroughTheLid) {
     };
     EXPECT_TRUE(warned(without)) << without.name;
     EXPECT_FALSE(warned(with)) << with.name;
-    // Only lid vertices moved, and only out of the face.
+    // Only vertices around the lids moved (corners of the skin triangles in an eye's lid box),
+    // and only out of the face.
     const MatrixX3f diff = a->rig.deltas[s] - b->rig.deltas[s];
     for (Eigen::Index v = 0; v < diff.rows(); ++v) {
       if (diff.row(v).isZero()) continue;
-      bool in_lid = false;
+      bool around = false;
       for (const auto& eye : a->target_eyes.eyes) {
-        if (!std::binary_search(eye.lid.begin(), eye.lid.end(), int32_t(v))) continue;
-        in_lid = true;
+        bool corner = false;
+        for (int32_t t : eye.skin_triangles)
+          for (int k = 0; k < 3; ++k) corner = corner || fox.neutral.F(t, k) == int32_t(v);
+        if (!corner) continue;
+        around = true;
         EXPECT_GT(eye.axes.row(2).dot(diff.row(v).transpose()), 0) << "vertex " << v;
       }
-      EXPECT_TRUE(in_lid) << "vertex " << v;
+      EXPECT_TRUE(around) << "vertex " << v;
+    }
+    // The closed lid moves out as one: the lower lid beside the moved upper lid moves with it, so
+    // the lid pairs' gaps stay near the carried ones (moving the upper lid alone opened the outer
+    // pairs from 1.05 to 1.46 / 1.61 mm, `facexfer evaluate --protocol openings`).
+    ASSERT_EQ(with.gaps.size(), without.gaps.size());
+    for (size_t g = 0; g < with.gaps.size(); ++g) {
+      if (std::string(with.gaps[g].name).find("lid") == std::string::npos) continue;
+      if (without.gaps[g].gap > 0.5 * without.gaps[g].neutral_gap) continue;  // the eye that stays open
+      std::printf("  %s: gap %.3f carried, %.3f with the lids in front\n", with.gaps[g].name.c_str(),
+                  without.gaps[g].gap, with.gaps[g].gap);
+      EXPECT_LT(with.gaps[g].gap, 1.3 * without.gaps[g].gap) << with.name << " " << with.gaps[g].name;
     }
   }
 }
