@@ -170,14 +170,11 @@ int run_transfer(const Args& args) {
   const bool gltf_target = !origin.blocks.empty();
   if (args.flag("keep-scene") && !gltf_target)
     return fail("transfer", error("--keep-scene: --target " + *target_path + " is not a glTF file (.glb, .gltf)"));
-  // A cut mouth adds vertices, which the file can take in one mesh read alone.
-  const std::string scene_conflict =
-      args.get("texture")                                      ? "--texture"
-      : args.flag("cut-mouth") && origin.blocks.size() > 1 ? "--cut-mouth on " + std::to_string(origin.blocks.size()) + " meshes"
-                                                             : "";
+  // A texture given on the command line has no place in the file's materials.
+  const std::string scene_conflict = args.get("texture") ? "--texture" : "";
   if (args.flag("keep-scene") && !scene_conflict.empty())
-    return fail("transfer", error("--keep-scene with " + scene_conflict + ": the cut's new vertices can go into one mesh "
-                                  "read alone (--target-meshes head), or --no-keep-scene writes the face alone"));
+    return fail("transfer", error("--keep-scene with " + scene_conflict + ": the file's own materials are written back, "
+                                  "so a texture given beside them has no place; --no-keep-scene writes the face alone"));
   bool keep_scene = args.flag("keep-scene");
   if (!keep_scene && !args.flag("no-keep-scene") && gltf_target && (origin.skins > 0 || origin.left_out > 0)) {
     if (scene_conflict.empty()) {
@@ -520,8 +517,8 @@ const Register reg(
                  "                             lips are one surface: without it an opening jaw stretches it);\n"
                  "                             the lower lip's vertices along the cut are copied, appended\n"
                  "                             after the mesh's own (same places: the neutral looks the same;\n"
-                 "                             in a kept scene, one mesh read alone, with its skin weights and\n"
-                 "                             UVs copied too)\n") + kMappingChoiceHelp + std::string(
+                 "                             in a kept scene, into the mesh that holds the lips, with their\n"
+                 "                             skin weights and UVs copied too)\n") + kMappingChoiceHelp + std::string(
                  "                             (these three are ignored with --mapping: the file holds its maps)\n"
                  "  --smooth-levels L          neighbour rings (default 2)\n"
                  "  --smooth-sigma S           Gaussian width over rings (default 1)\n"

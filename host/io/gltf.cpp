@@ -818,8 +818,17 @@ Status add_vertex_copies(tinygltf::Model& model, const GltfOrigin::Block& blk, c
         if (acc < 0 || acc >= int(model.accessors.size()) || model.accessors[size_t(acc)].count != ng)
           return error(name + ": mesh " + std::to_string(blk.mesh) + " attribute " + key + " does not have one entry per vertex");
         FX_ASSIGN_OR_RETURN(int grown, extended_accessor(model, acc, extra, name + " " + key));
-        if (key == kVertexAttribute) {  // facexfer's seam map: a copy names its own rig vertex
-          std::vector<float> map(vertex.begin(), vertex.end());
+        if (key == kVertexAttribute) {
+          // facexfer's seam map, which names the mesh's own vertices (the rig's less the block's
+          // first, read_gltf's numbering): a copy names a new one after them, in the rig copies'
+          // order, as a reading of this mesh numbers it.
+          const int32_t base = *std::min_element(vertex.begin(), vertex.begin() + std::ptrdiff_t(ng));
+          const int32_t own = *std::max_element(vertex.begin(), vertex.begin() + std::ptrdiff_t(ng)) - base + 1;
+          std::map<int32_t, int32_t> new_local;  // rig copy -> its vertex in the mesh
+          for (const auto& wg : wanted) new_local.emplace(wg.first, own + int32_t(new_local.size()));
+          std::vector<float> map(vertex.size());
+          for (size_t g = 0; g < vertex.size(); ++g)
+            map[g] = float(vertex[g] < nv0 ? vertex[g] - base : new_local.at(vertex[g]));
           tinygltf::Accessor& a = model.accessors[size_t(grown)];
           a.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
           a.normalized = false;
@@ -872,9 +881,6 @@ Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& or
   // The rig must be the one read from this file (every block's vertices among its rows), with
   // `copied_from`'s copies after them.
   const int64_t nv0 = rig.neutral.num_vertices() - static_cast<int64_t>(copied_from.size());
-  if (!copied_from.empty() && origin.blocks.size() != 1)
-    return error(name + ": vertices can be added to one mesh read alone, not to " + std::to_string(origin.blocks.size()) +
-                 " (pick the head with --target-meshes)");
   for (int32_t v : copied_from)
     if (v < 0 || v >= nv0) return error(name + ": a copied vertex is not one of the rig's own");
   for (const GltfOrigin::Block& b : origin.blocks) {
@@ -928,13 +934,21 @@ Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& or
   // Per block, the rig vertex of each glTF vertex (the copies' appended below).
   std::vector<std::vector<int32_t>> block_vertex(origin.blocks.size());
   for (size_t i = 0; i < origin.blocks.size(); ++i) block_vertex[i] = origin.blocks[i].vertex;
-  if (!copied_from.empty()) {
+  // Each block takes the copies of its own vertices (a rig vertex comes from one block: the
+  // head's lips, never the teeth or the body beside it).
+  for (size_t i = 0; i < origin.blocks.size() && !copied_from.empty(); ++i) {
     int position = -1;
-    FX_RETURN_IF_ERROR(add_vertex_copies(model, origin.blocks[0], rig.neutral.F, nv0, copied_from, name, block_vertex[0],
+    FX_RETURN_IF_ERROR(add_vertex_copies(model, origin.blocks[i], rig.neutral.F, nv0, copied_from, name, block_vertex[i],
                                          &position));
-    std::map<int, size_t>& blocks = block_of[origin.blocks[0].mesh];  // the block's primitives now point at this one
-    blocks.erase(origin.blocks[0].position);
-    blocks.emplace(position, 0);
+    if (position == origin.blocks[i].position) continue;
+    std::map<int, size_t>& blocks = block_of[origin.blocks[i].mesh];  // the block's primitives now point at this one
+    blocks.erase(origin.blocks[i].position);
+    blocks.emplace(position, i);
+  }
+  if (!copied_from.empty()) {
+    size_t taken = 0;
+    for (size_t i = 0; i < origin.blocks.size(); ++i) taken += block_vertex[i].size() - origin.blocks[i].vertex.size();
+    if (taken == 0) return error(name + ": no triangle of the file takes the rig's added vertices");
   }
 
   // The morph targets, one accessor per shape and block (the primitives of a block share them),

@@ -150,8 +150,9 @@ Status add_gltf_morph_animation(tinygltf::Model& model, const std::vector<int>& 
 // `copied_from`, when not empty: the rig has vertices the file lacks, #V0.. copying vertex
 // copied_from[i] (#V0 = the rig's vertices minus these), with triangles moved onto them
 // (transfer::cut_mouth's cut); the mesh gets them, each glTF vertex a triangle now takes as a copy
-// copied with all its attributes (skin weights, UVs), and those primitives' indices rewritten.
-// Only for a rig read from one mesh (one block).
+// copied with all its attributes (skin weights, UVs), and those primitives' indices rewritten;
+// with several meshes read, each mesh takes the copies of its own vertices. Error: no triangle of
+// the file takes a copy (the rig's triangles are not the file's).
 Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& origin, const Rig& rig,
                         const std::filesystem::path& output, const GltfWriteOptions& options = {},
                         GltfSceneStats* stats = nullptr, const GltfMorphAnimation* animation = nullptr,

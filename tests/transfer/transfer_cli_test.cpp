@@ -542,19 +542,12 @@ TEST(TransferCli, ACharactersFileComesBackWholeUnlessAskedNot) {
   auto frames = transfer::read_gltf_weights(dir / "perf.glb");
   ASSERT_TRUE(frames.ok()) << frames.status().message();
   EXPECT_EQ(frames->times.size(), 6u);
-  // What a kept scene cannot hold is said, and nothing is written: a texture (a new material),
-  // a cut mouth's new vertices in two meshes read at once.
+  // What a kept scene cannot hold is said, and nothing is written: a texture (a new material).
   const CliRun tex = run(common + " --keep-scene --texture " + data_path("lee-perry-smith/Map-COL.jpg").string() + " -o " +
                          (dir / "tex.glb").string());
   EXPECT_EQ(tex.code, 2) << tex.output;
   EXPECT_NE(tex.output.find("--keep-scene with --texture"), std::string::npos) << tex.output;
   EXPECT_FALSE(fs::exists(dir / "tex.glb"));
-  const CliRun cut = run("--source " + ict() + " --target " + character.string() + " --target-meshes head,body --target-landmarks " +
-                         (testing::source_dir() / "tests/data/landmarks/lee-perry-smith.landmarks.json").string() +
-                         " --shapes jawOpen --keep-scene --cut-mouth -o " + (dir / "cut.glb").string());
-  EXPECT_EQ(cut.code, 1) << cut.output;
-  EXPECT_NE(cut.output.find("--keep-scene with --cut-mouth on 2 meshes"), std::string::npos) << cut.output;
-  EXPECT_FALSE(fs::exists(dir / "cut.glb"));
   const CliRun obj = run("--source " + ict() + " --target " + ict_neutral() + " --shapes jawOpen --keep-scene -o " +
                          (dir / "obj.glb").string());
   EXPECT_NE(obj.code, 0) << obj.output;
@@ -605,6 +598,25 @@ TEST(TransferCli, ACutMouthGoesIntoAKeptSceneWithItsSkin) {
     EXPECT_NE(kept.output.find("kept the scene of " + character.string()), std::string::npos) << kept.output;
     const CliRun alone = run(common + " --no-keep-scene -o " + (dir / (tag + "_alone.glb")).string());
     ASSERT_EQ(alone.code, 0) << alone.output;
+    // The head and the body read together (two meshes; the scene places the body first, so the
+    // landmarks move past its 3 vertices and 1 triangle): the head takes the cut's copies as when
+    // read alone, the body is left as it was.
+    auto together = io::read_gltf(character, {"head", "body"});
+    ASSERT_TRUE(together.ok()) << together.status().message();
+    ASSERT_EQ(together->neutral.num_vertices(), face.neutral.num_vertices() + 3);
+    ASSERT_EQ(together->neutral.V.bottomRows(face.neutral.num_vertices()), face.neutral.V);
+    Landmarks shifted = face.landmarks;
+    for (SurfacePoint& p : shifted.points) {
+      if (p.vertex >= 0) p.vertex += 3;
+      if (p.triangle >= 0) p.triangle += 1;
+    }
+    const fs::path both_sidecar = dir / (tag + "_both.landmarks.json");
+    ASSERT_TRUE(io::write_landmarks_json(shifted, both_sidecar).ok());
+    const CliRun both = run("--source " + ict() + " --target " + character.string() +
+                            " --target-meshes head,body --target-landmarks " + both_sidecar.string() +
+                            " --shapes jawOpen,mouthClose --cut-mouth -o " + (dir / (tag + "_both.glb")).string());
+    ASSERT_EQ(both.code, 0) << both.output;
+    EXPECT_NE(both.output.find("kept the scene of " + character.string() + ": 2 meshes"), std::string::npos) << both.output;
     tinygltf::Model in;
     ASSERT_TRUE(io::load_gltf_model(character, in).ok());
     EXPECT_EQ(in.meshes[0].primitives[0].attributes.count("_FACEXFER_VERTEX"), seamed ? 1u : 0u);
@@ -627,6 +639,24 @@ TEST(TransferCli, ACutMouthGoesIntoAKeptSceneWithItsSkin) {
     }
     ASSERT_EQ(k->names, a->names);
     for (size_t s = 0; s < k->deltas.size(); ++s) EXPECT_EQ((k->deltas[s] - a->deltas[s]).cwiseAbs().maxCoeff(), 0.0f) << s;
+    auto h2 = io::read_gltf(dir / (tag + "_both.glb"), {"head"});
+    ASSERT_TRUE(h2.ok()) << h2.status().message();
+    ASSERT_EQ(h2->neutral.num_vertices(), n);
+    EXPECT_EQ(h2->neutral.V, k->neutral.V);
+    EXPECT_EQ(h2->neutral.F, k->neutral.F);
+    ASSERT_EQ(h2->names, k->names);
+    // The mapping saw the body too, far below the face, so the head's motion is compared within
+    // a tolerance.
+    for (size_t s = 0; s < k->deltas.size(); ++s)
+      EXPECT_LT((h2->deltas[s] - k->deltas[s]).cwiseAbs().maxCoeff(), 1e-4f * std::max(1.0f, k->deltas[s].cwiseAbs().maxCoeff())) << s;
+    auto body_in = io::read_gltf(character, {"body"}), body_out = io::read_gltf(dir / (tag + "_both.glb"), {"body"});
+    ASSERT_TRUE(body_in.ok() && body_out.ok());
+    EXPECT_EQ(body_out->neutral.V, body_in->neutral.V);
+    EXPECT_EQ(body_out->neutral.F, body_in->neutral.F);
+    tinygltf::Model m2;
+    ASSERT_TRUE(io::load_gltf_model(dir / (tag + "_both.glb"), m2).ok());
+    ASSERT_EQ(m2.meshes.size(), 2u);
+    EXPECT_EQ(m2.skins.size(), 1u);
     EXPECT_EQ((landmark_positions(k->neutral, k->landmarks) - landmark_positions(a->neutral, a->landmarks)).cwiseAbs().maxCoeff(),
               0.0f);
     // The file: skin and body kept, every head attribute with an entry per glTF vertex, the
