@@ -198,6 +198,12 @@ Status check_outputs(const Args& args, std::initializer_list<const char*> files,
   return ok_status();
 }
 
+Status require_triangles(const Mesh& mesh, const std::string& what) {
+  if (mesh.num_faces() > 0) return ok_status();
+  return error(what + ": the mesh has no triangles (" + std::to_string(mesh.num_vertices()) +
+               " vertices, no faces): faces are mapped by their surfaces");
+}
+
 Status apply_texture_option(const Args& args, Mesh& mesh, const std::string& what) {
   const auto path = args.get("texture");
   if (!path) return ok_status();

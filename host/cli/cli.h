@@ -124,6 +124,11 @@ Status check_outputs(const Args& args, std::initializer_list<const char*> files,
 // The mesh's materials in one line for a summary ("2 materials (skin, eyes), 3 textures"), or ""
 // for a mesh without.
 std::string describe_materials(const Mesh& mesh);
+// A face to map from or onto must have triangles: an OBJ of points alone would otherwise fail
+// later, in the landmark search, with a message about rendering. Error names `what` (the option
+// and file) and says what the file holds.
+Status require_triangles(const Mesh& mesh, const std::string& what);
+
 // --texture IMG: the PNG/JPEG that becomes `mesh`'s base colour (io::attach_base_color_texture),
 // named by its file. Errors name the option and the file. Without the option: nothing.
 Status apply_texture_option(const Args& args, Mesh& mesh, const std::string& what);

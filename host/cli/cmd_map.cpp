@@ -140,6 +140,8 @@ int run_map(const Args& args) {
   auto target = load_input(args.positional()[1], args.get_or("target-landmarks", ""),
                            split_names(args.get_or("target-meshes", "")));
   if (!target.ok()) return fail("map", target.status());
+  for (const auto& [in, name] : {std::pair{&*source, args.positional()[0]}, std::pair{&*target, args.positional()[1]}})
+    if (Status s = require_triangles(in->mesh, name); !s.ok()) return fail("map", s);
   // As transfer does: a face without landmarks gets them found, unless --no-find-landmarks.
   for (auto [what, in] : {std::pair{"source", &*source}, std::pair{"target", &*target}}) {
     if (!in->landmarks.empty()) continue;

@@ -153,6 +153,7 @@ int run_transfer(const Args& args) {
   std::cerr << "[transfer] loading source " << *source_path << "\n";
   auto source = io::load_rig(*source_path, sl);
   if (!source.ok()) return fail("transfer", source.status().with_context("--source " + *source_path));
+  if (Status s = require_triangles(source->neutral, "--source " + *source_path); !s.ok()) return fail("transfer", s);
   if (source->num_shapes() == 0)
     return fail("transfer", error("--source " + *source_path + ": the rig has no blendshapes to transfer"));
   // Checked before the target is read and its landmarks found (seconds): a misspelt shape fails at once.
@@ -165,6 +166,7 @@ int run_transfer(const Args& args) {
   tl.gltf_origin = &origin;
   auto target = io::load_rig(*target_path, tl);
   if (!target.ok()) return fail("transfer", target.status().with_context("--target " + *target_path));
+  if (Status s = require_triangles(target->neutral, "--target " + *target_path); !s.ok()) return fail("transfer", s);
   // A glTF target with a skin, or with meshes left out of the transfer (a body beside the head),
   // is written back whole: the character keeps its skeleton, skin and the rest of itself.
   const bool gltf_target = !origin.blocks.empty();

@@ -109,6 +109,27 @@ TEST(TransferCli, MissingSourceNamesTheFile) {
   EXPECT_FALSE(fs::exists(out));
 }
 
+TEST(TransferCli, AMeshWithoutTrianglesIsNamedBeforeAnyLandmarkSearch) {
+  // Points alone (an OBJ of v lines): said as such, not as a failed render of the face.
+  const fs::path dir = testing::temp_dir("no-triangles");
+  const fs::path points = dir / "points.obj";
+  {
+    std::ofstream f(points);
+    f << "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+  }
+  for (const std::string& command : {"transfer --source " + ict() + " --target " + points.string() + " -o " +
+                                         (dir / "out.glb").string(),
+                                     "map " + ict() + " " + points.string() + " -o " + (dir / "out.map").string()}) {
+    const CliRun r = run_command(command);
+    EXPECT_EQ(r.code, 1) << r.output;
+    EXPECT_NE(r.output.find(points.string() + ": the mesh has no triangles (3 vertices, no faces)"), std::string::npos)
+        << r.output;
+    EXPECT_EQ(r.output.find("landmarks"), std::string::npos) << r.output;
+  }
+  EXPECT_FALSE(fs::exists(dir / "out.glb"));
+  EXPECT_FALSE(fs::exists(dir / "out.map"));
+}
+
 TEST(TransferCli, TargetWithoutLandmarksNamesTheFileAndTheWayOut) {
   // The shared MediaPipe mesh has no sidecar beside it (its landmarks live in tests/data).
   const std::string target = data_path("mediapipe/canonical_face_model.obj").string();
