@@ -137,10 +137,6 @@ int run_transfer(const Args& args) {
   if (args.flag("cut-mouth") && args.get("mapping"))
     return usage_error(self, "--cut-mouth with --mapping: a saved mapping is of the mesh before the cut");
   if (args.flag("keep-scene") && args.flag("no-keep-scene")) return usage_error(self, "--keep-scene and --no-keep-scene together");
-  // What a kept scene cannot hold: a texture given here (a new material).
-  if (args.flag("keep-scene") && args.get("texture"))
-    return usage_error(self, "--keep-scene with --texture: the target's file is written back with its own materials "
-                             "(--no-keep-scene writes the face alone with the texture)");
 
   // Inputs.
   io::LoadRigOptions sl, tl;
@@ -172,20 +168,8 @@ int run_transfer(const Args& args) {
   const bool gltf_target = !origin.blocks.empty();
   if (args.flag("keep-scene") && !gltf_target)
     return fail("transfer", error("--keep-scene: --target " + *target_path + " is not a glTF file (.glb, .gltf)"));
-  // A texture given on the command line has no place in the file's materials.
-  const std::string scene_conflict = args.get("texture") ? "--texture" : "";
-  if (args.flag("keep-scene") && !scene_conflict.empty())
-    return fail("transfer", error("--keep-scene with " + scene_conflict + ": the file's own materials are written back, "
-                                  "so a texture given beside them has no place; --no-keep-scene writes the face alone"));
-  bool keep_scene = args.flag("keep-scene");
-  if (!keep_scene && !args.flag("no-keep-scene") && gltf_target && (origin.skins > 0 || origin.left_out > 0)) {
-    if (scene_conflict.empty()) {
-      keep_scene = true;
-    } else {
-      std::cerr << "[transfer] note: with " << scene_conflict << " the output holds the face alone, not the rest of "
-                << *target_path << " (its skin and other meshes)\n";
-    }
-  }
+  const bool keep_scene = args.flag("keep-scene") || (!args.flag("no-keep-scene") && gltf_target &&
+                                                      (origin.skins > 0 || origin.left_out > 0));
   for (const std::string& n : target_notes) std::cerr << "[transfer] note: " << n << "\n";
   if (Status s = apply_texture_option(args, target->neutral, "--target " + *target_path); !s.ok())
     return fail("transfer", s);
@@ -312,7 +296,7 @@ int run_transfer(const Args& args) {
     std::optional<io::GltfMorphAnimation> anim;
     if (perf) anim = io::GltfMorphAnimation{"performance", perf->times, *written_weights};
     written = io::write_gltf_scene(*target_path, origin, *written_rig, *out, {}, &scene_stats, anim ? &*anim : nullptr,
-                                   cut_copies);
+                                   cut_copies, args.get("texture") ? &target->neutral : nullptr);
   } else {
     written = perf ? transfer::write_gltf_animation(*written_rig, perf->times, *written_weights, *out)
                    : io::save_rig(*written_rig, *out);

@@ -871,7 +871,8 @@ Status add_vertex_copies(tinygltf::Model& model, const GltfOrigin::Block& blk, c
 
 Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& origin, const Rig& rig,
                         const std::filesystem::path& output, const GltfWriteOptions& options, GltfSceneStats* stats,
-                        const GltfMorphAnimation* animation, const std::vector<int32_t>& copied_from) {
+                        const GltfMorphAnimation* animation, const std::vector<int32_t>& copied_from,
+                        const Mesh* material_from) {
   const std::string ext = lower_extension(output);
   if (ext != ".glb" && ext != ".gltf")
     return error(output.string() + ": a glTF file must end in .glb (binary) or .gltf (JSON), not '" + ext + "'");
@@ -978,14 +979,23 @@ Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& or
   // zero and the animations of them are dropped.
   std::map<int, size_t> own_count;  // mesh -> its own target count, where they lead the rig's
   bool landmarks_written = false;
+  const int added_material = material_from && !material_from->materials.empty() ? add_materials(model, *material_from)[0] : -1;
   for (const auto& [mesh_index, blocks] : block_of) {
     tinygltf::Mesh& mesh = model.meshes[size_t(mesh_index)];
     const std::vector<std::string> own = unique_target_names(mesh);
     const bool kept = !own.empty() && own.size() <= rig.names.size() && std::equal(own.begin(), own.end(), rig.names.begin());
     if (kept) own_count[mesh_index] = own.size();
-    for (tinygltf::Primitive& prim : mesh.primitives) {
+    for (size_t p = 0; p < mesh.primitives.size(); ++p) {
+      tinygltf::Primitive& prim = mesh.primitives[p];
       const auto it = blocks.find(prim.attributes.count("POSITION") ? prim.attributes.at("POSITION") : -1);
       if (it == blocks.end()) return error(name + ": mesh " + std::to_string(mesh_index) + " has a primitive the rig was not read from");
+      if (added_material >= 0) {
+        const std::string where = name + ": mesh " + std::to_string(mesh_index) + " ('" + mesh.name + "') primitive " + std::to_string(p);
+        if (prim.material >= 0) return error(where + " has a material of its own; a texture is given only to a mesh without");
+        if (!prim.attributes.count("TEXCOORD_0"))
+          return error(where + " has no texture coordinates (TEXCOORD_0), so a texture cannot be laid on it");
+        prim.material = added_material;
+      }
       prim.targets.clear();
       for (int acc : accessors[it->second]) prim.targets.push_back({{"POSITION", acc}});
       nlohmann::json pe = from_value(prim.extras);

@@ -153,10 +153,14 @@ Status add_gltf_morph_animation(tinygltf::Model& model, const std::vector<int>& 
 // copied with all its attributes (skin weights, UVs), and those primitives' indices rewritten;
 // with several meshes read, each mesh takes the copies of its own vertices. Error: no triangle of
 // the file takes a copy (the rig's triangles are not the file's).
+// `material_from`, when given: a mesh whose materials (and their images) the rig's meshes'
+// primitives take, its first one on each (transfer --texture on a character without materials:
+// the rig's neutral with the one material the texture made). Errors: a primitive of those meshes
+// has a material of its own, or no TEXCOORD_0 to lay the texture with.
 Status write_gltf_scene(const std::filesystem::path& input, const GltfOrigin& origin, const Rig& rig,
                         const std::filesystem::path& output, const GltfWriteOptions& options = {},
                         GltfSceneStats* stats = nullptr, const GltfMorphAnimation* animation = nullptr,
-                        const std::vector<int32_t>& copied_from = {});
+                        const std::vector<int32_t>& copied_from = {}, const Mesh* material_from = nullptr);
 
 // For readers of the file's other parts (transfer::read_gltf_weights reads its animations), the
 // pieces read_gltf is made of:

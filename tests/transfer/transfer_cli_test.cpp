@@ -12,6 +12,7 @@
 #include <tuple>
 
 #include "host/core/file_util.h"
+#include "host/io/texture.h"
 #include "host/core/instance.h"
 #include "host/io/gltf.h"
 #include "host/io/obj.h"
@@ -563,22 +564,47 @@ TEST(TransferCli, ACharactersFileComesBackWholeUnlessAskedNot) {
   auto frames = transfer::read_gltf_weights(dir / "perf.glb");
   ASSERT_TRUE(frames.ok()) << frames.status().message();
   EXPECT_EQ(frames->times.size(), 6u);
-  // What a kept scene cannot hold is said, and nothing is written: a texture (a new material).
-  const CliRun tex = run(common + " --keep-scene --texture " + data_path("lee-perry-smith/Map-COL.jpg").string() + " -o " +
-                         (dir / "tex.glb").string());
-  EXPECT_EQ(tex.code, 2) << tex.output;
-  EXPECT_NE(tex.output.find("--keep-scene with --texture"), std::string::npos) << tex.output;
-  EXPECT_FALSE(fs::exists(dir / "tex.glb"));
+  // A texture for a head without materials: the kept scene's head takes it as its material (the
+  // image as the file holds it), the body stays without one.
+  const std::string colour_map = data_path("lee-perry-smith/Map-COL.jpg").string();
+  const CliRun tex = run(common + " --keep-scene --texture " + colour_map + " -o " + (dir / "tex.glb").string());
+  ASSERT_EQ(tex.code, 0) << tex.output;
+  EXPECT_NE(tex.output.find("kept the scene of " + character.string()), std::string::npos) << tex.output;
+  {
+    tinygltf::Model mt;
+    ASSERT_TRUE(io::load_gltf_model(dir / "tex.glb", mt).ok());
+    EXPECT_EQ(mt.skins.size(), 1u);
+    ASSERT_EQ(mt.meshes.size(), 2u);
+    const int mat = mt.meshes[0].primitives[0].material;
+    ASSERT_GE(mat, 0);
+    EXPECT_EQ(mt.meshes[1].primitives[0].material, -1);
+    const int tex_index = mt.materials[size_t(mat)].pbrMetallicRoughness.baseColorTexture.index;
+    ASSERT_GE(tex_index, 0);
+    const tinygltf::Image& img = mt.images[size_t(mt.textures[size_t(tex_index)].source)];
+    EXPECT_EQ(img.mimeType, "image/jpeg");
+    auto bytes = io::read_texture_image(colour_map);
+    ASSERT_TRUE(bytes.ok());
+    const tinygltf::BufferView& view = mt.bufferViews[size_t(img.bufferView)];
+    EXPECT_EQ(std::string(mt.buffers[0].data.begin() + std::ptrdiff_t(view.byteOffset),
+                          mt.buffers[0].data.begin() + std::ptrdiff_t(view.byteOffset + view.byteLength)),
+              bytes->bytes);
+    auto back = io::read_gltf(dir / "tex.glb", {"head"});
+    ASSERT_TRUE(back.ok()) << back.status().message();
+    ASSERT_EQ(back->neutral.materials.size(), 1u);
+    EXPECT_EQ(back->neutral.materials[0].base_color_texture.image, 0);
+  }
   const CliRun obj = run("--source " + ict() + " --target " + ict_neutral() + " --shapes jawOpen --keep-scene -o " +
                          (dir / "obj.glb").string());
   EXPECT_NE(obj.code, 0) << obj.output;
   EXPECT_NE(obj.output.find("is not a glTF file"), std::string::npos) << obj.output;
   EXPECT_FALSE(fs::exists(dir / "obj.glb"));
-  // --texture without --keep-scene: the face alone, and the user is told.
-  const CliRun tex_alone = run(common + " --texture " + data_path("lee-perry-smith/Map-COL.jpg").string() + " -o " +
-                               (dir / "tex_alone.glb").string());
+  // With --no-keep-scene, the face alone with the texture.
+  const CliRun tex_alone = run(common + " --no-keep-scene --texture " + colour_map + " -o " + (dir / "tex_alone.glb").string());
   ASSERT_EQ(tex_alone.code, 0) << tex_alone.output;
-  EXPECT_NE(tex_alone.output.find("with --texture the output holds the face alone"), std::string::npos) << tex_alone.output;
+  tinygltf::Model ma;
+  ASSERT_TRUE(io::load_gltf_model(dir / "tex_alone.glb", ma).ok());
+  EXPECT_EQ(ma.meshes.size(), 1u);
+  EXPECT_EQ(ma.images.size(), 1u);
 }
 
 TEST(TransferCli, ACutMouthGoesIntoAKeptSceneWithItsSkin) {
