@@ -97,6 +97,55 @@ TEST(ioGltfScene, ASkinnedCharacterComesBackWholeWithTheMorphTargetsOnItsHead) {
   }
 }
 
+TEST(ioGltfScene, AMaterialGivenGoesOnlyOntoPrimitivesWithoutOneAndWithUvs) {
+  // material_from (transfer --texture): the head, without a material, takes it; a head without
+  // UVs, or one whose primitive has a material, is an error and nothing is written.
+  auto face = io::load_rig(testing::data_path("lee-perry-smith/LeePerrySmith.obj"));
+  ASSERT_TRUE(face.ok()) << face.status().message();
+  const fs::path dir = testing::temp_dir("gltf-scene-material");
+  Mesh textured;
+  textured.images.push_back({"skin.png", "image/png", std::string("\x89PNG\r\n\x1a\n", 8) + "pixels"});
+  Material mat;
+  mat.name = "skin";
+  mat.base_color_texture.image = 0;
+  textured.materials.push_back(mat);
+  for (bool uvs : {true, false}) {
+    Rig f = *face;
+    if (!uvs) {
+      f.neutral.UV.resize(0, 2);
+      f.neutral.FUV.resize(0, 3);
+    }
+    const fs::path in = dir / (uvs ? "uv.glb" : "no_uv.glb"), out = dir / (uvs ? "uv_out.glb" : "no_uv_out.glb");
+    ASSERT_EQ(testing::write_skinned_character(f, in), "");
+    io::GltfOrigin origin;
+    auto head = io::read_gltf(in, {"head"}, nullptr, &origin);
+    ASSERT_TRUE(head.ok()) << head.status().message();
+    const Status s = io::write_gltf_scene(in, origin, with_shapes(*head), out, {}, nullptr, nullptr, {}, &textured);
+    if (!uvs) {
+      ASSERT_FALSE(s.ok());
+      EXPECT_NE(s.message().find("mesh 0 ('head') primitive 0 has no texture coordinates (TEXCOORD_0)"), std::string::npos)
+          << s.message();
+      EXPECT_FALSE(fs::exists(out));
+      continue;
+    }
+    ASSERT_TRUE(s.ok()) << s.message();
+    const tinygltf::Model b = load(out);
+    ASSERT_GE(b.meshes[0].primitives[0].material, 0);
+    EXPECT_EQ(b.materials[size_t(b.meshes[0].primitives[0].material)].name, "skin");
+    EXPECT_EQ(b.meshes[1].primitives[0].material, -1);  // the body, not read
+    ASSERT_EQ(b.images.size(), 1u);
+    EXPECT_EQ(b.images[0].mimeType, "image/png");
+    // Written again onto its own output with the material: the head has one now.
+    io::GltfOrigin again;
+    auto head2 = io::read_gltf(out, {"head"}, nullptr, &again);
+    ASSERT_TRUE(head2.ok()) << head2.status().message();
+    const Status twice = io::write_gltf_scene(out, again, with_shapes(*head2), dir / "twice.glb", {}, nullptr, nullptr, {}, &textured);
+    ASSERT_FALSE(twice.ok());
+    EXPECT_NE(twice.message().find("has a material of its own"), std::string::npos) << twice.message();
+    EXPECT_FALSE(fs::exists(dir / "twice.glb"));
+  }
+}
+
 TEST(ioGltfScene, AMeshsOwnMorphTargetsStayFirstWithTheirWeightsAndAnimations) {
   // The head has a morph target of its own ("smirk"), default weight 0.25, node weight 0.5 and an
   // animation of it (tests/common/skinned_character.h).
