@@ -252,20 +252,31 @@ Result<DisplacementFrame> displacement_frame(const MatrixX3f& source_landmarks, 
                                              double scale_option) {
   if (source_landmarks.rows() != kNumLandmarks || target_landmarks.rows() != kNumLandmarks)
     return error("displacement frame: expected 68 landmarks on both faces");
-  const int n = kPoseLandmarkLast - kPoseLandmarkFirst + 1;
-  Eigen::Matrix3Xd a(3, n), b(3, n);
-  for (int i = 0; i < n; ++i) {
-    a.col(i) = source_landmarks.row(kPoseLandmarkFirst + i).transpose().cast<double>();
-    b.col(i) = target_landmarks.row(kPoseLandmarkFirst + i).transpose().cast<double>();
-  }
-  if (!a.allFinite() || !b.allFinite()) return error("displacement frame: landmarks are not finite");
-  const Eigen::Matrix4d u = Eigen::umeyama(a, b, true);
-  const Eigen::Matrix3d lin = u.topLeftCorner<3, 3>();
-  const double ratio = std::cbrt(lin.determinant());
+  auto columns = [](const MatrixX3f& l, auto&& rows) {
+    Eigen::Matrix3Xd out(3, Eigen::Index(rows.size()));
+    Eigen::Index i = 0;
+    for (int k : rows) out.col(i++) = l.row(k).transpose().cast<double>();
+    return out;
+  };
+  std::vector<int> size_rows;
+  for (int k = kSizeLandmarkFirst; k <= kSizeLandmarkLast; ++k) size_rows.push_back(k);
+  const Eigen::Matrix3Xd a = columns(source_landmarks, size_rows), b = columns(target_landmarks, size_rows);
+  const Eigen::Matrix3Xd ta = columns(source_landmarks, kTurnLandmarks), tb = columns(target_landmarks, kTurnLandmarks);
+  if (!a.allFinite() || !b.allFinite() || !ta.allFinite() || !tb.allFinite())
+    return error("displacement frame: landmarks are not finite");
+  const double spread_a = (a.colwise() - a.rowwise().mean()).norm(), spread_b = (b.colwise() - b.rowwise().mean()).norm();
+  const double ratio = spread_b / spread_a;
+  // The turn: Kabsch on the turn landmarks about their centroids (no reflection).
+  const Eigen::Matrix3d cov = (tb.colwise() - tb.rowwise().mean()) * (ta.colwise() - ta.rowwise().mean()).transpose();
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d fix = Eigen::Matrix3d::Identity();
+  fix(2, 2) = (svd.matrixU() * svd.matrixV().transpose()).determinant() < 0 ? -1 : 1;
+  const bool spans = svd.singularValues()(1) > 1e-12 * std::max(1.0, svd.singularValues()(0));
   if (!(ratio > 0) || !std::isfinite(ratio))
     return error("displacement frame: the landmarks of the upper face (17-47) span no volume on one of the faces");
+  if (!spans) return error("displacement frame: the eye corners and the nose bridge (27-30) lie on one line on one of the faces");
   DisplacementFrame f;
-  f.rotation = lin / ratio;
+  f.rotation = svd.matrixU() * fix * svd.matrixV().transpose();
   f.size_ratio = ratio;
   if (scale_option > 0) {
     f.scale = scale_option;
@@ -979,7 +990,7 @@ std::string MappingReport::format(bool per_region) const {
     add("target points the inverse-consistent carry could not invert (carried one way): %lld\n",
         (long long)carry_fallbacks);
   add("projection distance (source units): mean %.4f, max %.4f\n", mean_distance, max_distance);
-  add("face size ratio (target / source, landmarks 17-47): %.4f; displacements scaled by %.4f\n", size_ratio,
+  add("face size ratio (target / source, RMS spread of landmarks 17-47): %.4f; displacements scaled by %.4f\n", size_ratio,
       displacement_scale);
   if (per_region && !points_per_region.empty()) {
     s += "points per region (region: target points / source candidate triangles):\n";

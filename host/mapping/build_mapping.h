@@ -3,6 +3,7 @@
 // projection, on the GPU (kernels/) or with the CPU reference (cpu_reference/).
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -36,21 +37,34 @@ inline constexpr double kScaleBySize = -1;  // always the size ratio
 // every identity). Beyond it the ratio is taken as a change of units (cm against m, or a model
 // made at another scale) and displacements are scaled by it.
 inline constexpr double kSameUnitsMin = 0.5, kSameUnitsMax = 2.0;
-// The landmarks that give the head's pose: brows, nose and eyes (iBUG 17-47), the rigid upper
-// face. The jaw line (0-16) and the mouth (48-67) move with the face's shape and tilt the
-// estimate: on the ground-truth fixture all 68 leave 1.5-8.9 % e_disp for three persons, 17-47
-// 1.9-2.1 %.
-inline constexpr int kPoseLandmarkFirst = 17, kPoseLandmarkLast = 47;
+// The landmarks that give the head's turn: the eye corners (36, 39, 42, 45) and the nose bridge
+// (27-30), where the face sits on bone. The jaw line (0-16) and the mouth (48-67) move with the
+// face's shape and tilt the estimate, and so do the brows and the lids' middles: on the
+// ground-truth fixture (`facexfer evaluate --protocol groundtruth`, the far person, whose true
+// turn is none) the turn from 17-47 is 1.4-1.7 degrees, from these 0.5-1.0, and mean e_disp falls
+// 11.4 / 20.1 / 10.3 / 11.5 -> 11.1 / 19.8 / 9.6 / 10.9 % (5k face, 5k uniform, 40k face, 40k
+// uniform); with all 68 the turn is 6 degrees.
+inline constexpr std::array<int, 8> kTurnLandmarks = {27, 28, 29, 30, 36, 39, 42, 45};
+// The landmarks that give the face's size: brows, nose and eyes (17-47), the upper face, whose
+// spread a jaw or a mouth of another shape does not change.
+inline constexpr int kSizeLandmarkFirst = 17, kSizeLandmarkLast = 47;
 
 struct DisplacementFrame {
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();  // source mesh axes -> target mesh axes
   double scale = 1;       // applied to displacement lengths
-  double size_ratio = 1;  // target size / source size (Umeyama scale of the pose landmarks)
+  // Target size / source size: the ratio of the size landmarks' RMS spreads about their centroids,
+  // which is exactly inverted with the faces swapped, so that a transfer there and back scales by
+  // 1. (Umeyama's least-squares scale is not: it shrinks with how badly the shapes fit, both ways,
+  // and the double transfer carried the product onto faces in other units: with this ratio the
+  // Jeeliz boy 12.81 -> 11.37 %, Lee Perry-Smith 6.35 -> 5.76 %, the fox 20.39 -> 15.84 %; with the
+  // turn of kTurnLandmarks too, 11.19 / 5.77 / 15.75 %. Faces in the same units keep lengths.)
+  double size_ratio = 1;
 };
 
-// The similarity between the two faces' pose landmarks (each #68 x 3, its mesh's units):
-// rotation, and scale by `scale_option` (> 0: that factor; kScaleAuto; kScaleBySize).
-// Errors: wrong counts, non-finite or degenerate landmarks.
+// The similarity between the two faces' landmarks (each #68 x 3, its mesh's units): rotation
+// (Kabsch) of kTurnLandmarks, size ratio of the size landmarks, and scale by `scale_option` (> 0:
+// that factor; kScaleAuto; kScaleBySize). Errors: wrong counts, non-finite or degenerate
+// landmarks.
 Result<DisplacementFrame> displacement_frame(const MatrixX3f& source_landmarks, const MatrixX3f& target_landmarks,
                                              double scale_option);
 

@@ -6,7 +6,7 @@
 // Why: the transfer carries the source's lid motion, and the lid fit closes a target's lid by a
 // move of its upper lid (lid_fit.h), neither of which knows the target's eyeballs. On the Jeeliz
 // fox, whose eyes are large caps under holes in the skin, eyeBlink_R closes the lid's landmarks
-// but takes 15 lid vertices up to 0.20 eye widths behind the cap, and the closed eye shows the
+// but takes 15 lid vertices up to 0.18 eye widths behind the cap, and the closed eye shows the
 // cap; its artist's blink (morph8) keeps the lid in front. The source's own shapes are the
 // measure: a lid is brought back only where it goes deeper than the source's goes behind its own.
 #pragma once
@@ -94,6 +94,9 @@ LidDepth lid_depth(const EyeParts::Eye& eye, const Mesh& mesh, const MatrixX3f& 
 // under is left alone: nothing says how deep its lid may go (carried back from a scan, whose eyes
 // are holes, onto ICT FaceKit, its lids must stay as the transfer leaves them). Returns how many
 // vertices moved.
+// keep_lids_in_front's spread, in eye widths. Moving the lid vertices alone opened the Jeeliz
+// fox's outer lid pairs from 1.10 mm (as carried, the expected gap) to 1.48 / 1.62 mm; at 0.05
+// they close to 1.16 / 1.11 mm (`facexfer evaluate --protocol openings --targets jeeliz-fox`).
 inline constexpr double kLidMoveSpread = 0.05;
 int64_t keep_lids_in_front(const EyeParts& target_eyes, const Mesh& target, const EyeParts& source_eyes,
                            const Mesh& source, const MatrixX3f& source_delta, MatrixX3f& target_delta,

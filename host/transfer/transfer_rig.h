@@ -66,10 +66,10 @@ struct TransferOptions {
   // transfer_rig* finds both faces' eyes unless `target_eyes` is already given; transfer_fields
   // applies them as given (none: nothing moves), last, after the tear fill. On by default. Only
   // faces with separate eyeballs change: the Jeeliz fox (16 shapes; as carried its blinks took
-  // the lid 0.20 eye widths behind its eye caps, which showed through the closed lid) and the
+  // the lid 0.18 eye widths behind its eye caps, which showed through the closed lid) and the
   // Jeeliz boy (PupilDilate_L/R). ICT FaceKit onto itself, Lee Perry-Smith, MediaPipe and the
-  // persons are untouched. Cost: the fox's outer lid pairs close to 1.24 / 1.20 mm for the
-  // source's 0.98 (1.05 as carried), the lid moved out as one: 35 of 36 lid gaps within 0.5 mm
+  // persons are untouched. Cost: the fox's outer lid pairs close to 1.16 / 1.11 mm for the
+  // source's 0.98 (1.10 as carried and expected), the lid moved out as one: 35 of 36 lid gaps within 0.5 mm
   // in `facexfer evaluate --protocol openings`, as with --no-lids-in-front.
   bool lids_in_front = true;
   EyeParts source_eyes, target_eyes;

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "host/io/rig.h"
@@ -50,17 +52,49 @@ TEST(DisplacementFrame, RecoversTheRotationAndAppliesTheUnitsRule) {
   }
 }
 
-// The pose comes from brows, nose and eyes (17-47): a jaw and mouth of another shape do not
-// tilt it.
+// The turn comes from the eye corners and the nose bridge: a jaw, a mouth and brows of another
+// shape do not tilt it.
 TEST(DisplacementFrame, IgnoresTheJawAndMouth) {
   const MatrixX3f src = ict_landmarks();
   MatrixX3f tgt = src;
   for (int i = 0; i < 17; ++i) tgt.row(i) += Eigen::RowVector3f(0, -1.5f, 2.0f);   // a longer, forward jaw
   for (int i = 48; i < 68; ++i) tgt.row(i) += Eigen::RowVector3f(0, -0.5f, 1.0f);  // fuller lips
+  for (int i = 17; i < 27; ++i) tgt.row(i) += Eigen::RowVector3f(0, 0.4f * float(i % 2), 0.3f);  // higher, heavier brows
+  for (int i : {37, 38, 43, 44}) tgt.row(i) += Eigen::RowVector3f(0, 0.2f, 0.1f);  // fuller upper lids
   auto f = mapping::displacement_frame(src, tgt, mapping::kScaleAuto);
   ASSERT_TRUE(f.ok()) << f.status().message();
   EXPECT_LT((f->rotation - Eigen::Matrix3d::Identity()).norm(), 1e-5);
   EXPECT_NEAR(f->scale, 1.0, 1e-6);
+}
+
+// There and back: the size ratio is exactly inverted and the turn undone, for faces of other
+// shapes (a transfer onto a face and back onto the first scales displacements by 1; Umeyama's
+// scale, which shrinks with the misfit, gives 0.984 here).
+TEST(DisplacementFrame, TheFacesSwappedGiveTheInverse) {
+  const MatrixX3f src = ict_landmarks();
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 0.5).normalized()).toRotationMatrix();
+  MatrixX3f tgt = moved(src, 0.02, R, Eigen::Vector3d(0.1, 0.2, -0.3));  // a face in metres, turned
+  // Another shape: every landmark off by up to a twentieth of the eye corners' distance.
+  const float eye = 0.02f * (src.row(36) - src.row(45)).norm();
+  for (Eigen::Index i = 0; i < tgt.rows(); ++i)
+    tgt.row(i) += 0.05f * eye * Eigen::RowVector3f(std::sin(1.3f * float(i)), std::cos(2.1f * float(i)), std::sin(0.7f * float(i) + 1));
+  auto there = mapping::displacement_frame(src, tgt, mapping::kScaleAuto);
+  auto back = mapping::displacement_frame(tgt, src, mapping::kScaleAuto);
+  ASSERT_TRUE(there.ok() && back.ok());
+  EXPECT_NEAR(there->scale * back->scale, 1.0, 1e-9);
+  EXPECT_NEAR(there->size_ratio, 0.02, 0.002);  // a change of units: scaled
+  EXPECT_LT((there->rotation * back->rotation - Eigen::Matrix3d::Identity()).norm(), 1e-9);
+  EXPECT_LT((there->rotation - R).norm(), 0.1);
+  // Umeyama's scale, for comparison: the product falls short of 1.
+  Eigen::Matrix3Xd a(3, 31), b(3, 31);
+  for (int i = 0; i < 31; ++i) {
+    a.col(i) = src.row(17 + i).transpose().cast<double>();
+    b.col(i) = tgt.row(17 + i).transpose().cast<double>();
+  }
+  const double u_there = std::cbrt(Eigen::umeyama(a, b, true).topLeftCorner<3, 3>().determinant());
+  const double u_back = std::cbrt(Eigen::umeyama(b, a, true).topLeftCorner<3, 3>().determinant());
+  std::printf("  size ratio there x back: %.6f (Umeyama's: %.6f)\n", there->scale * back->scale, u_there * u_back);
+  EXPECT_LT(u_there * u_back, 1 - 1e-3);
 }
 
 TEST(DisplacementFrame, RejectsBadLandmarks) {

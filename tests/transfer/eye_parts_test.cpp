@@ -201,7 +201,7 @@ TEST(EyeParts, TheJeelizFoxsBlinksNoLongerShowItsEyeCapsThroughTheLid) {
     }
     // The closed lid moves out as one: the lower lid beside the moved upper lid moves with it, so
     // the lid pairs' gaps stay near the carried ones (moving the upper lid alone opened the outer
-    // pairs from 1.05 to 1.46 / 1.61 mm, `facexfer evaluate --protocol openings`).
+    // pairs from 1.10 to 1.48 / 1.62 mm, `facexfer evaluate --protocol openings`).
     ASSERT_EQ(with.gaps.size(), without.gaps.size());
     for (size_t g = 0; g < with.gaps.size(); ++g) {
       if (std::string(with.gaps[g].name).find("lid") == std::string::npos) continue;

@@ -157,11 +157,13 @@ TEST(MouthCut, CutsAFaceInPiecesAsTheFaceItself) {
         worst = std::max(worst, double((ta->rig.deltas[s].row(a->mesh.F(t, k)) - tb->rig.deltas[s].row(b->mesh.F(t, k)))
                                            .cwiseAbs()
                                            .maxCoeff()));
-    // Surface landmarks: bit for bit. Vertex landmarks pin vertices, and the pieces' welded
-    // vertices are numbered otherwise than the cut face's (its lower side is the pieces' own
-    // vertices, not copies appended last): float rounding apart (measured 6e-8 of 3.5 cm).
+    // Float rounding apart: the pieces' welded vertices are numbered otherwise than the cut
+    // face's (its lower side is the pieces' own vertices, not copies appended last), so sums over
+    // them run in another order (measured 6e-8 of 3.5 cm, one float step, with surface landmarks
+    // and with vertex landmarks; the surface landmarks had given the same bits under the turn of
+    // landmarks 17-47).
     const double largest = ta->rig.deltas[s].cwiseAbs().maxCoeff();
-    EXPECT_LE(worst, given == &lm ? 0.0 : 1e-6 * largest) << o.shapes[s];
+    EXPECT_LE(worst, 1e-6 * largest) << o.shapes[s];
   }
   // The inner-lip landmarks sit on their own lip's side of the cut.
   const std::set<int32_t> lower(b->lower_side.begin(), b->lower_side.end());

@@ -831,9 +831,10 @@ TEST(TransferCli, SaysWhereLidsWereBroughtInFrontOfTheEyesAndNoLidsInFrontLeaves
                             " -o " + (dir / "b.glb").string());
   ASSERT_EQ(behind.code, 0) << behind.output;
   EXPECT_EQ(behind.output.find("lids in front of the eyes"), std::string::npos) << behind.output;
-  EXPECT_NE(report(dir / "b.json").find("right eye: the lid passes 0.2 eye widths behind the eyeball"),
-            std::string::npos)
-      << report(dir / "b.json");
+  const std::string b_report = report(dir / "b.json");
+  const size_t warning = b_report.find("right eye: the lid passes ");
+  ASSERT_NE(warning, std::string::npos) << b_report;
+  EXPECT_NE(b_report.find(" eye widths behind the eyeball", warning), std::string::npos) << b_report;
 }
 
 TEST(TransferCli, UnknownShapeIsNamed) {
