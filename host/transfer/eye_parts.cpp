@@ -291,8 +291,8 @@ int64_t keep_lids_in_front(const EyeParts& target_eyes, const Mesh& target, cons
     const LidDepth t = visible_behind(eye, target, target_delta, &behind);
     if (t.vertices == 0 || !(t.depth > lid_depth(*se, source, source_delta).depth + kLidDepthMargin)) continue;
     const Eigen::Vector3f out = eye.axes.row(2).transpose();
-    // The moves, and the lid vertices near a moved one (as the shape leaves them) taking its move
-    // too: the other lid where a closed lid covers it, and the rest of the lid fading out.
+    // The moves, and the skin around the eye near a moved vertex (as the shape leaves them) taking
+    // its move too: the other lid where a closed lid covers it, the rest fading out.
     const float near = float(kLidMoveSpread) * eye.width, fade = 2 * near;
     std::vector<std::pair<int32_t, float>> moves;
     std::vector<char> is_behind(size_t(target.num_vertices()), 0);
