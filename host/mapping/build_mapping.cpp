@@ -963,14 +963,14 @@ std::string MappingReport::format(bool per_region) const {
   auto pct = [](int64_t a, int64_t b) { return b ? 100.0 * double(a) / double(b) : 0.0; };
   add("device: %s\n", device.c_str());
   add("source: %lld vertices, %lld triangles; target: %lld vertices (%lld in inner parts)\n",
-      (long long)source_vertices, (long long)source_triangles, (long long)(target_vertices + target_seam_copies),
+      (long long)(source_vertices + source_seam_copies), (long long)source_triangles, (long long)(target_vertices + target_seam_copies),
       (long long)target_inner);
   if (target_seam_copies > 0)
     add("target seam copies welded: %lld (the target's counts here are of its %lld welded vertices)\n",
         (long long)target_seam_copies, (long long)target_vertices);
   if (source_seam_copies > 0)
-    add("source seam copies welded: %lld (the source's counts here are of its welded vertices)\n",
-        (long long)source_seam_copies);
+    add("source seam copies welded: %lld (the source's counts here are of its %lld welded vertices)\n",
+        (long long)source_seam_copies, (long long)source_vertices);
   add("coverage (target vertices inside a super-triangle): %.1f %% (%lld)\n", 100 * coverage(),
       (long long)target_classified);
   add("target labelled by KNN: %lld (%.1f %%, %d passes), by nearest labelled point: %lld (%.1f %%)\n",

@@ -236,6 +236,7 @@ struct MappingDetail {
 
 struct MappingReport {
   std::string device;  // the Vulkan device, or "CPU reference"
+  // Of the welded meshes (the seam copies below not counted); format() prints the files' counts.
   int64_t source_vertices = 0, source_triangles = 0, target_vertices = 0;
   int64_t target_classified = 0, target_by_knn = 0, target_by_nearest = 0;
   int64_t target_by_fallback = 0;  // region candidates a detour: the nearest of the class taken

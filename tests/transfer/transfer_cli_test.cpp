@@ -906,6 +906,9 @@ TEST(TransferCli, MapWeldsASourceInPiecesAsTransferDoes) {
   const CliRun map = run_command("map " + source.string() + " " + lps + " -o " + (dir / "m.fxmap").string());
   ASSERT_EQ(map.code, 0) << map.output;
   EXPECT_NE(map.output.find("source seam copies welded"), std::string::npos) << map.output;
+  // The report counts the file's vertices first, the welded ones beside the copies.
+  EXPECT_NE(map.output.find("source: " + std::to_string(split.neutral.num_vertices()) + " vertices"), std::string::npos)
+      << map.output;
   const CliRun reused = run("--source " + source.string() + " --target " + lps + " --mapping " + (dir / "m.fxmap").string() +
                             " -o " + (dir / "reused.glb").string());
   ASSERT_EQ(reused.code, 0) << reused.output;
