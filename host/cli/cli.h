@@ -107,8 +107,8 @@ inline const char* kMappingChoiceHelp =
     "                             thin-plate-direct (one spline, target landmarks onto the source's)\n"
     "                             or super-triangles (the paper's per-triangle affine maps)\n"
     "  --displacement-map M       how a source displacement becomes the target's: similarity (default:\n"
-    "                             one rotation for the face, from brows, nose and eyes) or affine (the\n"
-    "                             paper's per-super-triangle maps)\n"
+    "                             one rotation for the face, from the eye corners and the nose\n"
+    "                             bridge) or affine (the paper's per-super-triangle maps)\n"
     "  --displacement-scale S     auto (default: keep lengths when the faces are within 2x in size,\n"
     "                             else scale by the size ratio, taken as a change of units), size\n"
     "                             (always scale by the size ratio) or a factor\n";
