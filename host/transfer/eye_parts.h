@@ -83,6 +83,11 @@ struct LidDepth {
 // eye widths behind its eyeball.
 LidDepth lid_depth(const EyeParts::Eye& eye, const Mesh& mesh, const MatrixX3f& delta);
 
+// keep_lids_in_front's spread, in eye widths. Moving the lid vertices alone opened the Jeeliz
+// fox's outer lid pairs from 1.10 mm (as carried, the expected gap) to 1.48 / 1.62 mm; at 0.05
+// they close to 1.16 / 1.11 mm (`facexfer evaluate --protocol openings --targets jeeliz-fox`).
+inline constexpr double kLidMoveSpread = 0.05;
+
 // Brings the lid back in front of the eyeball where a shape takes it more than 0.05 eye widths
 // deeper behind it than the source's shape takes the source's (the quality report's warning):
 // every lid vertex that shows the moved eyeball (lid_depth's) moves out along the eye's out axis
@@ -94,10 +99,6 @@ LidDepth lid_depth(const EyeParts::Eye& eye, const Mesh& mesh, const MatrixX3f& 
 // under is left alone: nothing says how deep its lid may go (carried back from a scan, whose eyes
 // are holes, onto ICT FaceKit, its lids must stay as the transfer leaves them). Returns how many
 // vertices moved.
-// keep_lids_in_front's spread, in eye widths. Moving the lid vertices alone opened the Jeeliz
-// fox's outer lid pairs from 1.10 mm (as carried, the expected gap) to 1.48 / 1.62 mm; at 0.05
-// they close to 1.16 / 1.11 mm (`facexfer evaluate --protocol openings --targets jeeliz-fox`).
-inline constexpr double kLidMoveSpread = 0.05;
 int64_t keep_lids_in_front(const EyeParts& target_eyes, const Mesh& target, const EyeParts& source_eyes,
                            const Mesh& source, const MatrixX3f& source_delta, MatrixX3f& target_delta,
                            double clearance = 0.02);
