@@ -36,12 +36,15 @@ constexpr Eye kEyes[] = {{0, 1, 36, 39, 36}, {3, 2, 45, 42, 42}};
 // depth half a width either way.
 constexpr double kRadiusAcross = 0.7, kRadiusUp = 0.5, kRadiusDepth = 0.5;
 
-// The scale only shrinks the carried motion (a narrower eye, whose lid the carried blink drives
-// through the lower one); a wider eye closes by the move. The scale reaches every shape around
-// the eye, the move only those that close the lid in the source: scales up to 4 (3.5 on
-// person-5k-face) multiplied every eye shape's motion and took the ground truth's mean e_disp
-// from 10.3 to 17.6 % there (`facexfer evaluate --protocol groundtruth --fit-lids`); with the
-// move alone, 11.4 %, and the lids of every shared mesh still close.
+// The scale only shrinks the closing shape's carried motion (a narrower eye, whose lid the
+// carried blink drives through the lower one); a wider eye closes by the move. Both reach a shape
+// in proportion to how far it closes the source's lid. Scales up to 4 (3.5 on person-5k-face),
+// when they still multiplied every eye shape's motion, took the ground truth's mean e_disp from
+// 10.3 to 17.6 % there (`facexfer evaluate --protocol groundtruth --fit-lids`); with the move
+// alone, 11.4 %, and the lids of every shared mesh still close. The shrinking scale, when it too
+// reached every shape whole, cost the double transfer 0.7-3.8 points on the three shared meshes
+// with narrower eyes (Lee Perry-Smith 5.05 -> 5.77 %, the fox 12.99 -> 15.75 %: a smile's cheek
+// under the eye, scaled on the way there, is not scaled back on the way back, which moves).
 constexpr double kMinRatio = 0.1, kMaxRatio = 1.0;
 // A move never exceeds twice the larger of the target's neutral gap and what is left to close
 // after the scale. On a mesh too coarse to resolve a lid (at ~5k vertices a triangle can span the
@@ -156,6 +159,10 @@ Result<LidFit> fit_lids_with(const Mesh& source, const Landmarks& sl, const std:
     fit.source_closed[size_t(i)] = closed[size_t(i)];
   }
 
+  // Per pair, the carried closing shape (the scale's changes are made of it).
+  auto carried_closing = [&](int pair) -> const MatrixX3f& {
+    return carried[size_t(std::find(distinct.begin(), distinct.end(), closing[size_t(pair)]) - distinct.begin())];
+  };
   int32_t num_components = 0;
   const std::vector<int32_t> component = welded_components(target, 1e-6, &num_components);
   std::vector<float> factor(size_t(target.num_vertices()), 1.0f);
@@ -210,7 +217,17 @@ Result<LidFit> fit_lids_with(const Mesh& source, const Landmarks& sl, const std:
       // Along the eye: the outer pair's ratio over its outer third, the inner's over the inner.
       const double t = std::clamp(((inner - outer).dot(p + centre - outer) / (width * width) - 1.0 / 3.0) * 3.0, 0.0, 1.0);
       const double ratio = r_outer + t * (r_inner - r_outer);
-      if (scales) factor[size_t(v)] *= static_cast<float>(1 + w * (ratio - 1));
+      const float outer_share = static_cast<float>(has_inner ? (has_outer ? 1 - t : 0.0) : 1.0);
+      if (scales && w * std::abs(ratio - 1) > 0) {
+        const float change = static_cast<float>(w * (ratio - 1));
+        factor[size_t(v)] *= 1 + change;
+        const int po_fit = has_outer ? eye.outer_pair : eye.inner_pair, pi_fit = has_inner ? eye.inner_pair : eye.outer_pair;
+        fit.shrink_vertex.push_back(static_cast<int32_t>(v));
+        fit.shrink_eye.push_back(static_cast<int8_t>(&eye == &kEyes[0] ? 0 : 1));
+        fit.shrink_outer.push_back(outer_share);
+        fit.shrink_outer_change.push_back(change * carried_closing(po_fit).row(v).transpose());
+        fit.shrink_inner_change.push_back(change * carried_closing(pi_fit).row(v).transpose());
+      }
       const double yu = p.dot(up);
       double side = half_band > 0 ? std::clamp((yu + half_band) / (2 * half_band), 0.0, 1.0) : (yu > 0 ? 1.0 : 0.0);
       if (const auto it = lid_corner.find(static_cast<int32_t>(v)); it != lid_corner.end()) side = it->second;
@@ -219,7 +236,7 @@ Result<LidFit> fit_lids_with(const Mesh& source, const Landmarks& sl, const std:
         fit.move_vertex.push_back(static_cast<int32_t>(v));
         fit.move_eye.push_back(static_cast<int8_t>(&eye == &kEyes[0] ? 0 : 1));
         fit.move_weight.push_back(static_cast<float>(wu));
-        fit.move_outer.push_back(static_cast<float>(has_inner ? (has_outer ? 1 - t : 0.0) : 1.0));
+        fit.move_outer.push_back(outer_share);
       }
     }
   }
@@ -233,11 +250,8 @@ Result<LidFit> fit_lids_with(const Mesh& source, const Landmarks& sl, const std:
   // shapes as transferred with the fit, a few fixed-point steps (each takes the gap the rest of
   // the way it measures; the landmarks take between half and all of a move, so this converges).
   if (!fit.move_vertex.empty()) {
-    ref::TransferMap fitted_map = map;
-    apply_lid_fit(fit, fitted_map);
-    const std::vector<MatrixX3f> scaled = ref::transfer(fitted_map, picked);
     for (int step = 0; step < 4; ++step) {
-      std::vector<MatrixX3f> now = scaled;
+      std::vector<MatrixX3f> now = carried;
       add_lid_moves(fit, source, sl, picked, now);
       for (int i = 0; i < 4; ++i) {
         if (closing[size_t(i)] < 0 || fit.fitted_gap[size_t(i)] < 0) continue;
@@ -270,36 +284,39 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& sl, const std::vect
   return fit_lids_with(source, sl, shapes, target, tl, mapping, {!capped[0], !capped[1]}, &again);
 }
 
+std::array<float, 4> lid_closure(const LidFit& fit, const Mesh& source, const Landmarks& sl, const MatrixX3f& field) {
+  std::array<float, 4> closure{0, 0, 0, 0};
+  if (sl.empty()) return closure;
+  for (int i = 0; i < 4; ++i) {
+    const double g0 = fit.source_neutral[size_t(i)], gc = fit.source_closed[size_t(i)];
+    if (gc < 0 || !(g0 - gc > 0)) continue;
+    const LandmarkPair& pair = kGapPairs[i];
+    const double g = double((gap_vector(source.V, source.F, sl, pair) + gap_vector(field, source.F, sl, pair)).norm());
+    closure[size_t(i)] = static_cast<float>(std::clamp((g0 - g) / (g0 - gc), 0.0, 1.0));
+  }
+  return closure;
+}
+
 void add_lid_moves(const LidFit& fit, const Mesh& source, const Landmarks& sl,
                    const std::vector<MatrixX3f>& source_fields, std::vector<MatrixX3f>& target_fields) {
-  if (fit.move_vertex.empty() || sl.empty()) return;
+  if (fit.empty() || sl.empty()) return;
   for (size_t s = 0; s < source_fields.size() && s < target_fields.size(); ++s) {
-    // How far this field closes each pair, 0 (not at all, or opens it) to 1 (the closing shape).
-    std::array<float, 4> closure{0, 0, 0, 0};
-    for (int i = 0; i < 4; ++i) {
-      const double g0 = fit.source_neutral[size_t(i)], gc = fit.source_closed[size_t(i)];
-      if (gc < 0 || !(g0 - gc > 0)) continue;
-      const LandmarkPair& pair = kGapPairs[i];
-      const double g =
-          double((gap_vector(source.V, source.F, sl, pair) + gap_vector(source_fields[s], source.F, sl, pair)).norm());
-      closure[size_t(i)] = static_cast<float>(std::clamp((g0 - g) / (g0 - gc), 0.0, 1.0));
-    }
-    const Eigen::Vector3f m[2][2] = {{closure[0] * fit.move[0], closure[1] * fit.move[1]},
-                                     {closure[3] * fit.move[3], closure[2] * fit.move[2]}};  // [eye][outer, inner]
+    const std::array<float, 4> closure = lid_closure(fit, source, sl, source_fields[s]);
+    const float c[2][2] = {{closure[0], closure[1]}, {closure[3], closure[2]}};  // [eye][outer, inner]
     MatrixX3f& d = target_fields[s];
+    for (size_t k = 0; k < fit.shrink_vertex.size(); ++k) {
+      const float* ce = c[fit.shrink_eye[k]];
+      const float o = fit.shrink_outer[k];
+      d.row(fit.shrink_vertex[k]) +=
+          (o * ce[0] * fit.shrink_outer_change[k] + (1 - o) * ce[1] * fit.shrink_inner_change[k]).transpose();
+    }
+    const Eigen::Vector3f m[2][2] = {{c[0][0] * fit.move[0], c[0][1] * fit.move[1]},
+                                     {c[1][0] * fit.move[3], c[1][1] * fit.move[2]}};
     for (size_t k = 0; k < fit.move_vertex.size(); ++k) {
       const auto& em = m[fit.move_eye[k]];
       const float o = fit.move_outer[k];
       d.row(fit.move_vertex[k]) += fit.move_weight[k] * (o * em[0] + (1 - o) * em[1]).transpose();
     }
-  }
-}
-
-void apply_lid_fit(const LidFit& fit, ref::TransferMap& map) {
-  for (size_t k = 0; k < fit.vertex.size(); ++k) {
-    const auto v = static_cast<size_t>(fit.vertex[k]);
-    map.maps.push_back(map.maps[size_t(map.region[v])] * fit.factor[k]);
-    map.region[v] = static_cast<int32_t>(map.maps.size() - 1);
   }
 }
 

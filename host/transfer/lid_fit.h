@@ -8,10 +8,12 @@
 //
 // Two corrections, both confined to a smooth bump around each eye (on the eye's own connected
 // part, so eyeballs are left alone) and blended between the eye's outer and inner lid pair:
-//  - a per-vertex scale below 1 of the transferred displacement, where the carried closing shape
-//    drives the lid past the lower one (a narrower eye): the one that brings its gap nearest the
-//    source's closed gap. It is folded into the transfer map's linear maps (apply_lid_fit), so
-//    the GPU kernel and the CPU reference run it unchanged;
+//  - a per-vertex scale below 1 of the carried closing shape's motion, where it drives the lid
+//    past the lower one (a narrower eye): the one that brings its gap nearest the source's closed
+//    gap. Every shape takes the scale's change of the closing shape in proportion to how far it
+//    closes the source's lid, as it takes the move below: the closing shape is scaled whole, and
+//    a shape that leaves the lid where it is (a smile's raised cheek under the eye) is carried as
+//    it is, so that the way back to the source restores it;
 //  - what the scale does not reach (a wider eye, or carried motion that runs across the gap
 //    rather than along it, as on MediaPipe): a move of the upper lid, added after the kernel
 //    (add_lid_moves) to each shape in proportion to how far it closes the source's lid, so
@@ -36,8 +38,17 @@ namespace facexfer::transfer {
 using LidGaps = std::array<double, 4>;
 
 struct LidFit {
-  std::vector<int32_t> vertex;  // target vertices whose displacement is scaled (ascending)...
+  std::vector<int32_t> vertex;  // target vertices where the closing shape is scaled (ascending)...
   std::vector<float> factor;    // ...by this (> 0), same length
+  // The scale as each shape takes it, per (vertex, eye) of the eyes' bumps: what the scale
+  // changes of the closing shapes of the eye's outer and inner pair there, (factor - 1) times
+  // each one's carried displacement (target units), and the outer pair's share (the blend of
+  // `move_outer`). A shape gets share x closure(outer) x the first plus the rest x
+  // closure(inner) x the second, closure as for the moves.
+  std::vector<int32_t> shrink_vertex;
+  std::vector<int8_t> shrink_eye;  // 0 right, 1 left
+  std::vector<float> shrink_outer;
+  std::vector<Eigen::Vector3f> shrink_outer_change, shrink_inner_change;
   // Per lid pair: the factor there (1 for a pair left alone), and the source's closing shape's
   // gap on the target as carried without the fit and with it (target units; -1 when none).
   LidGaps ratio{1, 1, 1, 1};
@@ -71,16 +82,17 @@ Result<LidFit> fit_lids(const Mesh& source, const Landmarks& source_landmarks,
                         const std::vector<MatrixX3f>& source_shapes, const Mesh& target,
                         const Landmarks& target_landmarks, const Mapping& mapping);
 
-// Adds the closing moves to `target_fields` (one per source field, as the transfer made them):
-// each source field's closure of each lid pair, measured on `source` with `source_landmarks` (the
-// landmarks the fit was made with), times that pair's move. Preconditions: the fields match the
-// meshes the fit was made for, one target field per source field.
+// How far `field` (a displacement of `source`) closes each lid pair of the fit, 0 (not at all, or
+// it opens it) to 1 (the pair's closing shape), by the gap between its landmarks in `landmarks`
+// (those the fit was made with); 0 for a pair left alone.
+std::array<float, 4> lid_closure(const LidFit& fit, const Mesh& source, const Landmarks& landmarks,
+                                 const MatrixX3f& field);
+
+// Adds the fit to `target_fields` (one per source field, as the transfer made them): each source
+// field's closure of each lid pair (lid_closure, with `source_landmarks`), times that pair's
+// scale change and move. Preconditions: the fields match the meshes the fit was made for, one
+// target field per source field.
 void add_lid_moves(const LidFit& fit, const Mesh& source, const Landmarks& source_landmarks,
                    const std::vector<MatrixX3f>& source_fields, std::vector<MatrixX3f>& target_fields);
-
-// Folds the fit into `map`: each fitted vertex gets its own copy of its region's linear map,
-// scaled by its factor (a few thousand 3x3 maps at most: the eyes are a small part of a face).
-// Precondition: the fit's vertices are in range of the map.
-void apply_lid_fit(const LidFit& fit, ref::TransferMap& map);
 
 }  // namespace facexfer::transfer

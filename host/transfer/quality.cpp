@@ -136,11 +136,16 @@ ShapeQuality compute_quality(const QualityInputs& in, const std::string& name, c
       if ((*in.source_reached)[size_t(v)]) m = std::max(m, double(sd.row(v).norm()));
     q.source_reached_max_displacement = m;
   }
-  double factor = 1.0;  // the lid fit's at the largest displacement's vertex
-  if (in.lid_fit) {
+  // The lid fit's scale at the largest displacement's vertex, as this shape takes it: in
+  // proportion to how far it closes the source's lid (the most it closes any pair).
+  double factor = 1.0;
+  if (in.lid_fit && in.source_landmarks) {
     const std::vector<int32_t>& fv = in.lid_fit->vertex;
     const auto it = std::lower_bound(fv.begin(), fv.end(), int32_t(at));
-    if (it != fv.end() && *it == int32_t(at)) factor = double(in.lid_fit->factor[size_t(it - fv.begin())]);
+    if (it != fv.end() && *it == int32_t(at)) {
+      const std::array<float, 4> c = lid_closure(*in.lid_fit, S, *in.source_landmarks, sd);
+      factor = 1 + (double(in.lid_fit->factor[size_t(it - fv.begin())]) - 1) * double(*std::max_element(c.begin(), c.end()));
+    }
   }
   q.displacement_ratio = q.source_reached_max_displacement > 0
                              ? q.max_displacement / (q.source_reached_max_displacement * in.scale * factor)

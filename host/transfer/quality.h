@@ -86,8 +86,9 @@ struct QualityInputs {
   const Landmarks* target_landmarks = nullptr;
   double scale = 1.0;                     // the mapping's displacement_scale (below)
   // The lid fit the transfer ran with (null: none). The largest displacement is expected at the
-  // source's times scale times the fit's factor at its vertex: a blink the fit scales by 0.46
-  // onto a narrower eye is in proportion, not a warning. A fitted lid pair's gap is expected to
+  // source's times scale times the fit's factor at its vertex as the shape takes it (in
+  // proportion to its closure of the lid): a blink the fit scales by 0.46 onto a narrower eye is
+  // in proportion, not a warning. A fitted lid pair's gap is expected to
   // travel the target's own range, from its neutral gap to the source's closed one (scaled), in
   // proportion to how far the shape closes the source's: a 3.3 mm eye that a blink closes has
   // changed by 3.2 mm, not by the source's 7.6.

@@ -154,7 +154,7 @@ Result<FieldsResult> transfer_fields(const Mesh& source, const Landmarks& source
   FieldsResult r;
   auto t0 = Clock::now();
   FX_ASSIGN_OR_RETURN(ref::TransferMap map, pack_transfer_map(mapping, source, source_landmarks));
-  for (const auto* list : {&options.lid_fit.vertex, &options.lid_fit.move_vertex})
+  for (const auto* list : {&options.lid_fit.vertex, &options.lid_fit.shrink_vertex, &options.lid_fit.move_vertex})
     for (int32_t v : *list)
       if (v < 0 || v >= map.num_target_vertices())
         return error("the lid fit names target vertex " + std::to_string(v) + ", the target has " +
@@ -165,7 +165,6 @@ Result<FieldsResult> transfer_fields(const Mesh& source, const Landmarks& source
         if (v < 0 || v >= map.num_target_vertices())
           return error("the rigid parts name target vertex " + std::to_string(v) + ", the target has " +
                        std::to_string(map.num_target_vertices()));
-  apply_lid_fit(options.lid_fit, map);
   r.pack_ms = ms_since(t0);
   if (progress) progress("transfer", 0, fields.size());
   t0 = Clock::now();
@@ -313,6 +312,11 @@ Result<TransferResult> transfer_rig_with_mapping(const Rig& source, const Rig& t
       std::vector<size_t> from;
       all_copies(f.vertex, &from, true);
       pick(f.factor, from);
+      all_copies(f.shrink_vertex, &from, false);
+      pick(f.shrink_eye, from);
+      pick(f.shrink_outer, from);
+      pick(f.shrink_outer_change, from);
+      pick(f.shrink_inner_change, from);
       all_copies(f.move_vertex, &from, false);
       pick(f.move_eye, from);
       pick(f.move_weight, from);

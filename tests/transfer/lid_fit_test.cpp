@@ -1,7 +1,7 @@
 // The lid fit (host/transfer/lid_fit.h): ICT FaceKit's blinks onto shared meshes whose eyes open
 // differently from ICT's. With the fit the lid gaps after a blink come within 0.5 mm of the
-// source's closed gap at every lid pair; the fit runs through the transfer kernel's maps, so the GPU path gives
-// what the CPU reference gives; a face onto itself is left alone.
+// source's closed gap at every lid pair; the fit is added to what the transfer kernel carries, so the GPU path
+// gives what the CPU reference gives; a face onto itself is left alone.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -167,6 +167,71 @@ TEST_F(LidFitTest, AWiderEyeClosesByTheMoveAndLeavesTheOtherShapes) {
   EXPECT_EQ(change["jawOpen"], 0.0);
   EXPECT_GT(change["eyeLookDown_L"], 0.01);
   EXPECT_LT(change["eyeLookIn_L"], 0.25 * change["eyeLookDown_L"]);
+}
+
+// A narrower eye than the source's: ICT FaceKit with its eyes held half closed. The carried blink
+// drives the upper lid through the lower one; the fit scales the blink down to the closed gap,
+// and each other shape takes that scale's change in proportion to how far it closes the lids in
+// the source: eyeWide and jawOpen, which do not close them, come out exactly as carried (when the
+// scale reached every shape whole, eyeWide came out shrunk, and a smile's cheek under the eye did
+// not come back from the way back of a double transfer).
+TEST_F(LidFitTest, ANarrowerEyeScalesTheClosingShapeAndLeavesTheOtherShapes) {
+  const Rig& ict = shared_rig("ict-facekit");
+  auto index = [&](const std::string& name) {
+    const auto it = std::find(ict.names.begin(), ict.names.end(), name);
+    EXPECT_NE(it, ict.names.end()) << name;
+    return size_t(it - ict.names.begin());
+  };
+  Rig narrow;
+  narrow.neutral = ict.neutral;
+  narrow.neutral.V += 0.5f * (ict.deltas[index("eyeBlink_L")] + ict.deltas[index("eyeBlink_R")]);
+  narrow.landmarks = ict.landmarks;
+  transfer::TransferOptions o;
+  o.shapes = {"eyeBlink_L", "eyeBlink_R", "eyeWide_L", "eyeLookDown_L", "jawOpen"};
+  // The mapping tears around the half-closed lids' separate parts (60 vertices of ICT's lash and
+  // occlusion pieces), and the tear fill leaves the fit's vertices as the fit gave them: without
+  // the fill both runs carry the same fields but for the fit.
+  o.fill_tears = false;
+  o.fit_lids = false;
+  auto plain = transfer::transfer_rig(ict, narrow, o, nullptr);
+  ASSERT_TRUE(plain.ok()) << plain.status().message();
+  o.fit_lids = true;
+  auto fitted = transfer::transfer_rig(ict, narrow, o, nullptr, &plain->mapping);
+  ASSERT_TRUE(fitted.ok()) << fitted.status().message();
+  const transfer::LidFit& fit = fitted->lid_fit;
+  ASSERT_FALSE(fit.vertex.empty());  // the scale runs
+  ASSERT_FALSE(fit.shrink_vertex.empty());
+  for (double r : fit.ratio) {
+    EXPECT_LT(r, 0.8);  // about half the blink is left to close
+    EXPECT_GT(r, 0.2);
+  }
+  const std::vector<double> before = lid_misses(*plain), after = lid_misses(*fitted);
+  ASSERT_EQ(before.size(), 4u);
+  ASSERT_EQ(after.size(), 4u);
+  for (size_t k = 0; k < 4; ++k) {
+    std::printf("blink lid pair %zu: off the closed gap by %.2f mm carried, %.2f mm fitted (factor %.3f)\n", k,
+                10 * before[k], 10 * after[k], fit.ratio[k]);
+    EXPECT_GT(before[k], 0.05);
+    EXPECT_LE(after[k], 0.05);
+  }
+  // The closing shape is scaled whole: at a fitted vertex, its factor times the carried blink.
+  const size_t blink = 0;
+  const auto v = fit.vertex[fit.vertex.size() / 2];
+  const float f = fit.factor[fit.vertex.size() / 2];
+  const bool left = narrow.neutral.V(v, 0) > 0;  // ICT FaceKit's left eye is at +x
+  const Eigen::RowVector3f carried = plain->rig.deltas[left ? blink : blink + 1].row(v);
+  const Eigen::RowVector3f got = fitted->rig.deltas[left ? blink : blink + 1].row(v);
+  std::printf("blink at vertex %d: carried %.4f cm, fitted %.4f (factor %.3f)\n", int(v), double(carried.norm()),
+              double(got.norm()), double(f));
+  EXPECT_LE((got - f * carried).norm(), 1e-5f + 1e-4f * carried.norm());
+  std::map<std::string, double> change;
+  for (size_t s = 2; s < o.shapes.size(); ++s) {
+    change[o.shapes[s]] = (fitted->rig.deltas[s] - plain->rig.deltas[s]).rowwise().norm().maxCoeff();
+    std::printf("%s: largest change by the fit %.3g cm\n", o.shapes[s].c_str(), change[o.shapes[s]]);
+  }
+  EXPECT_EQ(change["eyeWide_L"], 0.0);
+  EXPECT_EQ(change["jawOpen"], 0.0);
+  EXPECT_GT(change["eyeLookDown_L"], 0.01);
 }
 
 // A mesh too coarse to resolve a lid: the far person of `facexfer evaluate`, its skin remeshed by
