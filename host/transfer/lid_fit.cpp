@@ -42,9 +42,10 @@ constexpr double kRadiusAcross = 0.7, kRadiusUp = 0.5, kRadiusDepth = 0.5;
 // when they still multiplied every eye shape's motion, took the ground truth's mean e_disp from
 // 10.3 to 17.6 % there (`facexfer evaluate --protocol groundtruth --fit-lids`); with the move
 // alone, 11.4 %, and the lids of every shared mesh still close. The shrinking scale, when it too
-// reached every shape whole, cost the double transfer 0.7-3.8 points on the three shared meshes
-// with narrower eyes (Lee Perry-Smith 5.05 -> 5.77 %, the fox 12.99 -> 15.75 %: a smile's cheek
-// under the eye, scaled on the way there, is not scaled back on the way back, which moves).
+// reached every shape whole, gave the double transfer 5.77 / 11.19 / 15.75 % on Lee Perry-Smith /
+// the Jeeliz boy / the fox, whose eyes are narrower (a smile's cheek under the eye, shrunk on
+// the way there, is not scaled back on the way back, which moves); in proportion to closure,
+// 5.29 / 10.72 / 14.70 % (without any fit 5.05 / 10.33 / 13.03 %, lids left open or crossed).
 constexpr double kMinRatio = 0.1, kMaxRatio = 1.0;
 // A move never exceeds twice the larger of the target's neutral gap and what is left to close
 // after the scale. On a mesh too coarse to resolve a lid (at ~5k vertices a triangle can span the
