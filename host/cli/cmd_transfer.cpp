@@ -359,8 +359,9 @@ int run_transfer(const Args& args) {
     std::cerr << "[transfer] wrote the quality report " << *report << "\n";
   }
   if (options.fit_lids) {
-    // What the lid fit did per lid pair: its scale, and the closing shape's gap as carried and
-    // as fitted (target units), so a user sees a lid it could not close.
+    // What the lid fit did per lid pair: the closing shape's scale (other shapes take it in
+    // proportion to how far they close the lid), the move, and the closing shape's gap as carried
+    // and as fitted (target units), so a user sees a lid it could not close.
     const transfer::LidFit& f = r->lid_fit;
     std::string line = "[transfer] lid fit:";
     for (int i = 0; i < 4; ++i) {
@@ -369,7 +370,7 @@ int run_transfer(const Args& args) {
         continue;
       }
       char buf[160];
-      std::snprintf(buf, sizeof buf, "%s %s x%.2f, move %.3g, gap %.3g -> %.3g (source closed %.3g)", i ? ";" : "",
+      std::snprintf(buf, sizeof buf, "%s %s: closing shape x%.2f, move %.3g, gap %.3g -> %.3g (source closed %.3g)", i ? ";" : "",
                     transfer::kGapPairs[i].name, f.ratio[size_t(i)], double(f.move[size_t(i)].norm()),
                     f.carried_gap[size_t(i)], f.fitted_gap[size_t(i)], f.source_closed[size_t(i)]);
       line += buf;
