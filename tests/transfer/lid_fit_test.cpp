@@ -38,6 +38,47 @@ std::vector<double> lid_misses(const transfer::TransferResult& r) {
   return miss;
 }
 
+// ICT FaceKit with its eyes held at `weight` of its shapes `left` and `right` (its landmarks as
+// they are): a face whose eyes open wider or narrower than the source's, all else the source.
+Rig ict_with_eyes_held(const Rig& ict, const std::string& left, const std::string& right, float weight) {
+  auto index = [&](const std::string& name) {
+    const auto it = std::find(ict.names.begin(), ict.names.end(), name);
+    EXPECT_NE(it, ict.names.end()) << name;
+    return size_t(it - ict.names.begin());
+  };
+  Rig held;
+  held.neutral = ict.neutral;
+  held.neutral.V += weight * (ict.deltas[index(left)] + ict.deltas[index(right)]);
+  held.landmarks = ict.landmarks;
+  return held;
+}
+
+// The two blinks (the first two shapes): every lid pair off the source's closed gap by more than
+// 0.5 mm when carried, within 0.5 mm with the fit (ICT FaceKit is in cm).
+void expect_blinks_closed_by_the_fit(const transfer::TransferResult& plain, const transfer::TransferResult& fitted) {
+  const std::vector<double> before = lid_misses(plain), after = lid_misses(fitted);
+  ASSERT_EQ(before.size(), 4u);
+  ASSERT_EQ(after.size(), 4u);
+  for (size_t k = 0; k < 4; ++k) {
+    std::printf("blink lid pair %zu: off the closed gap by %.2f mm carried, %.2f mm fitted (factor %.3f)\n", k,
+                10 * before[k], 10 * after[k], fitted.lid_fit.ratio[k]);
+    EXPECT_GT(before[k], 0.05);
+    EXPECT_LE(after[k], 0.05);
+  }
+}
+
+// The largest change the fit makes to each of `shapes` from `first` on (cm), printed.
+std::map<std::string, double> changes_by_the_fit(const std::vector<std::string>& shapes, size_t first,
+                                                 const transfer::TransferResult& plain,
+                                                 const transfer::TransferResult& fitted) {
+  std::map<std::string, double> change;
+  for (size_t s = first; s < shapes.size(); ++s) {
+    change[shapes[s]] = (fitted.rig.deltas[s] - plain.rig.deltas[s]).rowwise().norm().maxCoeff();
+    std::printf("%s: largest change by the fit %.3g cm\n", shapes[s].c_str(), change[shapes[s]]);
+  }
+  return change;
+}
+
 TEST_F(LidFitTest, BlinksCloseNearerTheSourcesGap) {
   const Rig& ict = shared_rig("ict-facekit");
   const std::vector<std::pair<std::string, std::string>> targets = {
@@ -126,15 +167,7 @@ TEST_F(LidFitTest, GpuMatchesCpuWithTheFit) {
 // eyeLookIn (which narrows the eye a little) a small part.
 TEST_F(LidFitTest, AWiderEyeClosesByTheMoveAndLeavesTheOtherShapes) {
   const Rig& ict = shared_rig("ict-facekit");
-  auto index = [&](const std::string& name) {
-    const auto it = std::find(ict.names.begin(), ict.names.end(), name);
-    EXPECT_NE(it, ict.names.end()) << name;
-    return size_t(it - ict.names.begin());
-  };
-  Rig wide;
-  wide.neutral = ict.neutral;
-  wide.neutral.V += 0.5f * (ict.deltas[index("eyeWide_L")] + ict.deltas[index("eyeWide_R")]);
-  wide.landmarks = ict.landmarks;
+  const Rig wide = ict_with_eyes_held(ict, "eyeWide_L", "eyeWide_R", 0.5f);
   transfer::TransferOptions o;
   o.shapes = {"eyeBlink_L", "eyeBlink_R", "eyeWide_L", "eyeLookIn_L", "eyeLookDown_L", "jawOpen"};
   o.fit_lids = false;
@@ -147,22 +180,8 @@ TEST_F(LidFitTest, AWiderEyeClosesByTheMoveAndLeavesTheOtherShapes) {
   EXPECT_TRUE(fit.vertex.empty());  // no scale
   ASSERT_FALSE(fit.move_vertex.empty());
   for (double r : fit.ratio) EXPECT_EQ(r, 1.0);
-  // The blinks: 2 shapes, 4 pairs, each off the source's closed gap by more than 0.5 mm when
-  // carried and within 0.5 mm (ICT is in cm) with the fit.
-  const std::vector<double> before = lid_misses(*plain), after = lid_misses(*fitted);
-  ASSERT_EQ(before.size(), 4u);
-  ASSERT_EQ(after.size(), 4u);
-  for (size_t k = 0; k < 4; ++k) {
-    std::printf("blink lid pair %zu: off the closed gap by %.2f mm carried, %.2f mm fitted\n", k, 10 * before[k],
-                10 * after[k]);
-    EXPECT_GT(before[k], 0.05);
-    EXPECT_LE(after[k], 0.05);
-  }
-  std::map<std::string, double> change;
-  for (size_t s = 2; s < o.shapes.size(); ++s) {
-    change[o.shapes[s]] = (fitted->rig.deltas[s] - plain->rig.deltas[s]).rowwise().norm().maxCoeff();
-    std::printf("%s: largest change by the fit %.3g cm\n", o.shapes[s].c_str(), change[o.shapes[s]]);
-  }
+  expect_blinks_closed_by_the_fit(*plain, *fitted);
+  std::map<std::string, double> change = changes_by_the_fit(o.shapes, 2, *plain, *fitted);
   EXPECT_EQ(change["eyeWide_L"], 0.0);
   EXPECT_EQ(change["jawOpen"], 0.0);
   EXPECT_GT(change["eyeLookDown_L"], 0.01);
@@ -177,15 +196,7 @@ TEST_F(LidFitTest, AWiderEyeClosesByTheMoveAndLeavesTheOtherShapes) {
 // not come back from the way back of a double transfer).
 TEST_F(LidFitTest, ANarrowerEyeScalesTheClosingShapeAndLeavesTheOtherShapes) {
   const Rig& ict = shared_rig("ict-facekit");
-  auto index = [&](const std::string& name) {
-    const auto it = std::find(ict.names.begin(), ict.names.end(), name);
-    EXPECT_NE(it, ict.names.end()) << name;
-    return size_t(it - ict.names.begin());
-  };
-  Rig narrow;
-  narrow.neutral = ict.neutral;
-  narrow.neutral.V += 0.5f * (ict.deltas[index("eyeBlink_L")] + ict.deltas[index("eyeBlink_R")]);
-  narrow.landmarks = ict.landmarks;
+  const Rig narrow = ict_with_eyes_held(ict, "eyeBlink_L", "eyeBlink_R", 0.5f);
   transfer::TransferOptions o;
   o.shapes = {"eyeBlink_L", "eyeBlink_R", "eyeWide_L", "eyeLookDown_L", "jawOpen"};
   // The mapping tears around the half-closed lids' separate parts (60 vertices of ICT's lash and
@@ -205,15 +216,7 @@ TEST_F(LidFitTest, ANarrowerEyeScalesTheClosingShapeAndLeavesTheOtherShapes) {
     EXPECT_LT(r, 0.8);  // about half the blink is left to close
     EXPECT_GT(r, 0.2);
   }
-  const std::vector<double> before = lid_misses(*plain), after = lid_misses(*fitted);
-  ASSERT_EQ(before.size(), 4u);
-  ASSERT_EQ(after.size(), 4u);
-  for (size_t k = 0; k < 4; ++k) {
-    std::printf("blink lid pair %zu: off the closed gap by %.2f mm carried, %.2f mm fitted (factor %.3f)\n", k,
-                10 * before[k], 10 * after[k], fit.ratio[k]);
-    EXPECT_GT(before[k], 0.05);
-    EXPECT_LE(after[k], 0.05);
-  }
+  expect_blinks_closed_by_the_fit(*plain, *fitted);
   // The closing shape is scaled whole: at a fitted vertex, its factor times the carried blink.
   const size_t blink = 0;
   const auto v = fit.vertex[fit.vertex.size() / 2];
@@ -224,11 +227,7 @@ TEST_F(LidFitTest, ANarrowerEyeScalesTheClosingShapeAndLeavesTheOtherShapes) {
   std::printf("blink at vertex %d: carried %.4f cm, fitted %.4f (factor %.3f)\n", int(v), double(carried.norm()),
               double(got.norm()), double(f));
   EXPECT_LE((got - f * carried).norm(), 1e-5f + 1e-4f * carried.norm());
-  std::map<std::string, double> change;
-  for (size_t s = 2; s < o.shapes.size(); ++s) {
-    change[o.shapes[s]] = (fitted->rig.deltas[s] - plain->rig.deltas[s]).rowwise().norm().maxCoeff();
-    std::printf("%s: largest change by the fit %.3g cm\n", o.shapes[s].c_str(), change[o.shapes[s]]);
-  }
+  std::map<std::string, double> change = changes_by_the_fit(o.shapes, 2, *plain, *fitted);
   EXPECT_EQ(change["eyeWide_L"], 0.0);
   EXPECT_EQ(change["jawOpen"], 0.0);
   EXPECT_GT(change["eyeLookDown_L"], 0.01);
