@@ -116,6 +116,10 @@ Result<LidFit> fit_lids_with(const Mesh& source, const Landmarks& sl, const std:
   for (int k : closing)
     if (k >= 0 && std::find(distinct.begin(), distinct.end(), k) == distinct.end()) distinct.push_back(k);
   if (distinct.empty()) return fit;
+  // Where pair i's closing shape stands in `distinct` (and in `picked`, `carried` below).
+  auto closing_at = [&](int i) {
+    return size_t(std::find(distinct.begin(), distinct.end(), closing[size_t(i)]) - distinct.begin());
+  };
   // The closing shapes as the transfer carries them.
   FX_ASSIGN_OR_RETURN(ref::TransferMap map, pack_transfer_map(mapping, source, sl));
   FX_RETURN_IF_ERROR(ref::validate_transfer_map(map, "lid fit"));
@@ -131,7 +135,7 @@ Result<LidFit> fit_lids_with(const Mesh& source, const Landmarks& sl, const std:
   };
   for (int i = 0; i < 4; ++i) {
     if (closing[size_t(i)] < 0) continue;
-    const MatrixX3f& d = carried[size_t(std::find(distinct.begin(), distinct.end(), closing[size_t(i)]) - distinct.begin())];
+    const MatrixX3f& d = carried[closing_at(i)];
     const LandmarkPair& pair = kGapPairs[i];
     const SurfacePoint& u = tl.points[size_t(pair.upper)];
     const Eigen::Vector3d g0 = gap_vector(target.V, target.F, tl, pair).cast<double>();
@@ -160,10 +164,6 @@ Result<LidFit> fit_lids_with(const Mesh& source, const Landmarks& sl, const std:
     fit.source_closed[size_t(i)] = closed[size_t(i)];
   }
 
-  // Per pair, the carried closing shape (the scale's changes are made of it).
-  auto carried_closing = [&](int pair) -> const MatrixX3f& {
-    return carried[size_t(std::find(distinct.begin(), distinct.end(), closing[size_t(pair)]) - distinct.begin())];
-  };
   int32_t num_components = 0;
   const std::vector<int32_t> component = welded_components(target, 1e-6, &num_components);
   std::vector<float> factor(size_t(target.num_vertices()), 1.0f);
@@ -226,8 +226,8 @@ Result<LidFit> fit_lids_with(const Mesh& source, const Landmarks& sl, const std:
         fit.shrink_vertex.push_back(static_cast<int32_t>(v));
         fit.shrink_eye.push_back(static_cast<int8_t>(&eye == &kEyes[0] ? 0 : 1));
         fit.shrink_outer.push_back(outer_share);
-        fit.shrink_outer_change.push_back(change * carried_closing(po_fit).row(v).transpose());
-        fit.shrink_inner_change.push_back(change * carried_closing(pi_fit).row(v).transpose());
+        fit.shrink_outer_change.push_back(change * carried[closing_at(po_fit)].row(v).transpose());
+        fit.shrink_inner_change.push_back(change * carried[closing_at(pi_fit)].row(v).transpose());
       }
       const double yu = p.dot(up);
       double side = half_band > 0 ? std::clamp((yu + half_band) / (2 * half_band), 0.0, 1.0) : (yu > 0 ? 1.0 : 0.0);
@@ -256,7 +256,7 @@ Result<LidFit> fit_lids_with(const Mesh& source, const Landmarks& sl, const std:
       add_lid_moves(fit, source, sl, picked, now);
       for (int i = 0; i < 4; ++i) {
         if (closing[size_t(i)] < 0 || fit.fitted_gap[size_t(i)] < 0) continue;
-        const MatrixX3f& d = now[size_t(std::find(distinct.begin(), distinct.end(), closing[size_t(i)]) - distinct.begin())];
+        const MatrixX3f& d = now[closing_at(i)];
         const LandmarkPair& pair = kGapPairs[i];
         const Eigen::Vector3f g =
             gap_vector(target.V, target.F, tl, pair) + gap_vector(d, target.F, tl, pair);
